@@ -1,0 +1,202 @@
+#!/usr/bin/env python3
+"""Writes probecut's fixture sequences with OpenImageIO (an independent, production EXR and
+Radiance writer), so the Rust reader is tested against files it did not write itself.
+
+    pip install openimageio==3.2.2.0
+    python3 sequences/make_fixtures.py
+
+The outputs are committed; `cargo test` does not need Python. Re-running the script gives the
+same files (no randomness without a fixed seed). Every image is lat-long, width = 2 x height,
+row 0 at the top (+Y), column 0 at u = 0 (azimuth -pi, direction +Z).
+"""
+import os
+import numpy as np
+import OpenImageIO as oiio
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+
+
+def write(path, rgb, fmt=oiio.HALF, compression="zip", tile=None, channels=None):
+    """Writes an H x W x C float array with OpenImageIO; raises on any failure."""
+    os.makedirs(os.path.dirname(path), exist_ok=True)
+    h, w, c = rgb.shape
+    spec = oiio.ImageSpec(w, h, c, fmt)
+    if channels:
+        spec.channelnames = channels
+    if path.endswith(".exr"):
+        spec.attribute("compression", compression)
+    if tile:
+        spec.tile_width, spec.tile_height = tile
+    out = oiio.ImageOutput.create(path)
+    if out is None or not out.open(path, spec):
+        raise RuntimeError(f"cannot open {path}: {oiio.geterror()}")
+    if not out.write_image(np.ascontiguousarray(rgb, dtype=np.float32)):
+        raise RuntimeError(f"cannot write {path}: {out.geterror()}")
+    out.close()
+
+
+def read_back(path):
+    """What OpenImageIO itself decodes from a file, as float32 H x W x 3."""
+    inp = oiio.ImageInput.open(path)
+    if inp is None:
+        raise RuntimeError(f"cannot read {path}: {oiio.geterror()}")
+    px = inp.read_image(0, 0, 0, 3, oiio.FLOAT)
+    inp.close()
+    return np.asarray(px, dtype=np.float32)
+
+
+def thetas(h):
+    return np.pi * (np.arange(h) + 0.5) / h
+
+
+def sky(w, h):
+    """A sky gradient over a dim ground: blue-white above the horizon, grey below."""
+    t = thetas(h)[:, None, None] * np.ones((1, w, 1))
+    up = np.cos(t)
+    zenith = np.array([0.25, 0.45, 1.0])
+    horizon = np.array([0.9, 0.9, 0.95])
+    a = np.clip(up, 0, 1)
+    img = np.where(up > 0, horizon * (1 - a) + zenith * a, np.array([0.12, 0.1, 0.08]))
+    return img.astype(np.float32)
+
+
+def sun_sequence():
+    """24 frames, 256 x 128, half ZIP: a small sun 30 degrees above the horizon moving
+    one pixel (1.41 degrees of azimuth) per frame over the sky gradient."""
+    w, h = 256, 128
+    for i in range(24):
+        img = sky(w, h)
+        cx, cy = 100 + i, 43  # pixel centre of the sun
+        yy, xx = np.mgrid[0:h, 0:w]
+        disc = (xx - cx) ** 2 + (yy - cy) ** 2 <= 2.0
+        img[disc] = np.array([4000.0, 3600.0, 3000.0], dtype=np.float32)
+        write(f"{HERE}/sun/sun.{1001 + i:04d}.exr", img, oiio.HALF, "zip")
+
+
+def codec_image():
+    """128 x 64: smooth gradients, a sharp bright square and seeded noise, so lossy codecs
+    show their error and lossless ones must be exact."""
+    w, h = 128, 64
+    rng = np.random.default_rng(7)
+    yy, xx = np.mgrid[0:h, 0:w].astype(np.float32)
+    img = np.stack([xx / w, yy / h, 0.5 + 0.5 * np.sin(xx / 9.0)], axis=-1)
+    img += rng.uniform(0, 0.05, img.shape).astype(np.float32)
+    img[20:28, 40:52] = np.array([100.0, 80.0, 60.0])
+    return img.astype(np.float32)
+
+
+LOSSY = {"b44", "b44a", "dwaa", "dwab"}
+
+
+def codecs():
+    """The same image in every compression the exr crate reads, tiled, float, RGBA and .hdr.
+    source.f32 holds the half-rounded source (raw float32 little-endian, H x W x 3) and
+    source_float.f32 the float source: lossless files must decode to them exactly (checked
+    here against OpenImageIO's own decode). Beside each lossy file, <name>.oiio.f32 holds what
+    OpenImageIO decodes from it."""
+    d = f"{HERE}/codecs"
+    img = codec_image()
+    half = img.astype(np.float16).astype(np.float32)
+    os.makedirs(d, exist_ok=True)
+    half.astype("<f4").tofile(f"{d}/source.f32")
+    img.astype("<f4").tofile(f"{d}/source_float.f32")
+    files = []
+    for c in ["none", "rle", "zips", "zip", "piz", "pxr24", "b44", "b44a", "dwaa", "dwab"]:
+        files.append((f"{d}/half_{c}.exr", dict(fmt=oiio.HALF, compression=c)))
+    files.append((f"{d}/float_zip.exr", dict(fmt=oiio.FLOAT, compression="zip")))
+    files.append((f"{d}/float_pxr24.exr", dict(fmt=oiio.FLOAT, compression="pxr24")))
+    files.append((f"{d}/tiled_zip.exr", dict(fmt=oiio.HALF, compression="zip", tile=(32, 32))))
+    files.append((f"{d}/tiled_piz.exr", dict(fmt=oiio.HALF, compression="piz", tile=(16, 16))))
+    for path, kw in files:
+        src = img if kw["fmt"] == oiio.FLOAT else half
+        write(path, src, **kw)
+        back = read_back(path)
+        if kw["compression"] in LOSSY or (kw["compression"] == "pxr24" and kw["fmt"] == oiio.FLOAT):
+            back.astype("<f4").tofile(path[:-4] + ".oiio.f32")
+        elif not np.array_equal(back, src):
+            raise RuntimeError(f"{path}: a lossless codec did not round-trip in OpenImageIO")
+    alpha = np.concatenate([half, np.full(half.shape[:2] + (1,), 0.5, np.float32)], axis=-1)
+    write(f"{d}/rgba_zip.exr", alpha, oiio.HALF, "zip")
+    if not np.array_equal(read_back(f"{d}/rgba_zip.exr"), half):
+        raise RuntimeError("rgba_zip.exr did not round-trip in OpenImageIO")
+    # A single-part file with two layers: plain R,G,B and diffuse.R,G,B (twice as bright).
+    layered = np.concatenate([half, 2 * half], axis=-1)
+    write(f"{d}/layers.exr", layered, oiio.HALF, "zip",
+          channels=["R", "G", "B", "diffuse.R", "diffuse.G", "diffuse.B"])
+    write(f"{d}/radiance.hdr", img, oiio.FLOAT)
+    read_back(f"{d}/radiance.hdr").astype("<f4").tofile(f"{d}/radiance.oiio.f32")
+
+
+def hard_cases():
+    """Frames that break naive cuts and readers."""
+    d = f"{HERE}/hard"
+    w, h = 64, 32
+    black = np.zeros((h, w, 3), np.float32)
+    write(f"{d}/black.exr", black)
+    write(f"{d}/constant.exr", np.ones((h, w, 3), np.float32))
+    for name, (x, y) in {"hot_top": (10, 0), "hot_bottom": (50, h - 1),
+                         "hot_middle": (20, 12)}.items():
+        img = black.copy()
+        img[y, x] = 1000.0
+        write(f"{d}/{name}.exr", img, oiio.FLOAT)
+    seam = black.copy()
+    seam[16, 0] = 1000.0
+    seam[16, w - 1] = 1000.0
+    write(f"{d}/hot_seam.exr", seam, oiio.FLOAT)
+    nan = np.ones((h, w, 3), np.float32)
+    nan[3, 4, 0] = np.nan
+    nan[5, 6, 1] = np.nan
+    write(f"{d}/nan.exr", nan, oiio.FLOAT)
+    inf = np.ones((h, w, 3), np.float32)
+    inf[7, 8, 2] = np.inf
+    write(f"{d}/inf.exr", inf, oiio.FLOAT)
+    neg = np.ones((h, w, 3), np.float32)
+    neg[1, 1] = -0.25
+    neg[2, 2, 0] = -0.5
+    neg[3, 3] = [-1.0, 2.0, 2.0]
+    write(f"{d}/negative.exr", neg, oiio.FLOAT)
+    write(f"{d}/tiny_2x1.exr", np.array([[[1, 2, 3], [4, 5, 6]]], np.float32), oiio.FLOAT)
+    write(f"{d}/tiny_4x2.exr", np.arange(24, dtype=np.float32).reshape(2, 4, 3) + 1, oiio.FLOAT)
+    write(f"{d}/wrong_aspect.exr", np.ones((32, 48, 3), np.float32))
+    good = f"{d}/constant.exr"
+    data = bytearray(open(good, "rb").read())
+    open(f"{d}/truncated.exr", "wb").write(data[: len(data) // 2])
+    corrupt = bytearray(data)
+    for i in range(len(corrupt) // 2, len(corrupt) // 2 + 64):
+        corrupt[i] ^= 0x5A
+    open(f"{d}/corrupt.exr", "wb").write(corrupt)
+    open(f"{d}/not_an_image.exr", "wb").write(b"this is not an EXR file\n")
+
+
+def huge_header():
+    """An EXR whose header declares 1048576 x 524288 (2^39 pixels) but holds no pixels."""
+    d = f"{HERE}/hard"
+    import struct
+
+    def attr(name, typ, payload):
+        return name.encode() + b"\0" + typ.encode() + b"\0" + struct.pack("<i", len(payload)) + payload
+
+    w, h = 1 << 20, 1 << 19
+    chlist = b"".join(c.encode() + b"\0" + struct.pack("<iB3xii", 1, 0, 1, 1) for c in "BGR") + b"\0"
+    box = struct.pack("<iiii", 0, 0, w - 1, h - 1)
+    header = (
+        struct.pack("<ii", 20000630, 2)
+        + attr("channels", "chlist", chlist)
+        + attr("compression", "compression", b"\x00")
+        + attr("dataWindow", "box2i", box)
+        + attr("displayWindow", "box2i", box)
+        + attr("lineOrder", "lineOrder", b"\x00")
+        + attr("pixelAspectRatio", "float", struct.pack("<f", 1.0))
+        + attr("screenWindowCenter", "v2f", struct.pack("<ff", 0, 0))
+        + attr("screenWindowWidth", "float", struct.pack("<f", 1.0))
+        + b"\0"
+    )
+    open(f"{d}/huge_header.exr", "wb").write(header + b"\0" * 64)
+
+
+if __name__ == "__main__":
+    sun_sequence()
+    codecs()
+    hard_cases()
+    huge_header()
+    print("fixtures written under", HERE)

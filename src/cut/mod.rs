@@ -1,0 +1,120 @@
+//! The cut: a frame's energy divided into regions, one light per region.
+//!
+//! `cut_probe` = summed-area tables ([`sat`]) → regions ([`median`]) → lights ([`place`]).
+
+pub mod median;
+pub mod place;
+pub mod sat;
+
+use crate::probe::{Probe, LUMINANCE};
+use crate::sphere;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+
+/// A half-open pixel rectangle [x0, x1) × [y0, y1) of a lat-long frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(into = "[u32; 4]", from = "[u32; 4]")]
+pub struct Region {
+    pub x0: u32,
+    pub y0: u32,
+    pub x1: u32,
+    pub y1: u32,
+}
+
+impl Region {
+    pub fn new(x0: u32, y0: u32, x1: u32, y1: u32) -> Self {
+        Region { x0, y0, x1, y1 }
+    }
+    pub fn width(&self) -> u32 {
+        self.x1 - self.x0
+    }
+    pub fn height(&self) -> u32 {
+        self.y1 - self.y0
+    }
+    pub fn pixels(&self) -> u64 {
+        self.width() as u64 * self.height() as u64
+    }
+}
+
+impl From<Region> for [u32; 4] {
+    fn from(r: Region) -> Self {
+        [r.x0, r.y0, r.x1, r.y1]
+    }
+}
+
+impl From<[u32; 4]> for Region {
+    fn from(a: [u32; 4]) -> Self {
+        Region::new(a[0], a[1], a[2], a[3])
+    }
+}
+
+/// A directional light standing for one region.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Light {
+    /// Unit vector towards the light (the convention of [`crate::sphere`]).
+    pub direction: DVec3,
+    /// Σ over the region of radiance × solid angle, per channel (radiance units × sr).
+    /// The diffuse irradiance it gives a normal n is rgb · max(0, n·direction).
+    pub rgb: [f64; 3],
+    /// The region it stands for.
+    pub region: Region,
+}
+
+impl Light {
+    /// The light's monochrome energy, Y of its rgb.
+    pub fn energy(&self) -> f64 {
+        LUMINANCE[0] * self.rgb[0] + LUMINANCE[1] * self.rgb[1] + LUMINANCE[2] * self.rgb[2]
+    }
+
+    /// Lat-long position of the light's direction.
+    pub fn uv(&self) -> [f64; 2] {
+        sphere::uv_from_direction(self.direction)
+    }
+}
+
+/// Where in its region a light is put.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Placement {
+    /// The energy centroid on the sphere: normalised Σ e·d over the region.
+    #[default]
+    Centroid,
+    /// The direction through the region's centre.
+    Center,
+}
+
+/// How a frame is cut.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct CutSettings {
+    /// Lights requested per frame.
+    pub lights: usize,
+    pub placement: Placement,
+}
+
+/// The lights of one frame and what the cut saw.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameCut {
+    pub lights: Vec<Light>,
+    /// Pixels with positive energy (a frame with fewer than N gets one light per pixel).
+    pub energetic_pixels: u64,
+}
+
+/// Cuts a sanitised probe (see [`Probe::sanitize`]) into lights.
+pub fn cut_probe(probe: &Probe, settings: &CutSettings) -> FrameCut {
+    let table = sat::EnergyTable::new(probe);
+    let regions = median::median_cut(&table, settings.lights);
+    FrameCut {
+        lights: place::place_lights(probe, &regions, settings.placement),
+        energetic_pixels: table.count(table.full()) as u64,
+    }
+}
+
+/// Σ of the lights' rgb.
+pub fn total_rgb(lights: &[Light]) -> [f64; 3] {
+    lights.iter().fold([0.0; 3], |mut t, l| {
+        for c in 0..3 {
+            t[c] += l.rgb[c];
+        }
+        t
+    })
+}

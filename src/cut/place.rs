@@ -1,0 +1,89 @@
+//! One light per region: its colour is the region's Σ L·dΩ per channel, its direction the
+//! region's energy centroid on the sphere (or the region's centre).
+
+use super::{Light, Placement, Region};
+use crate::probe::{Probe, LUMINANCE};
+use crate::sphere::{self, PixelAngles};
+use glam::DVec3;
+
+/// The sums over a region that define its light.
+#[derive(Debug, Clone, Copy, Default)]
+struct RegionSums {
+    /// Σ L·dΩ per channel.
+    rgb: [f64; 3],
+    /// Σ e·d with e = Y·dΩ and d the pixel direction.
+    weighted_direction: DVec3,
+    /// Σ e.
+    energy: f64,
+}
+
+/// Sums radiance, energy and energy-weighted direction over a region, row by row in f64.
+fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) -> RegionSums {
+    let mut sums = RegionSums::default();
+    let (x0, x1) = (r.x0 as usize, r.x1 as usize);
+    for y in r.y0 as usize..r.y1 as usize {
+        let row = &probe.rgb[y * probe.width + x0..y * probe.width + x1];
+        let (sin_phi, cos_phi) = (&angles.sin_phi[x0..x1], &angles.cos_phi[x0..x1]);
+        let (mut rr, mut gg, mut bb) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut ys, mut ysin, mut ycos) = (0.0f64, 0.0f64, 0.0f64);
+        for ((p, &sp), &cp) in row.iter().zip(sin_phi).zip(cos_phi) {
+            let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
+            let lum = LUMINANCE[0] * r + LUMINANCE[1] * g + LUMINANCE[2] * b;
+            rr += r;
+            gg += g;
+            bb += b;
+            ys += lum;
+            ysin += lum * sp;
+            ycos += lum * cp;
+        }
+        let w = d_omega[y];
+        let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
+        sums.rgb[0] += rr * w;
+        sums.rgb[1] += gg * w;
+        sums.rgb[2] += bb * w;
+        sums.energy += ys * w;
+        sums.weighted_direction += DVec3::new(st * ysin, ct * ys, -st * ycos) * w;
+    }
+    sums
+}
+
+/// Direction through the centre of a region.
+pub fn region_center(r: Region, width: usize, height: usize) -> DVec3 {
+    sphere::direction_from_uv(
+        (r.x0 as f64 + r.x1 as f64) * 0.5 / width as f64,
+        (r.y0 as f64 + r.y1 as f64) * 0.5 / height as f64,
+    )
+}
+
+/// One light per region of a sanitised probe.
+///
+/// The centroid is the normalised Σ e·d; where the region's energy is spread so evenly
+/// around the sphere that |Σ e·d| < 1e-9 Σ e (one light for a whole constant sphere),
+/// no direction is preferred and the region's centre is used.
+pub fn place_lights(probe: &Probe, regions: &[Region], placement: Placement) -> Vec<Light> {
+    let angles = PixelAngles::new(probe.width, probe.height);
+    let d_omega = sphere::row_solid_angles(probe.width, probe.height);
+    regions
+        .iter()
+        .map(|&region| {
+            let sums = region_sums(probe, &angles, &d_omega, region);
+            let center = || region_center(region, probe.width, probe.height);
+            let direction = match placement {
+                Placement::Center => center(),
+                Placement::Centroid => {
+                    let len = sums.weighted_direction.length();
+                    if len > 1e-9 * sums.energy && len.is_finite() {
+                        sums.weighted_direction / len
+                    } else {
+                        center()
+                    }
+                }
+            };
+            Light {
+                direction,
+                rgb: sums.rgb,
+                region,
+            }
+        })
+        .collect()
+}

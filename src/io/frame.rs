@@ -1,0 +1,301 @@
+//! Frame readers: OpenEXR (the `exr` crate, single-threaded per file so that frames can be
+//! decoded in parallel) and Radiance .hdr (the `image` crate). Every reader checks the size a
+//! header declares before it allocates anything.
+
+use crate::error::{Error, Result};
+use crate::probe::Probe;
+use std::io::{BufReader, Read};
+use std::path::Path;
+
+/// How frames are read.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ReadOptions {
+    /// EXR layer to read; `None` reads the first layer with R, G and B channels.
+    pub layer: Option<String>,
+    /// A header that declares more pixels than this is refused before decoding.
+    pub max_pixels: u64,
+}
+
+impl Default for ReadOptions {
+    fn default() -> Self {
+        ReadOptions {
+            layer: None,
+            max_pixels: 1 << 28,
+        }
+    }
+}
+
+/// File formats recognised by their first bytes (not by their name).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Format {
+    Exr,
+    Hdr,
+}
+
+/// The format of a file from its magic number.
+pub fn sniff(path: &Path) -> Result<Format> {
+    let mut file = open(path)?;
+    let mut magic = [0u8; 4];
+    let n = read_up_to(&mut file, &mut magic).map_err(|source| io_err(path, source))?;
+    match &magic[..n] {
+        [0x76, 0x2f, 0x31, 0x01] => Ok(Format::Exr),
+        [b'#', b'?', ..] => Ok(Format::Hdr),
+        _ => Err(Error::UnknownFormat {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// Reads a lat-long frame as linear RGB radiance (alpha is ignored).
+pub fn read_frame(path: &Path, options: &ReadOptions) -> Result<Probe> {
+    let probe = match sniff(path)? {
+        Format::Exr => read_exr(path, options)?,
+        Format::Hdr => read_hdr(path, options)?,
+    };
+    if probe.width < 2 || probe.width != 2 * probe.height {
+        return Err(Error::NotLatLong {
+            path: path.to_path_buf(),
+            width: probe.width,
+            height: probe.height,
+        });
+    }
+    Ok(probe)
+}
+
+fn open(path: &Path) -> Result<std::fs::File> {
+    std::fs::File::open(path).map_err(|source| {
+        if source.kind() == std::io::ErrorKind::NotFound {
+            Error::Missing {
+                path: path.to_path_buf(),
+            }
+        } else {
+            io_err(path, source)
+        }
+    })
+}
+
+fn io_err(path: &Path, source: std::io::Error) -> Error {
+    Error::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> std::io::Result<usize> {
+    let mut n = 0;
+    while n < buf.len() {
+        match r.read(&mut buf[n..])? {
+            0 => break,
+            k => n += k,
+        }
+    }
+    Ok(n)
+}
+
+fn check_size(path: &Path, width: usize, height: usize, limit: u64) -> Result<()> {
+    let pixels = width as u64 * height as u64;
+    if pixels > limit {
+        return Err(Error::TooLarge {
+            path: path.to_path_buf(),
+            width,
+            height,
+            pixels,
+            limit,
+        });
+    }
+    Ok(())
+}
+
+fn exr_err(path: &Path, e: exr::error::Error) -> Error {
+    match e {
+        exr::error::Error::Io(source) if source.kind() == std::io::ErrorKind::UnexpectedEof => {
+            Error::Decode {
+                path: path.to_path_buf(),
+                format: "OpenEXR",
+                message: "file ends early (truncated?)".into(),
+            }
+        }
+        other => Error::Decode {
+            path: path.to_path_buf(),
+            format: "OpenEXR",
+            message: other.to_string(),
+        },
+    }
+}
+
+/// Pixel storage the exr reader fills: row-major RGB.
+struct Pixels {
+    width: usize,
+    rgb: Vec<[f32; 3]>,
+}
+
+fn read_exr(path: &Path, options: &ReadOptions) -> Result<Probe> {
+    use exr::prelude::*;
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
+    // Refuse absurd headers before the decoder sizes its tables or our buffers.
+    for h in &meta.headers {
+        check_size(
+            path,
+            h.layer_size.width(),
+            h.layer_size.height(),
+            options.max_pixels,
+        )?;
+    }
+    if let Some(layer) = &options.layer {
+        return read_exr_layer(path, &meta, layer);
+    }
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .specific_channels()
+        .required("R")
+        .required("G")
+        .required("B")
+        .collect_pixels(
+            |size: Vec2<usize>, _| Pixels {
+                width: size.width(),
+                rgb: vec![[0.0; 3]; size.width() * size.height()],
+            },
+            |px: &mut Pixels, pos: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
+                px.rgb[pos.y() * px.width + pos.x()] = [r, g, b];
+            },
+        )
+        .first_valid_layer()
+        .all_attributes()
+        .non_parallel()
+        .from_file(path)
+        .map_err(|e| match e {
+            exr::error::Error::NotSupported(m) if m.contains("channel") || m.contains("layer") => {
+                crate::error::Error::NoLayer {
+                    path: path.to_path_buf(),
+                    layer: "(first with R, G, B)".into(),
+                    found: channel_summary(&meta),
+                }
+            }
+            other => exr_err(path, other),
+        })?;
+    let layer = image.layer_data;
+    let size = layer.size;
+    Ok(Probe {
+        width: size.width(),
+        height: size.height(),
+        rgb: layer.channel_data.pixels.rgb,
+    })
+}
+
+/// Every part's name and channels, for an error message.
+fn channel_summary(meta: &exr::meta::MetaData) -> String {
+    meta.headers
+        .iter()
+        .map(|h| {
+            let names: Vec<String> = h.channels.list.iter().map(|c| c.name.to_string()).collect();
+            match &h.own_attributes.layer_name {
+                Some(n) => format!("part {n:?}: {}", names.join(",")),
+                None => names.join(","),
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// Reads the layer `name`: either the channels `name.R`, `name.G`, `name.B` of any part
+/// (the single-part layout of most compositors), or the R, G, B channels of the part whose
+/// name is `name` (multi-part files).
+fn read_exr_layer(path: &Path, meta: &exr::meta::MetaData, name: &str) -> Result<Probe> {
+    use exr::prelude::*;
+    let has = |h: &exr::meta::header::Header, c: &str| {
+        h.channels.list.iter().any(|ch| ch.name.to_string() == c)
+    };
+    let prefixed = [
+        format!("{name}.R"),
+        format!("{name}.G"),
+        format!("{name}.B"),
+    ];
+    let part = meta.headers.iter().position(|h| {
+        prefixed.iter().all(|c| has(h, c))
+            || (h
+                .own_attributes
+                .layer_name
+                .as_ref()
+                .map(|n| n.to_string())
+                .as_deref()
+                == Some(name)
+                && ["R", "G", "B"].iter().all(|c| has(h, c)))
+    });
+    let no_layer = || crate::error::Error::NoLayer {
+        path: path.to_path_buf(),
+        layer: name.to_string(),
+        found: channel_summary(meta),
+    };
+    let part = part.ok_or_else(no_layer)?;
+    let wanted: [String; 3] = if prefixed.iter().all(|c| has(&meta.headers[part], c)) {
+        prefixed
+    } else {
+        ["R".into(), "G".into(), "B".into()]
+    };
+    // Decode every part's channels, then keep the one asked for; only this path pays for it.
+    let image = read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .all_layers()
+        .all_attributes()
+        .non_parallel()
+        .from_file(path)
+        .map_err(|e| exr_err(path, e))?;
+    let layer = image.layer_data.get(part).ok_or_else(no_layer)?;
+    let (w, h) = (layer.size.width(), layer.size.height());
+    let channel = |c: &str| {
+        layer
+            .channel_data
+            .list
+            .iter()
+            .find(|ch| ch.name.to_string() == c)
+            .ok_or_else(no_layer)
+    };
+    let (r, g, b) = (
+        channel(&wanted[0])?,
+        channel(&wanted[1])?,
+        channel(&wanted[2])?,
+    );
+    let rgb = (0..w * h)
+        .map(|i| {
+            [
+                r.sample_data.value_by_flat_index(i).to_f32(),
+                g.sample_data.value_by_flat_index(i).to_f32(),
+                b.sample_data.value_by_flat_index(i).to_f32(),
+            ]
+        })
+        .collect();
+    Ok(Probe {
+        width: w,
+        height: h,
+        rgb,
+    })
+}
+
+fn read_hdr(path: &Path, options: &ReadOptions) -> Result<Probe> {
+    use image::ImageDecoder;
+    let decode_err = |e: image::ImageError| Error::Decode {
+        path: path.to_path_buf(),
+        format: "Radiance HDR",
+        message: e.to_string(),
+    };
+    let file = BufReader::new(open(path)?);
+    let mut decoder = image::codecs::hdr::HdrDecoder::new(file).map_err(decode_err)?;
+    let (w, h) = decoder.dimensions();
+    check_size(path, w as usize, h as usize, options.max_pixels)?;
+    // Our own limit has been applied; image's default 512 MiB cap would refuse 16k probes.
+    decoder
+        .set_limits(image::Limits::no_limits())
+        .map_err(decode_err)?;
+    let img = image::DynamicImage::from_decoder(decoder)
+        .map_err(decode_err)?
+        .into_rgb32f();
+    let rgb = img.pixels().map(|p| p.0).collect();
+    Ok(Probe {
+        width: w as usize,
+        height: h as usize,
+        rgb,
+    })
+}

@@ -1,0 +1,186 @@
+//! The lights file: JSON schema `probecut.lights/1` (the source of truth) and a CSV view
+//! with one row per light.
+
+use crate::cut::{Light, Placement, Region};
+use crate::error::{Error, Result};
+use crate::probe::NonFinite;
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::Path;
+
+/// The schema name written into every lights file.
+pub const FORMAT: &str = "probecut.lights/1";
+
+/// How the lights were made (what `merge` requires to agree).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Settings {
+    /// Lights requested per frame.
+    pub lights: usize,
+    pub place: Placement,
+    /// `error` or `zero`.
+    pub nonfinite: String,
+    /// EXR layer read, if not the first with R, G, B.
+    pub layer: Option<String>,
+}
+
+impl Settings {
+    pub fn nonfinite_name(n: NonFinite) -> String {
+        match n {
+            NonFinite::Error => "error".into(),
+            NonFinite::Zero => "zero".into(),
+        }
+    }
+}
+
+/// One light as stored.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LightRecord {
+    /// Unit vector towards the light.
+    pub direction: [f64; 3],
+    /// Lat-long position of `direction`.
+    pub uv: [f64; 2],
+    /// Σ L·dΩ over the region, per channel.
+    pub rgb: [f64; 3],
+    /// Pixel rectangle [x0, y0, x1, y1), half-open.
+    pub region: Region,
+    /// Track id (after `track`): the same id in two frames is the same light.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub track: Option<u64>,
+}
+
+impl From<&Light> for LightRecord {
+    fn from(l: &Light) -> Self {
+        LightRecord {
+            direction: l.direction.to_array(),
+            uv: l.uv(),
+            rgb: l.rgb,
+            region: l.region,
+            track: None,
+        }
+    }
+}
+
+impl LightRecord {
+    pub fn light(&self) -> Light {
+        Light {
+            direction: DVec3::from_array(self.direction),
+            rgb: self.rgb,
+            region: self.region,
+        }
+    }
+}
+
+/// One frame's lights.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameRecord {
+    pub frame: i64,
+    pub file: String,
+    pub width: usize,
+    pub height: usize,
+    /// ∫ L dΩ of the frame per channel (equal to the lights' Σ rgb).
+    pub total_rgb: [f64; 3],
+    /// Pixels with a negative sample, counted as zero.
+    pub negative_pixels: u64,
+    /// Pixels with a NaN or infinite sample, counted as zero (only with --nonfinite zero).
+    pub nonfinite_pixels: u64,
+    /// Pixels with positive energy; fewer than the lights requested means one light each.
+    pub energetic_pixels: u64,
+    /// True when the frame has no energy at all (and so no lights).
+    pub zero_energy: bool,
+    pub lights: Vec<LightRecord>,
+}
+
+/// A frame that could not be cut.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FailedFrame {
+    pub frame: i64,
+    pub file: String,
+    pub error: String,
+}
+
+/// A whole lights file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LightsFile {
+    pub format: String,
+    pub settings: Settings,
+    pub frames: Vec<FrameRecord>,
+    pub failed: Vec<FailedFrame>,
+}
+
+/// Output formats of `extract`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputFormat {
+    Json,
+    Csv,
+}
+
+impl LightsFile {
+    /// Writes the file as pretty JSON.
+    pub fn write_json(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        serde_json::to_writer_pretty(&mut *out, self)?;
+        out.write_all(b"\n")
+    }
+
+    /// Writes one CSV row per light (frame, index in frame, track, direction, uv, rgb,
+    /// region). Failed frames have no rows; they are on stderr and in the JSON.
+    pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
+        writeln!(
+            out,
+            "frame,light,track,dir_x,dir_y,dir_z,u,v,r,g,b,region_x0,region_y0,region_x1,region_y1"
+        )?;
+        for f in &self.frames {
+            for (i, l) in f.lights.iter().enumerate() {
+                let [x, y, z] = l.direction;
+                let [u, v] = l.uv;
+                let [r, g, b] = l.rgb;
+                let [x0, y0, x1, y1]: [u32; 4] = l.region.into();
+                let track = l.track.map(|t| t.to_string()).unwrap_or_default();
+                writeln!(
+                    out,
+                    "{},{i},{track},{x},{y},{z},{u},{v},{r},{g},{b},{x0},{y0},{x1},{y1}",
+                    f.frame
+                )?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes to `path` atomically, or to stdout when `path` is None.
+    pub fn save(&self, path: Option<&Path>, format: OutputFormat) -> Result<()> {
+        let write = |out: &mut dyn Write| match format {
+            OutputFormat::Json => self.write_json(out),
+            OutputFormat::Csv => self.write_csv(out),
+        };
+        match path {
+            Some(p) => super::write_atomic(p, write),
+            None => {
+                let stdout = std::io::stdout();
+                let mut lock = stdout.lock();
+                write(&mut lock).map_err(|source| Error::Write {
+                    path: "<stdout>".into(),
+                    source,
+                })
+            }
+        }
+    }
+
+    /// Reads a lights file, checking its schema name.
+    pub fn load(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file: LightsFile = serde_json::from_str(&text).map_err(|e| Error::Input {
+            path: path.to_path_buf(),
+            message: format!("not a probecut lights file: {e}"),
+        })?;
+        if file.format != FORMAT {
+            return Err(Error::Input {
+                path: path.to_path_buf(),
+                message: format!("format is {:?}, expected {FORMAT:?}", file.format),
+            });
+        }
+        Ok(file)
+    }
+}

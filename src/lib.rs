@@ -1,0 +1,18 @@
+//! probecut: median-cut point lights for every frame of an HDR light-probe sequence.
+// Per-channel and per-row sums are written as index loops because they read like the
+// formulas they implement (Σ_c, Σ_y); clippy's iterator rewrite would hide that.
+#![allow(clippy::needless_range_loop)]
+//!
+//! The pipeline, one module per stage: read ([`io`]) → cut ([`cut`]) → measure ([`measure`]),
+//! wired for whole sequences by [`pipeline`]. The math modules ([`sphere`], [`cut`],
+//! [`measure`]) are pure functions with no I/O.
+
+pub mod cut;
+pub mod error;
+pub mod io;
+pub mod measure;
+pub mod pipeline;
+pub mod probe;
+pub mod sphere;
+
+pub use error::{Error, Result};

@@ -1,0 +1,3 @@
+//! Measures of how well lights stand for a frame.
+
+pub mod irradiance;

@@ -1,0 +1,160 @@
+//! A decoded lat-long frame (linear RGB radiance) and the clean-up every frame gets
+//! before it is cut: negative samples become zero, non-finite samples are an error or zero.
+
+use crate::sphere;
+
+/// Rec. 709 luminance weights on linear RGB, as in the paper: Y = 0.2125 R + 0.7154 G + 0.0721 B.
+pub const LUMINANCE: [f64; 3] = [0.2125, 0.7154, 0.0721];
+
+/// Monochrome energy Y of a linear RGB radiance.
+#[inline]
+pub fn luminance(rgb: [f32; 3]) -> f64 {
+    LUMINANCE[0] * rgb[0] as f64 + LUMINANCE[1] * rgb[1] as f64 + LUMINANCE[2] * rgb[2] as f64
+}
+
+/// A lat-long frame: `width × height` pixels of linear RGB radiance, row-major from the top.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Probe {
+    pub width: usize,
+    pub height: usize,
+    pub rgb: Vec<[f32; 3]>,
+}
+
+/// What to do with NaN and infinite samples.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum NonFinite {
+    /// Refuse the frame (the default: such a frame is broken, not dark).
+    #[default]
+    Error,
+    /// Treat the whole pixel as black, and count it.
+    Zero,
+}
+
+/// What [`Probe::sanitize`] found and changed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PixelCounts {
+    /// Pixels with at least one negative sample (set to zero: no energy, no colour).
+    pub negative: u64,
+    /// Pixels with at least one NaN or infinite sample.
+    pub nonfinite: u64,
+}
+
+impl Probe {
+    /// A probe of one radiance everywhere.
+    pub fn constant(width: usize, height: usize, rgb: [f32; 3]) -> Self {
+        Probe {
+            width,
+            height,
+            rgb: vec![rgb; width * height],
+        }
+    }
+
+    /// Radiance of pixel (x, y).
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> [f32; 3] {
+        self.rgb[y * self.width + x]
+    }
+
+    /// Mutable radiance of pixel (x, y).
+    #[inline]
+    pub fn at_mut(&mut self, x: usize, y: usize) -> &mut [f32; 3] {
+        &mut self.rgb[y * self.width + x]
+    }
+
+    /// Sets negative samples to zero and handles non-finite pixels by `policy`.
+    /// With [`NonFinite::Error`] and any non-finite pixel, returns `Err(count)` and leaves
+    /// the probe unchanged.
+    pub fn sanitize(&mut self, policy: NonFinite) -> Result<PixelCounts, u64> {
+        let nonfinite = self
+            .rgb
+            .iter()
+            .filter(|p| p.iter().any(|c| !c.is_finite()))
+            .count() as u64;
+        if nonfinite > 0 && policy == NonFinite::Error {
+            return Err(nonfinite);
+        }
+        let mut negative = 0;
+        for p in &mut self.rgb {
+            if p.iter().any(|c| !c.is_finite()) {
+                *p = [0.0; 3];
+            } else if p.iter().any(|&c| c < 0.0) {
+                negative += 1;
+                for c in p.iter_mut() {
+                    *c = c.max(0.0);
+                }
+            }
+        }
+        Ok(PixelCounts {
+            negative,
+            nonfinite,
+        })
+    }
+
+    /// ∫ L dΩ per channel: Σ over pixels of radiance × pixel solid angle, in f64.
+    pub fn total_rgb(&self) -> [f64; 3] {
+        let d_omega = sphere::row_solid_angles(self.width, self.height);
+        let mut total = [0.0f64; 3];
+        for (y, row) in self.rgb.chunks_exact(self.width.max(1)).enumerate() {
+            let mut row_sum = [0.0f64; 3];
+            for p in row {
+                for c in 0..3 {
+                    row_sum[c] += p[c] as f64;
+                }
+            }
+            for c in 0..3 {
+                total[c] += row_sum[c] * d_omega[y];
+            }
+        }
+        total
+    }
+
+    /// Multiplies every sample by `k`.
+    pub fn scaled(&self, k: f32) -> Probe {
+        Probe {
+            width: self.width,
+            height: self.height,
+            rgb: self
+                .rgb
+                .iter()
+                .map(|p| [p[0] * k, p[1] * k, p[2] * k])
+                .collect(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sanitize_counts_and_clamps() {
+        let mut p = Probe::constant(4, 2, [1.0, 1.0, 1.0]);
+        *p.at_mut(0, 0) = [-0.1, 1.0, 1.0];
+        *p.at_mut(1, 0) = [f32::NAN, 1.0, 1.0];
+        *p.at_mut(2, 1) = [1.0, f32::INFINITY, 1.0];
+        let mut q = p.clone();
+        assert_eq!(q.sanitize(NonFinite::Error), Err(2));
+        assert_eq!(q, p, "a refused frame is left as it was");
+        let counts = q.sanitize(NonFinite::Zero).unwrap();
+        assert_eq!(
+            counts,
+            PixelCounts {
+                negative: 1,
+                nonfinite: 2
+            }
+        );
+        assert_eq!(q.at(0, 0), [0.0, 1.0, 1.0]);
+        assert_eq!(q.at(1, 0), [0.0; 3]);
+        assert_eq!(q.at(2, 1), [0.0; 3]);
+    }
+
+    #[test]
+    fn constant_total_is_four_pi() {
+        let t = Probe::constant(512, 256, [2.0, 1.0, 0.5]).total_rgb();
+        let four_pi = 4.0 * std::f64::consts::PI;
+        // Midpoint rule over sin θ: relative error ≈ π²/(24 H²) ≈ 6e-6 at H = 256.
+        for (c, l) in t.iter().zip([2.0, 1.0, 0.5]) {
+            assert!((c / (l * four_pi) - 1.0).abs() < 1e-5);
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! The lat-long (equirectangular) parameterisation of the sphere of directions.
+//!
+//! Convention (shared by every part of probecut):
+//! u = (x + 0.5) / W rightwards, v = (y + 0.5) / H downwards;
+//! polar angle θ = π·v measured from +Y (up), azimuth φ = 2π·(u − 0.5);
+//! direction = (sin θ sin φ, cos θ, −sin θ cos φ).
+//! The image centre (u = 0.5) looks along −Z and u = 0.75 looks along +X.
+
+use glam::DVec3;
+use std::f64::consts::PI;
+
+/// Unit direction of the lat-long position (u, v), both in [0, 1].
+pub fn direction_from_uv(u: f64, v: f64) -> DVec3 {
+    let theta = PI * v;
+    let phi = 2.0 * PI * (u - 0.5);
+    let (sin_t, cos_t) = theta.sin_cos();
+    let (sin_p, cos_p) = phi.sin_cos();
+    DVec3::new(sin_t * sin_p, cos_t, -sin_t * cos_p)
+}
+
+/// Lat-long position (u, v) of a direction; the inverse of [`direction_from_uv`].
+/// `d` need not be normalised. u lies in [0, 1), v in [0, 1].
+pub fn uv_from_direction(d: DVec3) -> [f64; 2] {
+    let len = d.length();
+    if len == 0.0 || !len.is_finite() {
+        return [0.5, 0.5];
+    }
+    let cos_t = (d.y / len).clamp(-1.0, 1.0);
+    let v = cos_t.acos() / PI;
+    // φ = atan2(sin φ, cos φ) with sin θ sin φ = x and sin θ cos φ = −z.
+    let phi = d.x.atan2(-d.z);
+    let mut u = phi / (2.0 * PI) + 0.5;
+    if u >= 1.0 {
+        u -= 1.0;
+    }
+    if u < 0.0 {
+        u += 1.0;
+    }
+    [u, v]
+}
+
+/// Direction through the centre of pixel (x, y) of a W×H lat-long image.
+pub fn pixel_direction(x: usize, y: usize, width: usize, height: usize) -> DVec3 {
+    direction_from_uv(
+        (x as f64 + 0.5) / width as f64,
+        (y as f64 + 0.5) / height as f64,
+    )
+}
+
+/// Polar angle θ (radians from +Y) at the centre of row y of an image H rows tall.
+pub fn row_theta(y: usize, height: usize) -> f64 {
+    PI * (y as f64 + 0.5) / height as f64
+}
+
+/// Solid angle (sr) of one pixel in row y: dΩ = (2π/W)(π/H)·sin θ at the row centre.
+pub fn pixel_solid_angle(y: usize, width: usize, height: usize) -> f64 {
+    (2.0 * PI / width as f64) * (PI / height as f64) * row_theta(y, height).sin()
+}
+
+/// Solid angle (sr) of every row's pixels, top to bottom.
+pub fn row_solid_angles(width: usize, height: usize) -> Vec<f64> {
+    (0..height)
+        .map(|y| pixel_solid_angle(y, width, height))
+        .collect()
+}
+
+/// Per-column and per-row trigonometry of pixel centres, so that the direction of pixel
+/// (x, y) is (sin θ_y · sin φ_x, cos θ_y, −sin θ_y · cos φ_x) without a call to sin/cos.
+#[derive(Debug, Clone)]
+pub struct PixelAngles {
+    /// sin φ and cos φ of each column's centre.
+    pub sin_phi: Vec<f64>,
+    pub cos_phi: Vec<f64>,
+    /// sin θ and cos θ of each row's centre.
+    pub sin_theta: Vec<f64>,
+    pub cos_theta: Vec<f64>,
+}
+
+impl PixelAngles {
+    /// The angles of a W×H lat-long image's pixel centres.
+    pub fn new(width: usize, height: usize) -> Self {
+        let (sin_phi, cos_phi) = (0..width)
+            .map(|x| (2.0 * PI * ((x as f64 + 0.5) / width as f64 - 0.5)).sin_cos())
+            .unzip();
+        let (sin_theta, cos_theta) = (0..height).map(|y| row_theta(y, height).sin_cos()).unzip();
+        PixelAngles {
+            sin_phi,
+            cos_phi,
+            sin_theta,
+            cos_theta,
+        }
+    }
+
+    /// Direction through the centre of pixel (x, y).
+    pub fn direction(&self, x: usize, y: usize) -> DVec3 {
+        let s = self.sin_theta[y];
+        DVec3::new(s * self.sin_phi[x], self.cos_theta[y], -s * self.cos_phi[x])
+    }
+}
+
+/// `n` unit vectors spread evenly over the sphere (a Fibonacci lattice), deterministic.
+pub fn fibonacci_sphere(n: usize) -> Vec<DVec3> {
+    let golden_angle = PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let y = 1.0 - (2.0 * i as f64 + 1.0) / n as f64;
+            let r = (1.0 - y * y).max(0.0).sqrt();
+            let (s, c) = (golden_angle * i as f64).sin_cos();
+            DVec3::new(r * c, y, r * s)
+        })
+        .collect()
+}
+
+/// Angle in radians between two directions, accurate for small and large angles.
+pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
+    let (a, b) = (a.normalize_or_zero(), b.normalize_or_zero());
+    a.cross(b).length().atan2(a.dot(b))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn convention_axes() {
+        // Image centre looks along −Z, u = 0.75 along +X, u = 0.25 along −X, top is +Y.
+        assert!((direction_from_uv(0.5, 0.5) - DVec3::NEG_Z).length() < 1e-15);
+        assert!((direction_from_uv(0.75, 0.5) - DVec3::X).length() < 1e-15);
+        assert!((direction_from_uv(0.25, 0.5) - DVec3::NEG_X).length() < 1e-15);
+        assert!((direction_from_uv(0.0, 0.5) - DVec3::Z).length() < 1e-15);
+        assert!((direction_from_uv(0.3, 0.0) - DVec3::Y).length() < 1e-15);
+        assert!((direction_from_uv(0.3, 1.0) - DVec3::NEG_Y).length() < 1e-15);
+    }
+
+    #[test]
+    fn uv_round_trip() {
+        for &(u, v) in &[
+            (0.1, 0.2),
+            (0.999, 0.5),
+            (0.0001, 0.9),
+            (0.5, 0.001),
+            (0.75, 0.75),
+        ] {
+            let [u2, v2] = uv_from_direction(direction_from_uv(u, v));
+            assert!(
+                (u - u2).abs() < 1e-12 && (v - v2).abs() < 1e-12,
+                "{u},{v} -> {u2},{v2}"
+            );
+        }
+    }
+
+    #[test]
+    fn solid_angles_sum_to_sphere() {
+        // Midpoint rule over sin θ: the sum exceeds 4π by O(1/H²); 1e-4 at H = 128.
+        let total: f64 = row_solid_angles(256, 128).iter().sum::<f64>() * 256.0;
+        assert!((total / (4.0 * PI) - 1.0).abs() < 1e-4, "{total}");
+    }
+
+    #[test]
+    fn pixel_angles_match_direction() {
+        let a = PixelAngles::new(16, 8);
+        for y in 0..8 {
+            for x in 0..16 {
+                assert!((a.direction(x, y) - pixel_direction(x, y, 16, 8)).length() < 1e-15);
+            }
+        }
+    }
+
+    #[test]
+    fn fibonacci_is_unit_and_balanced() {
+        let n = fibonacci_sphere(1024);
+        assert!(n.iter().all(|d| (d.length() - 1.0).abs() < 1e-12));
+        let mean = n.iter().copied().sum::<DVec3>() / 1024.0;
+        assert!(mean.length() < 1e-3, "{mean}");
+    }
+
+    #[test]
+    fn angles() {
+        assert!((angle_between(DVec3::X, DVec3::Y) - PI / 2.0).abs() < 1e-15);
+        assert!(angle_between(DVec3::X, DVec3::X) == 0.0);
+        let tiny = DVec3::new(1.0, 1e-9, 0.0);
+        assert!((angle_between(DVec3::X, tiny) - 1e-9).abs() < 1e-20);
+    }
+}
