@@ -1,0 +1,278 @@
+//! The `probecut` binary end to end: exit codes, failed frames, atomic output, determinism.
+
+mod common;
+
+use common::fixture;
+use probecut::io::lights_file::LightsFile;
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn probecut(args: &[&str], cwd: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_probecut"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs")
+}
+
+fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn sequence_to_json_with_every_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("lights.json");
+    let o = probecut(
+        &[
+            "extract",
+            "sequences/sun/sun.####.exr",
+            "--lights",
+            "64",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = LightsFile::load(&out).unwrap();
+    assert_eq!(file.frames.len(), 24);
+    assert_eq!(file.frames[0].frame, 1001);
+    assert_eq!(file.frames[23].frame, 1024);
+    assert!(file
+        .frames
+        .iter()
+        .all(|f| f.lights.len() == 64 && f.width == 256));
+    assert!(file.failed.is_empty());
+}
+
+#[test]
+fn thread_count_does_not_change_a_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |threads: &str, name: &str| {
+        let out = dir.path().join(name);
+        let o = probecut(
+            &[
+                "extract",
+                "sequences/sun/sun.%04d.exr",
+                "--lights",
+                "100",
+                "--threads",
+                threads,
+                "-q",
+                "-o",
+                out.to_str().unwrap(),
+            ],
+            repo(),
+        );
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read(out).unwrap()
+    };
+    let one = run("1", "t1.json");
+    assert_eq!(one, run("2", "t2.json"));
+    assert_eq!(one, run("7", "t7.json"));
+}
+
+#[test]
+fn missing_and_broken_frames_are_listed_and_the_rest_written() {
+    let dir = tempfile::tempdir().unwrap();
+    for f in [1001, 1002, 1004] {
+        std::fs::copy(
+            fixture(&format!("sun/sun.{f}.exr")),
+            dir.path().join(format!("p.{f}.exr")),
+        )
+        .unwrap();
+    }
+    std::fs::copy(fixture("hard/corrupt.exr"), dir.path().join("p.1005.exr")).unwrap();
+    let o = probecut(
+        &[
+            "extract",
+            "p.####.exr",
+            "--frames",
+            "1001-1006",
+            "-n",
+            "8",
+            "-o",
+            "out.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("frame 1003 failed") && err.contains("no such file"),
+        "{err}"
+    );
+    assert!(
+        err.contains("frame 1005 failed") && err.contains("cannot decode"),
+        "{err}"
+    );
+    assert!(
+        err.contains("3 of 6 frames failed: 1003, 1005-1006"),
+        "{err}"
+    );
+    let file = LightsFile::load(&dir.path().join("out.json")).unwrap();
+    assert_eq!(
+        file.frames.iter().map(|f| f.frame).collect::<Vec<_>>(),
+        vec![1001, 1002, 1004]
+    );
+    assert_eq!(
+        file.failed.iter().map(|f| f.frame).collect::<Vec<_>>(),
+        vec![1003, 1005, 1006]
+    );
+}
+
+#[test]
+fn unusable_input_exits_2_and_writes_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("out.json"), b"previous").unwrap();
+    for args in [
+        vec!["extract", "nothing.####.exr", "-o", "out.json"],
+        vec!["extract", "x.exr", "--frames", "9-1", "-o", "out.json"],
+        vec!["extract", "a.##.#.exr", "-o", "out.json"],
+    ] {
+        let o = probecut(&args, dir.path());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).starts_with("probecut: error:"), "{}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read(dir.path().join("out.json")).unwrap(),
+        b"previous"
+    );
+    let leftovers: Vec<_> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .flatten()
+        .filter(|e| e.file_name() != "out.json")
+        .collect();
+    assert!(
+        leftovers.is_empty(),
+        "no temporary files left behind: {leftovers:?}"
+    );
+}
+
+#[test]
+fn output_into_a_missing_directory_fails_cleanly() {
+    let o = probecut(
+        &[
+            "extract",
+            "sequences/hard/constant.exr",
+            "-o",
+            "/nonexistent/dir/out.json",
+        ],
+        repo(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("cannot write /nonexistent/dir/out.json"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn csv_has_a_row_per_light() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = probecut(
+        &[
+            "extract",
+            &fixture("sun").display().to_string(),
+            "--frames",
+            "1001-1010:3",
+            "-n",
+            "5",
+            "--format",
+            "csv",
+            "-o",
+            "l.csv",
+        ],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(dir.path().join("l.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("frame,light,track,dir_x"));
+    assert_eq!(
+        lines.len(),
+        1 + 4 * 5,
+        "frames 1001, 1004, 1007, 1010 × 5 lights"
+    );
+    assert!(lines[1].starts_with("1001,0,,"));
+    assert!(lines.last().unwrap().starts_with("1010,4,,"));
+}
+
+#[test]
+fn explicit_files_of_different_sizes_and_special_frames() {
+    let o = probecut(
+        &[
+            "extract",
+            "sequences/hard/black.exr",
+            "sequences/codecs/half_zip.exr",
+            "sequences/hard/tiny_2x1.exr",
+            "sequences/hard/nan.exr",
+            "-n",
+            "4",
+        ],
+        repo(),
+    );
+    assert_eq!(
+        o.status.code(),
+        Some(1),
+        "the NaN frame fails: {}",
+        stderr(&o)
+    );
+    let file: LightsFile = serde_json::from_slice(&o.stdout).unwrap();
+    let by_size: Vec<(usize, usize, usize, bool)> = file
+        .frames
+        .iter()
+        .map(|f| (f.width, f.height, f.lights.len(), f.zero_energy))
+        .collect();
+    assert_eq!(
+        by_size,
+        vec![(64, 32, 0, true), (128, 64, 4, false), (2, 1, 2, false)]
+    );
+    assert_eq!(file.failed.len(), 1);
+    assert!(
+        file.failed[0].error.contains("NaN or infinite"),
+        "{}",
+        file.failed[0].error
+    );
+    let zero = probecut(
+        &[
+            "extract",
+            "sequences/hard/nan.exr",
+            "--nonfinite",
+            "zero",
+            "-n",
+            "4",
+        ],
+        repo(),
+    );
+    assert!(zero.status.success());
+    let file: LightsFile = serde_json::from_slice(&zero.stdout).unwrap();
+    assert_eq!(file.frames[0].nonfinite_pixels, 2);
+}
+
+#[test]
+fn negative_pixels_are_counted() {
+    let o = probecut(
+        &["extract", "sequences/hard/negative.exr", "-n", "4"],
+        repo(),
+    );
+    assert!(o.status.success());
+    let file: LightsFile = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(file.frames[0].negative_pixels, 3);
+}
+
+#[test]
+fn help_teaches_by_example() {
+    let o = probecut(&["extract", "--help"], repo());
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json"),
+        "{text}"
+    );
+}

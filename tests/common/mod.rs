@@ -1,0 +1,48 @@
+//! Shared helpers for the integration tests.
+#![allow(dead_code)]
+
+use probecut::io::frame::{read_frame, ReadOptions};
+use probecut::probe::{NonFinite, Probe};
+use std::path::{Path, PathBuf};
+
+/// A path under the repository's `sequences/` fixtures.
+pub fn fixture(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("sequences")
+        .join(rel)
+}
+
+/// Reads and sanitises a fixture frame (negatives to zero, non-finite refused).
+pub fn load(rel: &str) -> Probe {
+    let mut p = read_frame(&fixture(rel), &ReadOptions::default())
+        .unwrap_or_else(|e| panic!("fixture {rel}: {e}"));
+    p.sanitize(NonFinite::Error)
+        .unwrap_or_else(|n| panic!("fixture {rel}: {n} non-finite pixels"));
+    p
+}
+
+/// A smooth synthetic sky: brighter towards +Y and towards one azimuth, never zero.
+pub fn smooth_sky(width: usize, height: usize) -> Probe {
+    let mut p = Probe::constant(width, height, [0.0; 3]);
+    for y in 0..height {
+        for x in 0..width {
+            let d = probecut::sphere::pixel_direction(x, y, width, height);
+            let l = 1.0 + 0.8 * d.y + 0.4 * d.x;
+            *p.at_mut(x, y) = [l as f32 * 0.9, l as f32, l as f32 * 1.2];
+        }
+    }
+    p
+}
+
+/// Relative difference |a − b| / |b|, per channel, largest.
+pub fn rel3(a: [f64; 3], b: [f64; 3]) -> f64 {
+    (0..3)
+        .map(|c| {
+            if b[c] == 0.0 {
+                a[c].abs()
+            } else {
+                ((a[c] - b[c]) / b[c]).abs()
+            }
+        })
+        .fold(0.0, f64::max)
+}
