@@ -1,14 +1,22 @@
 //! The frame pipeline: for every frame in parallel, read → sanitise → cut, streamed so that
 //! at most one decoded frame per thread is alive. It wires stages; it computes nothing.
 
-use crate::cut::{self, CutSettings, FrameCut};
+use crate::cut::sat::SanitizingSink;
+use crate::cut::{self, CutSettings, FrameCut, Workspace};
 use crate::error::{Error, Result};
-use crate::io::frame::{read_frame, ReadOptions};
+use crate::io::frame::{read_frame, read_frame_into, ReadOptions};
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
 use crate::io::sequence::FrameSource;
 use crate::probe::{NonFinite, PixelCounts, Probe};
 use indicatif::{ParallelProgressIterator, ProgressBar};
 use rayon::prelude::*;
+
+thread_local! {
+    /// Each worker thread's tables, kept from frame to frame: a 2K frame's summed-area
+    /// table is 16 MB, and allocating it afresh costs page faults on every frame. (rayon's
+    /// `map_init` would make one per split job, which for short sequences is one per frame.)
+    static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+}
 
 /// Everything `extract` needs besides the frames.
 #[derive(Debug, Clone)]
@@ -49,7 +57,8 @@ fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> F
         file: source.path.display().to_string(),
         width: loaded.probe.width,
         height: loaded.probe.height,
-        total_rgb: loaded.probe.total_rgb(),
+        // The regions tile the frame, so this is ∫ L dΩ summed region by region.
+        total_rgb: cut::total_rgb(&cut.lights),
         negative_pixels: loaded.counts.negative,
         nonfinite_pixels: loaded.counts.nonfinite,
         energetic_pixels: cut.energetic_pixels,
@@ -63,13 +72,31 @@ pub fn extract_frame(
     source: &FrameSource,
     options: &ExtractOptions,
 ) -> Result<FrameRecord, FailedFrame> {
+    extract_frame_with(&mut Workspace::default(), source, options)
+}
+
+/// Reads and cuts one frame, reusing a workspace's memory.
+pub fn extract_frame_with(
+    workspace: &mut Workspace,
+    source: &FrameSource,
+    options: &ExtractOptions,
+) -> Result<FrameRecord, FailedFrame> {
     let fail = |e: Error| FailedFrame {
         frame: source.frame,
         file: source.path.display().to_string(),
         error: e.to_string(),
     };
-    let loaded = load_frame(source, &options.read, options.nonfinite).map_err(fail)?;
-    let cut = cut::cut_probe(&loaded.probe, &options.cut);
+    // Rows are sanitised and tabled as the reader decodes them.
+    let mut sink = SanitizingSink::new(workspace.table_mut());
+    let probe = read_frame_into(&source.path, &options.read, &mut sink).map_err(fail)?;
+    let counts = sink.finish(options.nonfinite).map_err(|count| {
+        fail(Error::NonFinite {
+            path: source.path.clone(),
+            count,
+        })
+    })?;
+    let cut = workspace.cut_tabled(&probe, &options.cut);
+    let loaded = LoadedFrame { probe, counts };
     Ok(frame_record(source, &loaded, &cut))
 }
 
@@ -84,7 +111,7 @@ pub fn extract(
         frames
             .par_iter()
             .progress_with(progress.clone())
-            .map(|f| extract_frame(f, options))
+            .map(|f| WORKSPACE.with_borrow_mut(|ws| extract_frame_with(ws, f, options)))
             .collect()
     };
     let results = match options.threads {

@@ -39,6 +39,59 @@ pub struct PixelCounts {
     pub nonfinite: u64,
 }
 
+/// Receives a frame's rows top to bottom, each exactly once, so that work on a row can be
+/// done while the row is still in cache (readers call it as they decode, where the file's
+/// layout allows, and otherwise after the whole frame is decoded).
+pub trait RowSink {
+    /// The frame's size, before any row.
+    fn begin(&mut self, width: usize, height: usize);
+    /// The next row; the sink may change it in place (sanitising does).
+    fn row(&mut self, row: &mut [[f32; 3]]);
+}
+
+/// A sink that does nothing.
+pub struct NoSink;
+
+impl RowSink for NoSink {
+    fn begin(&mut self, _: usize, _: usize) {}
+    fn row(&mut self, _: &mut [[f32; 3]]) {}
+}
+
+/// Hands every row of a decoded probe to a sink, from row `first` on.
+pub fn feed_rows(probe: &mut Probe, first: usize, sink: &mut dyn RowSink) {
+    let w = probe.width.max(1);
+    for row in probe.rgb.chunks_exact_mut(w).take(probe.height).skip(first) {
+        sink.row(row);
+    }
+}
+
+/// Sets negative samples to zero and non-finite pixels to black, and counts both.
+pub fn sanitize_pixels(pixels: &mut [[f32; 3]]) -> PixelCounts {
+    // Most blocks of a real frame are clean: test each block with one vectorisable pass
+    // (every sample in [0, ∞); NaN fails `c >= 0`), and fix only the blocks that fail.
+    const BLOCK: usize = 256;
+    let mut counts = PixelCounts::default();
+    for block in pixels.chunks_mut(BLOCK) {
+        let clean = block
+            .as_flattened()
+            .iter()
+            .fold(true, |ok, &c| ok & (0.0..f32::INFINITY).contains(&c));
+        if clean {
+            continue;
+        }
+        for p in block {
+            if !p.iter().all(|c| c.is_finite()) {
+                counts.nonfinite += 1;
+                *p = [0.0; 3];
+            } else if p.iter().any(|&c| c < 0.0) {
+                counts.negative += 1;
+                *p = p.map(|c| c.max(0.0));
+            }
+        }
+    }
+    counts
+}
+
 impl Probe {
     /// A probe of one radiance everywhere.
     pub fn constant(width: usize, height: usize, rgb: [f32; 3]) -> Self {
@@ -62,32 +115,14 @@ impl Probe {
     }
 
     /// Sets negative samples to zero and handles non-finite pixels by `policy`.
-    /// With [`NonFinite::Error`] and any non-finite pixel, returns `Err(count)` and leaves
-    /// the probe unchanged.
+    /// With [`NonFinite::Error`] and any non-finite pixel, returns `Err(count)`; the frame
+    /// is then refused (its samples may already have been changed).
     pub fn sanitize(&mut self, policy: NonFinite) -> Result<PixelCounts, u64> {
-        let nonfinite = self
-            .rgb
-            .iter()
-            .filter(|p| p.iter().any(|c| !c.is_finite()))
-            .count() as u64;
-        if nonfinite > 0 && policy == NonFinite::Error {
-            return Err(nonfinite);
+        let counts = sanitize_pixels(&mut self.rgb);
+        if counts.nonfinite > 0 && policy == NonFinite::Error {
+            return Err(counts.nonfinite);
         }
-        let mut negative = 0;
-        for p in &mut self.rgb {
-            if p.iter().any(|c| !c.is_finite()) {
-                *p = [0.0; 3];
-            } else if p.iter().any(|&c| c < 0.0) {
-                negative += 1;
-                for c in p.iter_mut() {
-                    *c = c.max(0.0);
-                }
-            }
-        }
-        Ok(PixelCounts {
-            negative,
-            nonfinite,
-        })
+        Ok(counts)
     }
 
     /// ∫ L dΩ per channel: Σ over pixels of radiance × pixel solid angle, in f64.
@@ -134,7 +169,7 @@ mod tests {
         *p.at_mut(2, 1) = [1.0, f32::INFINITY, 1.0];
         let mut q = p.clone();
         assert_eq!(q.sanitize(NonFinite::Error), Err(2));
-        assert_eq!(q, p, "a refused frame is left as it was");
+        let mut q = p.clone();
         let counts = q.sanitize(NonFinite::Zero).unwrap();
         assert_eq!(
             counts,

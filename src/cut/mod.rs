@@ -6,7 +6,7 @@ pub mod median;
 pub mod place;
 pub mod sat;
 
-use crate::probe::{Probe, LUMINANCE};
+use crate::probe::{NonFinite, PixelCounts, Probe, LUMINANCE};
 use crate::sphere;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
@@ -101,11 +101,57 @@ pub struct FrameCut {
 
 /// Cuts a sanitised probe (see [`Probe::sanitize`]) into lights.
 pub fn cut_probe(probe: &Probe, settings: &CutSettings) -> FrameCut {
-    let table = sat::EnergyTable::new(probe);
-    let regions = median::median_cut(&table, settings.lights);
-    FrameCut {
-        lights: place::place_lights(probe, &regions, settings.placement),
-        energetic_pixels: table.count(table.full()) as u64,
+    Workspace::default().cut(probe, settings)
+}
+
+/// The memory a cut needs (the summed-area tables), kept between frames so that a
+/// sequence allocates it once per thread rather than once per frame.
+#[derive(Debug, Clone, Default)]
+pub struct Workspace {
+    table: Option<sat::EnergyTable>,
+}
+
+impl Workspace {
+    /// Sanitises a probe and cuts it, in one pass over its pixels for the cleaning and
+    /// the tables. Err(count) for non-finite pixels under [`NonFinite::Error`].
+    pub fn sanitize_and_cut(
+        &mut self,
+        probe: &mut Probe,
+        policy: NonFinite,
+        settings: &CutSettings,
+    ) -> Result<(PixelCounts, FrameCut), u64> {
+        let table = self.table.get_or_insert_with(Default::default);
+        let counts = table.rebuild_sanitizing(probe, policy)?;
+        Ok((counts, self.cut_tabled(probe, settings)))
+    }
+
+    /// Cuts a sanitised probe into lights, reusing this workspace's tables.
+    pub fn cut(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
+        self.table
+            .get_or_insert_with(Default::default)
+            .rebuild(probe);
+        self.cut_tabled(probe, settings)
+    }
+
+    /// The tables, for a reader to fill while it decodes (through
+    /// [`sat::SanitizingSink`]); then [`cut_tabled`](Self::cut_tabled).
+    pub fn table_mut(&mut self) -> &mut sat::EnergyTable {
+        self.table.get_or_insert_with(Default::default)
+    }
+
+    /// The cut of a probe whose tables this workspace holds.
+    pub fn cut_tabled(&self, probe: &Probe, settings: &CutSettings) -> FrameCut {
+        let Some(table) = &self.table else {
+            return FrameCut {
+                lights: Vec::new(),
+                energetic_pixels: 0,
+            };
+        };
+        let regions = median::median_cut(table, settings.lights);
+        FrameCut {
+            lights: place::place_lights(probe, &regions, settings.placement),
+            energetic_pixels: table.count(table.full()),
+        }
     }
 }
 

@@ -17,25 +17,48 @@ struct RegionSums {
     energy: f64,
 }
 
+/// Row sums over [x0, x1): radiance per channel, Y, Y·sin φ, Y·cos φ.
+/// Pixels go round-robin into four lanes of accumulators (independent addition chains the
+/// compiler can vectorise); the lanes are added in a fixed order at the end of the row, so
+/// the result is the same on every run and thread count.
+#[inline]
+fn row_sums(row: &[[f32; 3]], sin_phi: &[f64], cos_phi: &[f64]) -> [f64; 6] {
+    const LANES: usize = 4;
+    let mut acc = [[0.0f64; LANES]; 6];
+    let mut add = |j: usize, p: &[f32; 3], sp: f64, cp: f64| {
+        let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
+        let lum = LUMINANCE[0] * r + LUMINANCE[1] * g + LUMINANCE[2] * b;
+        acc[0][j] += r;
+        acc[1][j] += g;
+        acc[2][j] += b;
+        acc[3][j] += lum;
+        acc[4][j] += lum * sp;
+        acc[5][j] += lum * cp;
+    };
+    let full = row.len() / LANES * LANES;
+    for ((p, s), c) in row[..full]
+        .chunks_exact(LANES)
+        .zip(sin_phi[..full].chunks_exact(LANES))
+        .zip(cos_phi[..full].chunks_exact(LANES))
+    {
+        for j in 0..LANES {
+            add(j, &p[j], s[j], c[j]);
+        }
+    }
+    for i in full..row.len() {
+        add(0, &row[i], sin_phi[i], cos_phi[i]);
+    }
+    acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]))
+}
+
 /// Sums radiance, energy and energy-weighted direction over a region, row by row in f64.
 fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) -> RegionSums {
     let mut sums = RegionSums::default();
     let (x0, x1) = (r.x0 as usize, r.x1 as usize);
     for y in r.y0 as usize..r.y1 as usize {
         let row = &probe.rgb[y * probe.width + x0..y * probe.width + x1];
-        let (sin_phi, cos_phi) = (&angles.sin_phi[x0..x1], &angles.cos_phi[x0..x1]);
-        let (mut rr, mut gg, mut bb) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut ys, mut ysin, mut ycos) = (0.0f64, 0.0f64, 0.0f64);
-        for ((p, &sp), &cp) in row.iter().zip(sin_phi).zip(cos_phi) {
-            let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
-            let lum = LUMINANCE[0] * r + LUMINANCE[1] * g + LUMINANCE[2] * b;
-            rr += r;
-            gg += g;
-            bb += b;
-            ys += lum;
-            ysin += lum * sp;
-            ycos += lum * cp;
-        }
+        let [rr, gg, bb, ys, ysin, ycos] =
+            row_sums(row, &angles.sin_phi[x0..x1], &angles.cos_phi[x0..x1]);
         let w = d_omega[y];
         let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
         sums.rgb[0] += rr * w;

@@ -3,7 +3,7 @@
 //! header declares before it allocates anything.
 
 use crate::error::{Error, Result};
-use crate::probe::Probe;
+use crate::probe::{feed_rows, NoSink, Probe, RowSink};
 use std::io::{BufReader, Read};
 use std::path::Path;
 
@@ -48,9 +48,25 @@ pub fn sniff(path: &Path) -> Result<Format> {
 
 /// Reads a lat-long frame as linear RGB radiance (alpha is ignored).
 pub fn read_frame(path: &Path, options: &ReadOptions) -> Result<Probe> {
+    read_frame_into(path, options, &mut NoSink)
+}
+
+/// Reads a frame and hands each of its rows to `sink`, top to bottom. Scanline EXR files
+/// stored in increasing line order stream each row to the sink as soon as it is decoded
+/// (while it is in cache); other layouts hand the rows over once decoding is done.
+pub fn read_frame_into(
+    path: &Path,
+    options: &ReadOptions,
+    sink: &mut dyn RowSink,
+) -> Result<Probe> {
     let probe = match sniff(path)? {
-        Format::Exr => read_exr(path, options)?,
-        Format::Hdr => read_hdr(path, options)?,
+        Format::Exr => read_exr(path, options, sink)?,
+        Format::Hdr => {
+            let mut p = read_hdr(path, options)?;
+            sink.begin(p.width, p.height);
+            feed_rows(&mut p, 0, sink);
+            p
+        }
     };
     if probe.width < 2 || probe.width != 2 * probe.height {
         return Err(Error::NotLatLong {
@@ -123,13 +139,37 @@ fn exr_err(path: &Path, e: exr::error::Error) -> Error {
     }
 }
 
-/// Pixel storage the exr reader fills: row-major RGB.
-struct Pixels {
+/// Pixel storage the exr reader fills: row-major RGB, each completed row handed to the
+/// sink while rows complete in order.
+struct Pixels<'s> {
     width: usize,
     rgb: Vec<[f32; 3]>,
+    sink: Option<&'s mut dyn RowSink>,
+    /// Rows handed to the sink so far.
+    rows_out: usize,
+    /// False once a row completed out of order: the rest are handed over after decoding.
+    in_order: bool,
 }
 
-fn read_exr(path: &Path, options: &ReadOptions) -> Result<Probe> {
+impl Pixels<'_> {
+    #[inline]
+    fn set(&mut self, x: usize, y: usize, rgb: [f32; 3]) {
+        let w = self.width;
+        self.rgb[y * w + x] = rgb;
+        if x + 1 == w {
+            if self.in_order && y == self.rows_out {
+                if let Some(sink) = self.sink.as_mut() {
+                    sink.row(&mut self.rgb[y * w..(y + 1) * w]);
+                }
+                self.rows_out += 1;
+            } else {
+                self.in_order = false;
+            }
+        }
+    }
+}
+
+fn read_exr(path: &Path, options: &ReadOptions, sink: &mut dyn RowSink) -> Result<Probe> {
     use exr::prelude::*;
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
     // Refuse absurd headers before the decoder sizes its tables or our buffers.
@@ -142,8 +182,12 @@ fn read_exr(path: &Path, options: &ReadOptions) -> Result<Probe> {
         )?;
     }
     if let Some(layer) = &options.layer {
-        return read_exr_layer(path, &meta, layer);
+        let mut p = read_exr_layer(path, &meta, layer)?;
+        sink.begin(p.width, p.height);
+        feed_rows(&mut p, 0, sink);
+        return Ok(p);
     }
+    let sink_slot = std::cell::RefCell::new(Some(sink));
     let image = read()
         .no_deep_data()
         .largest_resolution_level()
@@ -152,12 +196,21 @@ fn read_exr(path: &Path, options: &ReadOptions) -> Result<Probe> {
         .required("G")
         .required("B")
         .collect_pixels(
-            |size: Vec2<usize>, _| Pixels {
-                width: size.width(),
-                rgb: vec![[0.0; 3]; size.width() * size.height()],
+            |size: Vec2<usize>, _| {
+                let mut sink = sink_slot.borrow_mut().take();
+                if let Some(s) = sink.as_mut() {
+                    s.begin(size.width(), size.height());
+                }
+                Pixels {
+                    width: size.width(),
+                    rgb: vec![[0.0; 3]; size.width() * size.height()],
+                    sink,
+                    rows_out: 0,
+                    in_order: true,
+                }
             },
             |px: &mut Pixels, pos: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
-                px.rgb[pos.y() * px.width + pos.x()] = [r, g, b];
+                px.set(pos.x(), pos.y(), [r, g, b])
             },
         )
         .first_valid_layer()
@@ -174,13 +227,17 @@ fn read_exr(path: &Path, options: &ReadOptions) -> Result<Probe> {
             }
             other => exr_err(path, other),
         })?;
-    let layer = image.layer_data;
-    let size = layer.size;
-    Ok(Probe {
+    let pixels = image.layer_data.channel_data.pixels;
+    let size = image.layer_data.size;
+    let mut probe = Probe {
         width: size.width(),
         height: size.height(),
-        rgb: layer.channel_data.pixels.rgb,
-    })
+        rgb: pixels.rgb,
+    };
+    if let Some(sink) = pixels.sink {
+        feed_rows(&mut probe, pixels.rows_out, sink);
+    }
+    Ok(probe)
 }
 
 /// Every part's name and channels, for an error message.

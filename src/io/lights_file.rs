@@ -78,7 +78,7 @@ pub struct FrameRecord {
     pub file: String,
     pub width: usize,
     pub height: usize,
-    /// ∫ L dΩ of the frame per channel (equal to the lights' Σ rgb).
+    /// ∫ L dΩ of the frame per channel: the Σ rgb of its lights, whose regions tile it.
     pub total_rgb: [f64; 3],
     /// Pixels with a negative sample, counted as zero.
     pub negative_pixels: u64,

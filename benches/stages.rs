@@ -1,0 +1,102 @@
+//! Per-frame cost of each stage at 1024×512 and 2048×1024: decode (ZIP half), the energy
+//! image with its summed-area tables, the cut (regions and lights) for N = 16, 64, 256,
+//! everything after decoding, and the whole frame.
+
+mod common;
+
+use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
+use probecut::cut::{self, sat::EnergyTable, CutSettings, Placement};
+use probecut::io::frame::{read_frame, ReadOptions};
+use probecut::io::sequence::FrameSource;
+use probecut::pipeline::{self, ExtractOptions};
+use probecut::probe::NonFinite;
+use std::hint::black_box;
+
+fn stages(c: &mut Criterion) {
+    let dir = tempfile::tempdir().expect("temp dir");
+    for width in [1024usize, 2048] {
+        let size = format!("{width}x{}", width / 2);
+        let path = dir.path().join(format!("court_{width}.exr"));
+        common::write_zip(&path, &common::courtyard(width, 0));
+        let read = ReadOptions::default();
+        let mut probe = read_frame(&path, &read).expect("bench frame reads");
+        probe.sanitize(NonFinite::Error).expect("finite");
+
+        let mut g = c.benchmark_group("decode_zip");
+        g.bench_function(&size, |b| {
+            b.iter(|| read_frame(black_box(&path), &read).expect("reads"))
+        });
+        g.finish();
+
+        let mut g = c.benchmark_group("energy_table");
+        g.bench_function(&size, |b| b.iter(|| EnergyTable::new(black_box(&probe))));
+        let mut reused = EnergyTable::new(&probe);
+        g.bench_function(format!("{size}/reused"), |b| {
+            b.iter(|| reused.rebuild(black_box(&probe)))
+        });
+        g.finish();
+
+        let table = EnergyTable::new(&probe);
+        let mut g = c.benchmark_group("cut");
+        for n in [16usize, 64, 256] {
+            g.bench_with_input(BenchmarkId::new(&size, n), &n, |b, &n| {
+                b.iter(|| {
+                    let regions = cut::median::median_cut(black_box(&table), n);
+                    cut::place::place_lights(&probe, &regions, Placement::Centroid)
+                })
+            });
+        }
+        g.finish();
+
+        let options = ExtractOptions {
+            cut: CutSettings {
+                lights: 64,
+                placement: Placement::Centroid,
+            },
+            read: read.clone(),
+            nonfinite: NonFinite::Error,
+            threads: None,
+        };
+        let decoded = read_frame(&path, &read).expect("reads");
+        let mut workspace = cut::Workspace::default();
+        let mut g = c.benchmark_group("after_decode_64");
+        // Everything the pipeline does to a decoded frame: sanitise, tables, cut, lights,
+        // with the tables' memory reused as the pipeline reuses it per thread. The clone
+        // of the decoded frame is set-up, not timed.
+        g.bench_function(&size, |b| {
+            b.iter_batched(
+                || decoded.clone(),
+                |mut p| {
+                    let r = workspace
+                        .sanitize_and_cut(&mut p, NonFinite::Error, &options.cut)
+                        .expect("finite");
+                    (p, r) // the frame is dropped after the timing, as decode_zip's is not
+                },
+                BatchSize::LargeInput,
+            )
+        });
+        g.finish();
+
+        let source = FrameSource {
+            frame: 1,
+            path: path.clone(),
+        };
+        // The whole frame as the pipeline runs it: rows sanitised and tabled while the
+        // decoder hands them over, then the cut and the record; workspace reused.
+        let mut g = c.benchmark_group("frame_64");
+        let mut ws = cut::Workspace::default();
+        g.bench_function(&size, |b| {
+            b.iter(|| {
+                pipeline::extract_frame_with(&mut ws, black_box(&source), &options).expect("ok")
+            })
+        });
+        g.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default().sample_size(30);
+    targets = stages
+}
+criterion_main!(benches);

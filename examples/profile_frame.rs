@@ -1,0 +1,37 @@
+//! Extracts one 2048×1024 ZIP frame (made from the shipped courtyard probe) 30 times the
+//! way the pipeline does, for a profiler:
+//! `cargo build --release --example profile_frame && perf record target/release/examples/profile_frame`
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+use probecut::cut::{CutSettings, Placement, Workspace};
+use probecut::io::frame::ReadOptions;
+use probecut::io::sequence::FrameSource;
+use probecut::pipeline::{extract_frame_with, ExtractOptions};
+use probecut::probe::NonFinite;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let dir = tempfile::tempdir()?;
+    let path = dir.path().join("court_2048.exr");
+    common::write_zip(&path, &common::courtyard(2048, 0));
+    let options = ExtractOptions {
+        cut: CutSettings {
+            lights: 64,
+            placement: Placement::Centroid,
+        },
+        read: ReadOptions::default(),
+        nonfinite: NonFinite::Error,
+        threads: None,
+    };
+    let source = FrameSource { frame: 1, path };
+    let mut ws = Workspace::default();
+    let mut n = 0;
+    for _ in 0..30 {
+        n += extract_frame_with(&mut ws, &source, &options)
+            .map_err(|f| f.error)?
+            .lights
+            .len();
+    }
+    println!("{n}");
+    Ok(())
+}
