@@ -6,11 +6,9 @@ mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
 use indicatif::ProgressBar;
-use probecut::cut::{CutSettings, Placement};
 use probecut::io::frame::{read_frame, ReadOptions};
 use probecut::io::sequence::FrameSource;
-use probecut::pipeline::{self, ExtractOptions};
-use probecut::probe::NonFinite;
+use probecut::pipeline;
 use rayon::prelude::*;
 
 fn sequence(c: &mut Criterion) {
@@ -41,15 +39,7 @@ fn sequence(c: &mut Criterion) {
             })
         })
     });
-    let options = ExtractOptions {
-        cut: CutSettings {
-            lights: 64,
-            placement: Placement::Centroid,
-        },
-        read: read.clone(),
-        nonfinite: NonFinite::Error,
-        threads: Some(2),
-    };
+    let options = common::options_64(Some(2));
     g.bench_function("extract_64", |b| {
         b.iter(|| pipeline::extract(&frames, &options, &ProgressBar::hidden()).expect("ok"))
     });

@@ -5,10 +5,10 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, BatchSize, BenchmarkId, Criterion};
-use probecut::cut::{self, sat::EnergyTable, CutSettings, Placement};
+use probecut::cut::{self, sat::EnergyTable, Placement};
 use probecut::io::frame::{read_frame, ReadOptions};
 use probecut::io::sequence::FrameSource;
-use probecut::pipeline::{self, ExtractOptions};
+use probecut::pipeline;
 use probecut::probe::NonFinite;
 use std::hint::black_box;
 
@@ -48,15 +48,7 @@ fn stages(c: &mut Criterion) {
         }
         g.finish();
 
-        let options = ExtractOptions {
-            cut: CutSettings {
-                lights: 64,
-                placement: Placement::Centroid,
-            },
-            read: read.clone(),
-            nonfinite: NonFinite::Error,
-            threads: None,
-        };
+        let options = common::options_64(None);
         let decoded = read_frame(&path, &read).expect("reads");
         let mut workspace = cut::Workspace::default();
         let mut g = c.benchmark_group("after_decode_64");

@@ -4,7 +4,10 @@
 #![allow(dead_code)]
 
 use exr::prelude::*;
+use probecut::cut::{CutSettings, Placement};
 use probecut::io::frame::{read_frame, ReadOptions};
+use probecut::pipeline::ExtractOptions;
+use probecut::probe::NonFinite;
 use probecut::probe::Probe;
 use std::path::{Path, PathBuf};
 
@@ -54,4 +57,17 @@ pub fn zip_sequence(dir: &Path, width: usize, count: usize) -> Vec<PathBuf> {
             path
         })
         .collect()
+}
+
+/// The extraction the benches time: 64 centroid lights, default reading.
+pub fn options_64(threads: Option<usize>) -> ExtractOptions {
+    ExtractOptions {
+        cut: CutSettings {
+            lights: 64,
+            placement: Placement::Centroid,
+        },
+        read: ReadOptions::default(),
+        nonfinite: NonFinite::Error,
+        threads,
+    }
 }
