@@ -14,6 +14,8 @@ pub mod io;
 pub mod measure;
 pub mod pipeline;
 pub mod probe;
+pub mod report;
 pub mod sphere;
+pub mod temporal;
 
 pub use error::{Error, Result};

@@ -6,10 +6,14 @@ use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use probecut::cut::{CutSettings, Placement};
 use probecut::io::frame::ReadOptions;
-use probecut::io::lights_file::OutputFormat;
+use probecut::io::lights_file::{self, LightsFile, OutputFormat};
 use probecut::io::sequence::{self, FrameRange};
+use probecut::measure::flicker::{self, ExactFrame};
 use probecut::pipeline::{self, ExtractOptions};
 use probecut::probe::NonFinite;
+use probecut::report::{check, Report};
+use probecut::temporal::smooth::SmoothSettings;
+use probecut::temporal::track::MatchSettings;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -37,6 +41,159 @@ enum Command {
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
         the others are still written, and the exit status is 1.")]
     Extract(ExtractArgs),
+    /// Give every light a track id: consecutive frames matched by optimal assignment
+    #[command(after_help = "Examples:\n  \
+        probecut track lights.json -o tracks.json\n  \
+        probecut track lights.json --gate 10 --energy-weight 0.5 -o tracks.json")]
+    Track(TrackArgs),
+    /// Measure jitter and flicker of a tracked sequence: report.json + report.html
+    #[command(after_help = "Examples:\n  \
+        probecut report tracks.json -o report/\n  \
+        probecut report tracks.json --frames 'shot/probe.####.exr' -o report/   # adds the exact comparisons")]
+    Report(ReportArgs),
+    /// Smooth lights along their tracks (each frame keeps its total energy)
+    #[command(after_help = "Examples:\n  \
+        probecut smooth tracks.json -o smooth.json\n  \
+        probecut smooth tracks.json --frames 'shot/probe.####.exr' -o smooth.json   # also prints before/after")]
+    Smooth(SmoothArgs),
+    /// Compare a report with a baseline report and limits: exit 0 ok, 1 worse, 2 unusable
+    #[command(after_help = "Examples:\n  \
+        probecut check report/report.json --baseline baseline.json --tolerance 5%\n  \
+        probecut check report/report.json --max-jitter 1.0 --max-glossy-tv 1.5")]
+    Check(CheckArgs),
+    /// Join lights files of disjoint frame ranges (cut on several machines) into one
+    #[command(after_help = "Example:\n  probecut merge part1.json part2.json -o all.json")]
+    Merge(MergeArgs),
+}
+
+#[derive(clap::Args, Clone)]
+struct MatchArgs {
+    /// Largest angle (degrees) a light may move and keep its track [default: √(4π/N) rad]
+    #[arg(long, value_name = "DEGREES")]
+    gate: Option<f64>,
+    /// Weight λ of |Δ ln E| in the matching cost θ/gate + λ|Δ ln E|
+    #[arg(long, default_value_t = 0.25)]
+    energy_weight: f64,
+}
+
+impl MatchArgs {
+    fn settings(&self) -> Result<MatchSettings, probecut::Error> {
+        if let Some(g) = self.gate {
+            if !(g > 0.0 && g <= 180.0) {
+                return Err(probecut::Error::Settings(format!(
+                    "--gate {g}: give an angle in (0, 180] degrees"
+                )));
+            }
+        }
+        if !(self.energy_weight >= 0.0 && self.energy_weight.is_finite()) {
+            return Err(probecut::Error::Settings(format!(
+                "--energy-weight {}: give a finite weight ≥ 0",
+                self.energy_weight
+            )));
+        }
+        Ok(MatchSettings {
+            gate_degrees: self.gate,
+            energy_weight: self.energy_weight,
+        })
+    }
+}
+
+#[derive(clap::Args)]
+struct TrackArgs {
+    /// A lights file from `extract`
+    lights: PathBuf,
+    #[command(flatten)]
+    matching: MatchArgs,
+    /// Output file (written atomically); stdout when absent
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct SourceArgs {
+    /// The source frames (pattern, directory or files), for the exact comparisons
+    #[arg(long, value_name = "INPUT", num_args = 1..)]
+    frames: Vec<String>,
+    /// EXR layer of the source frames
+    #[arg(long, value_name = "NAME")]
+    layer: Option<String>,
+    /// NaN and infinite pixels of the source frames
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    nonfinite: NonFiniteArg,
+    /// No progress bar
+    #[arg(short, long)]
+    quiet: bool,
+}
+
+#[derive(clap::Args)]
+struct ReportArgs {
+    /// A tracked lights file (from `track`, `smooth` or `extract --track`)
+    tracks: PathBuf,
+    #[command(flatten)]
+    sources: SourceArgs,
+    /// Output directory for report.json and report.html
+    #[arg(short = 'o', long, default_value = "report")]
+    output: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct SmoothArgs {
+    /// A tracked lights file (an untracked one is tracked first, with default matching)
+    tracks: PathBuf,
+    #[command(flatten)]
+    sources: SourceArgs,
+    /// Window radius in frames (the window is 2r + 1 frames)
+    #[arg(long, default_value_t = 2)]
+    radius: usize,
+    /// Output format
+    #[arg(long, value_enum, default_value_t = FormatArg::Json)]
+    format: FormatArg,
+    /// Output file (written atomically); stdout when absent
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
+}
+
+#[derive(clap::Args)]
+struct CheckArgs {
+    /// The report.json to check
+    report: PathBuf,
+    /// A baseline report.json to compare with
+    #[arg(long)]
+    baseline: Option<PathBuf>,
+    /// How much worse than the baseline a measure may get: 5% or 0.05
+    #[arg(long, default_value = "5%")]
+    tolerance: String,
+    /// Largest allowed jitter (degrees)
+    #[arg(long)]
+    max_jitter: Option<f64>,
+    /// Largest allowed energy flicker
+    #[arg(long)]
+    max_energy_flicker: Option<f64>,
+    /// Largest allowed churn (tracks ended + begun per frame pair)
+    #[arg(long)]
+    max_churn: Option<f64>,
+    /// Largest allowed diffuse total-variation ratio (needs a report made with --frames)
+    #[arg(long)]
+    max_diffuse_tv: Option<f64>,
+    /// Largest allowed glossy total-variation ratio (needs a report made with --frames)
+    #[arg(long)]
+    max_glossy_tv: Option<f64>,
+    /// Largest allowed diffuse excess flicker (needs a report made with --frames)
+    #[arg(long)]
+    max_diffuse_excess: Option<f64>,
+    /// Largest allowed glossy excess flicker (needs a report made with --frames)
+    #[arg(long)]
+    max_glossy_excess: Option<f64>,
+}
+
+#[derive(clap::Args)]
+struct MergeArgs {
+    /// Lights files of disjoint frame ranges, made with the same settings
+    #[arg(required = true)]
+    parts: Vec<PathBuf>,
+    /// Output file (written atomically); stdout when absent
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
 }
 
 #[derive(clap::Args)]
@@ -74,6 +231,17 @@ struct ExtractArgs {
     /// No progress bar
     #[arg(short, long)]
     quiet: bool,
+    /// Also give every light a track id (as `probecut track`)
+    #[arg(long)]
+    track: bool,
+    #[command(flatten)]
+    matching: MatchArgs,
+    /// Also smooth along the tracks (as `probecut smooth`; implies --track)
+    #[arg(long)]
+    smooth: bool,
+    /// Smoothing window radius in frames
+    #[arg(long, default_value_t = 2)]
+    radius: usize,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -133,22 +301,27 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
             layer: args.layer,
             max_pixels: args.max_pixels,
         },
-        nonfinite: match args.nonfinite {
-            NonFiniteArg::Error => NonFinite::Error,
-            NonFiniteArg::Zero => NonFinite::Zero,
-        },
+        nonfinite: nonfinite(args.nonfinite),
         threads: args.threads,
     };
+    let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);
-    let file = pipeline::extract(&frames, &options, &pb)?;
+    let mut file = pipeline::extract(&frames, &options, &pb)?;
+    if args.track || args.smooth {
+        pipeline::track(&mut file, &matching);
+    }
+    if args.smooth {
+        pipeline::smooth(
+            &mut file,
+            &SmoothSettings {
+                radius: args.radius,
+            },
+        );
+    }
     for f in &file.failed {
         eprintln!("probecut: frame {} failed: {}", f.frame, f.error);
     }
-    let format = match args.format {
-        FormatArg::Json => OutputFormat::Json,
-        FormatArg::Csv => OutputFormat::Csv,
-    };
-    file.save(args.output.as_deref(), format)?;
+    file.save(args.output.as_deref(), output_format(args.format))?;
     if file.failed.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
@@ -160,6 +333,194 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         );
         Ok(ExitCode::from(1))
     }
+}
+
+fn output_format(f: FormatArg) -> OutputFormat {
+    match f {
+        FormatArg::Json => OutputFormat::Json,
+        FormatArg::Csv => OutputFormat::Csv,
+    }
+}
+
+fn nonfinite(n: NonFiniteArg) -> NonFinite {
+    match n {
+        NonFiniteArg::Error => NonFinite::Error,
+        NonFiniteArg::Zero => NonFinite::Zero,
+    }
+}
+
+fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
+    let settings = args.matching.settings()?;
+    let mut file = LightsFile::load(&args.lights)?;
+    pipeline::track(&mut file, &settings);
+    file.save(args.output.as_deref(), OutputFormat::Json)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+/// The exact values of the lights file's frames, when source frames are given.
+fn exact_for(
+    file: &LightsFile,
+    sources: &SourceArgs,
+) -> Result<Option<Vec<ExactFrame>>, probecut::Error> {
+    if sources.frames.is_empty() {
+        return Ok(None);
+    }
+    let found = sequence::resolve(&sources.frames, None)?;
+    let read = ReadOptions {
+        layer: sources.layer.clone(),
+        ..ReadOptions::default()
+    };
+    let pb = progress_bar(file.frames.len(), sources.quiet);
+    pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &pb).map(Some)
+}
+
+fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
+    let file = LightsFile::load(&args.tracks)?;
+    if !file.is_tracked() {
+        return Err(probecut::Error::Input {
+            path: args.tracks.clone(),
+            message: "has no track ids; run `probecut track` on it first".into(),
+        });
+    }
+    let exact = exact_for(&file, &args.sources)?;
+    let measures = flicker::measure(&file.tracked_frames(), exact.as_deref());
+    let report = Report::new(
+        &args.tracks.display().to_string(),
+        file.settings.lights,
+        exact.is_some(),
+        measures,
+    );
+    report.save(&args.output)?;
+    eprintln!(
+        "probecut: wrote {}",
+        args.output.join("report.html").display()
+    );
+    Ok(ExitCode::SUCCESS)
+}
+
+fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
+    let mut file = LightsFile::load(&args.tracks)?;
+    if !file.is_tracked() {
+        eprintln!(
+            "probecut: {} has no track ids; tracking it with the default matching",
+            args.tracks.display()
+        );
+        pipeline::track(&mut file, &MatchSettings::default());
+    }
+    let exact = exact_for(&file, &args.sources)?;
+    let before = flicker::measure(&file.tracked_frames(), exact.as_deref()).summary;
+    pipeline::smooth(
+        &mut file,
+        &SmoothSettings {
+            radius: args.radius,
+        },
+    );
+    if exact.is_some() {
+        let after = flicker::measure(&file.tracked_frames(), exact.as_deref()).summary;
+        eprintln!("{:<24} {:>12} {:>12}", "measure", "per-frame", "smoothed");
+        for ((name, b, _), (_, a, _)) in check::measures(&before)
+            .into_iter()
+            .zip(check::measures(&after))
+        {
+            let f = |v: Option<f64>| v.map(|v| format!("{v:.5}")).unwrap_or_else(|| "—".into());
+            eprintln!("{name:<24} {:>12} {:>12}", f(b), f(a));
+        }
+    }
+    file.save(args.output.as_deref(), output_format(args.format))?;
+    Ok(ExitCode::SUCCESS)
+}
+
+fn parse_tolerance(t: &str) -> Result<f64, probecut::Error> {
+    let bad = || {
+        probecut::Error::Settings(format!(
+            "--tolerance {t:?}: give a percentage like 5% or a fraction like 0.05"
+        ))
+    };
+    let v = match t.strip_suffix('%') {
+        Some(p) => p.trim().parse::<f64>().map_err(|_| bad())? / 100.0,
+        None => t.trim().parse::<f64>().map_err(|_| bad())?,
+    };
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(bad())
+    }
+}
+
+fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
+    let tolerance = parse_tolerance(&args.tolerance)?;
+    let limits: Vec<(&'static str, f64)> = [
+        ("jitter_deg", args.max_jitter),
+        ("energy_flicker", args.max_energy_flicker),
+        ("churn", args.max_churn),
+        ("diffuse_tv_ratio", args.max_diffuse_tv),
+        ("glossy_tv_ratio", args.max_glossy_tv),
+        ("diffuse_excess_flicker", args.max_diffuse_excess),
+        ("glossy_excess_flicker", args.max_glossy_excess),
+    ]
+    .into_iter()
+    .filter_map(|(n, v)| v.map(|v| (n, v)))
+    .collect();
+    if args.baseline.is_none() && limits.is_empty() {
+        return Err(probecut::Error::Settings(
+            "check needs --baseline or at least one --max-… limit".into(),
+        ));
+    }
+    let now = Report::load(&args.report)?;
+    let mut found = Vec::new();
+    if let Some(b) = &args.baseline {
+        let baseline = Report::load(b)?;
+        found.extend(check::against_baseline(
+            &baseline.summary,
+            &now.summary,
+            tolerance,
+        ));
+    }
+    found.extend(
+        check::against_limits(&now.summary, &limits).map_err(|name| probecut::Error::Input {
+            path: args.report.clone(),
+            message: format!(
+                "has no {name} (make the report with --frames for the exact comparisons)"
+            ),
+        })?,
+    );
+    if found.is_empty() {
+        println!(
+            "probecut check: ok ({} measures compared)",
+            check::measures(&now.summary)
+                .iter()
+                .filter(|m| m.1.is_some())
+                .count()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    for r in &found {
+        println!(
+            "regressed: {}: {} → {} ({})",
+            r.measure, r.baseline, r.now, r.bound
+        );
+    }
+    Ok(ExitCode::from(1))
+}
+
+fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
+    let files = args
+        .parts
+        .iter()
+        .map(|p| LightsFile::load(p).map(|f| (p.clone(), f)))
+        .collect::<Result<Vec<_>, _>>()?;
+    if files.iter().any(|(_, f)| f.tracking.is_some()) {
+        eprintln!(
+            "probecut: track ids are dropped by merge; run `probecut track` on the merged file"
+        );
+    }
+    let merged = lights_file::merge(&files)?;
+    merged.save(args.output.as_deref(), OutputFormat::Json)?;
+    Ok(if merged.failed.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
 }
 
 /// Frame numbers as a short list: 1001-1003, 1007.
@@ -185,6 +546,11 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Extract(args) => extract(args),
+        Command::Track(args) => track(args),
+        Command::Report(args) => report(args),
+        Command::Smooth(args) => smooth(args),
+        Command::Check(args) => check_reports(args),
+        Command::Merge(args) => merge(args),
     };
     match result {
         Ok(code) => code,

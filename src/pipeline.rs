@@ -7,7 +7,10 @@ use crate::error::{Error, Result};
 use crate::io::frame::{read_frame, read_frame_into, ReadOptions};
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
 use crate::io::sequence::FrameSource;
+use crate::measure::flicker::{ExactFrame, TrackedFrame};
 use crate::probe::{NonFinite, PixelCounts, Probe};
+use crate::temporal::smooth::SmoothSettings;
+use crate::temporal::track::{track_ids, MatchSettings};
 use indicatif::{ParallelProgressIterator, ProgressBar};
 use rayon::prelude::*;
 
@@ -132,6 +135,8 @@ pub fn extract(
     }
     Ok(LightsFile {
         format: FORMAT.into(),
+        tracking: None,
+        smoothing: None,
         settings: Settings {
             lights: options.cut.lights,
             place: options.cut.placement,
@@ -141,4 +146,61 @@ pub fn extract(
         frames: done,
         failed,
     })
+}
+
+/// Gives every light of a lights file a track id (see [`crate::temporal::track`]).
+pub fn track(file: &mut LightsFile, settings: &MatchSettings) {
+    let frames = file.tracked_frames();
+    let lights: Vec<&[crate::cut::Light]> = frames.iter().map(|f| f.lights.as_slice()).collect();
+    let (ids, _) = track_ids(&lights, settings);
+    let tracked: Vec<TrackedFrame> = frames
+        .into_iter()
+        .zip(ids)
+        .map(|(f, tracks)| TrackedFrame { tracks, ..f })
+        .collect();
+    file.set_tracked_frames(&tracked);
+    file.tracking = Some(*settings);
+}
+
+/// Smooths a tracked lights file along its tracks (see [`crate::temporal::smooth`]).
+pub fn smooth(file: &mut LightsFile, settings: &SmoothSettings) {
+    let frames = file.tracked_frames();
+    let totals: Vec<[f64; 3]> = file.frames.iter().map(|f| f.total_rgb).collect();
+    let smoothed = crate::temporal::smooth::smooth(&frames, &totals, settings);
+    file.set_tracked_frames(&smoothed);
+    file.smoothing = Some(*settings);
+}
+
+/// The exact lobe values of every frame of `file`, integrating the source frames found in
+/// `sources` by frame number, in parallel. Err names the first frame that cannot be had.
+pub fn exact_frames(
+    file: &LightsFile,
+    sources: &[FrameSource],
+    read: &ReadOptions,
+    nonfinite: NonFinite,
+    progress: &ProgressBar,
+) -> Result<Vec<ExactFrame>> {
+    let by_frame: std::collections::HashMap<i64, &FrameSource> =
+        sources.iter().map(|s| (s.frame, s)).collect();
+    let wanted: Vec<(i64, Option<&FrameSource>)> = file
+        .frames
+        .iter()
+        .map(|f| (f.frame, by_frame.get(&f.frame).copied()))
+        .collect();
+    let results: Vec<Result<ExactFrame>> = wanted
+        .par_iter()
+        .progress_with(progress.clone())
+        .map(|(frame, src)| {
+            let src = src.ok_or_else(|| {
+                Error::Sequence(format!(
+                    "frame {frame} of the lights file is not among the source frames"
+                ))
+            })?;
+            let loaded = load_frame(src, read, nonfinite)
+                .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
+            Ok(ExactFrame::of(&loaded.probe))
+        })
+        .collect();
+    progress.finish_and_clear();
+    results.into_iter().collect()
 }

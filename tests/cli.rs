@@ -276,3 +276,181 @@ fn help_teaches_by_example() {
         "{text}"
     );
 }
+
+#[test]
+fn track_report_check_chain() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let seq = fixture("sun/sun.####.exr").display().to_string();
+    let o = probecut(
+        &[
+            "extract",
+            &seq,
+            "--frames",
+            "1001-1008",
+            "-n",
+            "16",
+            "--track",
+            "-q",
+            "-o",
+            "t.json",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let t = LightsFile::load(&d.join("t.json")).unwrap();
+    assert!(
+        t.is_tracked(),
+        "extract --track gives every light a track id"
+    );
+    let o = probecut(
+        &["report", "t.json", "--frames", &seq, "-q", "-o", "rep"],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let html = std::fs::read_to_string(d.join("rep/report.html")).unwrap();
+    assert!(
+        html.contains("<svg") && !html.contains("<script") && !html.contains("http://")
+            || html.contains("xmlns=\"http://www.w3.org/2000/svg\"")
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("rep/report.json")).unwrap()).unwrap();
+    assert!(json["summary"]["diffuse_excess_flicker"].is_number());
+    assert!(json["definitions"]["jitter_deg"].is_string());
+    // The same report against itself passes; a tight absolute limit fails; bad input is 2.
+    let ok = probecut(
+        &["check", "rep/report.json", "--baseline", "rep/report.json"],
+        d,
+    );
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
+    let worse = probecut(&["check", "rep/report.json", "--max-jitter", "0.0001"], d);
+    assert_eq!(worse.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&worse.stdout).contains("regressed: jitter_deg"));
+    for args in [
+        vec!["check", "rep/report.json"],
+        vec!["check", "missing.json", "--max-jitter", "1"],
+        vec!["check", "t.json", "--max-jitter", "1"],
+        vec![
+            "check",
+            "rep/report.json",
+            "--baseline",
+            "rep/report.json",
+            "--tolerance",
+            "lots",
+        ],
+    ] {
+        assert_eq!(probecut(&args, d).status.code(), Some(2), "{args:?}");
+    }
+    // A report without source frames cannot be checked against exact-only limits.
+    assert!(probecut(&["report", "t.json", "-q", "-o", "rep2"], d)
+        .status
+        .success());
+    assert_eq!(
+        probecut(&["check", "rep2/report.json", "--max-glossy-tv", "1.5"], d)
+            .status
+            .code(),
+        Some(2)
+    );
+    // A worse report fails against the better one as baseline.
+    let o = probecut(
+        &[
+            "extract",
+            &seq,
+            "--frames",
+            "1001-1008",
+            "-n",
+            "16",
+            "--track",
+            "--gate",
+            "0.5",
+            "-q",
+            "-o",
+            "t2.json",
+        ],
+        d,
+    );
+    assert!(o.status.success());
+    assert!(probecut(&["report", "t2.json", "-q", "-o", "rep3"], d)
+        .status
+        .success());
+    assert_eq!(
+        probecut(
+            &[
+                "check",
+                "rep3/report.json",
+                "--baseline",
+                "rep2/report.json"
+            ],
+            d
+        )
+        .status
+        .code(),
+        Some(1)
+    );
+}
+
+#[test]
+fn merge_joins_disjoint_ranges_and_refuses_overlaps() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let seq = fixture("sun/sun.####.exr").display().to_string();
+    for (range, n, out) in [
+        ("1001-1004", "8", "a.json"),
+        ("1005-1008", "8", "b.json"),
+        ("1004-1006", "8", "c.json"),
+        ("1009-1010", "9", "d.json"),
+    ] {
+        assert!(probecut(
+            &["extract", &seq, "--frames", range, "-n", n, "-q", "-o", out],
+            d
+        )
+        .status
+        .success());
+    }
+    let whole = probecut(
+        &[
+            "extract",
+            &seq,
+            "--frames",
+            "1001-1008",
+            "-n",
+            "8",
+            "-q",
+            "-o",
+            "whole.json",
+        ],
+        d,
+    );
+    assert!(whole.status.success());
+    let o = probecut(&["merge", "b.json", "a.json", "-o", "ab.json"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Byte for byte: floats survive load and save exactly (serde_json's float_roundtrip).
+    let (ab, whole) = (
+        std::fs::read(d.join("ab.json")).unwrap(),
+        std::fs::read(d.join("whole.json")).unwrap(),
+    );
+    assert!(
+        ab == whole,
+        "merging the parts gives the whole, to the byte"
+    );
+    let overlap = probecut(&["merge", "a.json", "c.json", "-o", "x.json"], d);
+    assert_eq!(overlap.status.code(), Some(2));
+    assert!(
+        stderr(&overlap).contains("frame 1004 is also in"),
+        "{}",
+        stderr(&overlap)
+    );
+    let settings = probecut(&["merge", "a.json", "d.json", "-o", "x.json"], d);
+    assert_eq!(settings.status.code(), Some(2));
+    assert!(
+        stderr(&settings).contains("settings differ"),
+        "{}",
+        stderr(&settings)
+    );
+    assert!(!d.join("x.json").exists());
+}

@@ -3,11 +3,15 @@
 
 use crate::cut::{Light, Placement, Region};
 use crate::error::{Error, Result};
+use crate::measure::flicker::TrackedFrame;
 use crate::probe::NonFinite;
+use crate::temporal::smooth::SmoothSettings;
+use crate::temporal::track::MatchSettings;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::Path;
+use std::path::PathBuf;
 
 /// The schema name written into every lights file.
 pub const FORMAT: &str = "probecut.lights/1";
@@ -104,6 +108,12 @@ pub struct FailedFrame {
 pub struct LightsFile {
     pub format: String,
     pub settings: Settings,
+    /// How the track ids were made, once `track` has run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tracking: Option<MatchSettings>,
+    /// How the lights were smoothed, once `smooth` has run.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub smoothing: Option<SmoothSettings>,
     pub frames: Vec<FrameRecord>,
     pub failed: Vec<FailedFrame>,
 }
@@ -183,4 +193,114 @@ impl LightsFile {
         }
         Ok(file)
     }
+}
+
+impl LightsFile {
+    /// The frames as tracked lights (lights without an id get none: an untracked file
+    /// gives every light its own id, so nothing matches).
+    pub fn tracked_frames(&self) -> Vec<TrackedFrame> {
+        let mut next = 0u64;
+        self.frames
+            .iter()
+            .map(|f| TrackedFrame {
+                frame: f.frame,
+                lights: f.lights.iter().map(LightRecord::light).collect(),
+                tracks: f
+                    .lights
+                    .iter()
+                    .map(|l| {
+                        l.track.unwrap_or_else(|| {
+                            next += 1;
+                            u64::MAX - next
+                        })
+                    })
+                    .collect(),
+            })
+            .collect()
+    }
+
+    /// Replaces every frame's lights (same frames, same order) and their track ids.
+    pub fn set_tracked_frames(&mut self, frames: &[TrackedFrame]) {
+        for (rec, tf) in self.frames.iter_mut().zip(frames) {
+            rec.lights = tf
+                .lights
+                .iter()
+                .zip(&tf.tracks)
+                .map(|(l, &t)| LightRecord {
+                    track: Some(t),
+                    ..LightRecord::from(l)
+                })
+                .collect();
+        }
+    }
+
+    /// Whether every light has a track id.
+    pub fn is_tracked(&self) -> bool {
+        self.tracking.is_some()
+            && self
+                .frames
+                .iter()
+                .all(|f| f.lights.iter().all(|l| l.track.is_some()))
+    }
+}
+
+/// Joins lights files of disjoint frame ranges (cut on several machines) into one, in frame
+/// order. Refuses different settings and any frame (cut or failed) in two files. Track ids
+/// and smoothing are dropped, because ids of separate files are unrelated: track the
+/// merged file.
+pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
+    let Some((first_path, first)) = files.first() else {
+        return Err(Error::Settings(
+            "merge needs at least one lights file".into(),
+        ));
+    };
+    let mut owner: std::collections::BTreeMap<i64, &PathBuf> = Default::default();
+    let mut frames = Vec::new();
+    let mut failed = Vec::new();
+    for (path, file) in files {
+        if file.settings != first.settings {
+            return Err(Error::Input {
+                path: path.clone(),
+                message: format!(
+                    "settings differ from {}: {} vs {}",
+                    first_path.display(),
+                    serde_json::to_string(&file.settings).unwrap_or_default(),
+                    serde_json::to_string(&first.settings).unwrap_or_default()
+                ),
+            });
+        }
+        let numbers = file
+            .frames
+            .iter()
+            .map(|f| f.frame)
+            .chain(file.failed.iter().map(|f| f.frame));
+        for n in numbers {
+            if let Some(other) = owner.insert(n, path) {
+                return Err(Error::Input {
+                    path: path.clone(),
+                    message: format!(
+                        "frame {n} is also in {}; the ranges overlap",
+                        other.display()
+                    ),
+                });
+            }
+        }
+        frames.extend(file.frames.iter().cloned().map(|mut f| {
+            for l in &mut f.lights {
+                l.track = None;
+            }
+            f
+        }));
+        failed.extend(file.failed.iter().cloned());
+    }
+    frames.sort_by_key(|f| f.frame);
+    failed.sort_by_key(|f| f.frame);
+    Ok(LightsFile {
+        format: FORMAT.into(),
+        settings: first.settings.clone(),
+        tracking: None,
+        smoothing: None,
+        frames,
+        failed,
+    })
 }

@@ -1,3 +1,4 @@
 //! Measures of how well lights stand for a frame.
 
+pub mod flicker;
 pub mod irradiance;

@@ -1,0 +1,350 @@
+//! How much tracked lights jump and flicker from frame to frame, and, given the source
+//! frames, how much of that the lighting did not cause.
+//!
+//! Definitions (also written into every report.json under "definitions"):
+//! - A move is a light present in two consecutive frames with the same track id; its
+//!   weight is w = (E_a + E_b)/2, E the light's energy (Y of its rgb).
+//! - jitter: Σ w·θ / Σ w over moves, θ the angle moved (degrees); p95: the w-weighted 95th
+//!   percentile of θ; max: the largest θ.
+//! - energy flicker: Σ w·|ln(E_b/E_a)| / Σ w over moves.
+//! - churn: tracks ended + tracks begun between two frames.
+//! - diffuse flicker: mean over the 64 Fibonacci normals n of |E_b(n) − E_a(n)|, divided by
+//!   the mean over n of (E_a(n) + E_b(n))/2, with E(n) the diffuse irradiance of the lights
+//!   (luminance). glossy flicker: the same for a normalised Phong lobe of exponent 32 with
+//!   axis n.
+//!
+//! With the source frames, T(n) is the exact value (every pixel integrated), ΔL and ΔT the
+//! frame-to-frame changes of the lights' and the exact values:
+//! - TV ratio: Σ|ΔL| / Σ|ΔT| over frame pairs and normals (1 is ideal; above 1 the lights
+//!   vary more than the lighting, below 1 they hide real change); null when Σ|ΔT| = 0.
+//! - excess flicker: √(mean (ΔL − ΔT)²) over pairs and normals, divided by the mean of T
+//!   over frames and normals: the flicker the sampling added.
+//! - error: per frame √(mean_n (L − T)²) / mean_n T; the summary is the mean over frames.
+
+use crate::cut::Light;
+use crate::measure::irradiance::{lights_lobe, luminance3, Lobe, GLOSSY_EXPONENT};
+use crate::sphere::{angle_between, fibonacci_sphere};
+use glam::DVec3;
+use serde::{Deserialize, Serialize};
+use std::collections::HashMap;
+
+/// Number of fixed Fibonacci normals the flicker measures use.
+pub const NORMALS: usize = 64;
+
+/// The normals (and glossy lobe axes) of every measure.
+pub fn measure_normals() -> Vec<DVec3> {
+    fibonacci_sphere(NORMALS)
+}
+
+/// One frame's lights with their track ids.
+#[derive(Debug, Clone)]
+pub struct TrackedFrame {
+    pub frame: i64,
+    pub lights: Vec<Light>,
+    pub tracks: Vec<u64>,
+}
+
+/// The exact diffuse and glossy values of a frame on [`measure_normals`].
+#[derive(Debug, Clone)]
+pub struct ExactFrame {
+    pub diffuse: Vec<[f64; 3]>,
+    pub glossy: Vec<[f64; 3]>,
+}
+
+impl ExactFrame {
+    /// Integrates every pixel of a (sanitised) frame.
+    pub fn of(probe: &crate::probe::Probe) -> Self {
+        let n = measure_normals();
+        ExactFrame {
+            diffuse: crate::measure::irradiance::exact_lobe(probe, &n, Lobe::Diffuse),
+            glossy: crate::measure::irradiance::exact_lobe(probe, &n, Lobe::Phong(GLOSSY_EXPONENT)),
+        }
+    }
+}
+
+/// Measures between two consecutive frames.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct PairMeasures {
+    pub from: i64,
+    pub to: i64,
+    pub matched: usize,
+    pub ended: usize,
+    pub begun: usize,
+    pub jitter_deg: f64,
+    pub jitter_p95_deg: f64,
+    pub jitter_max_deg: f64,
+    pub energy_flicker: f64,
+    pub diffuse_flicker: f64,
+    pub glossy_flicker: f64,
+}
+
+/// Measures of one frame.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FrameMeasures {
+    pub frame: i64,
+    pub lights: usize,
+    /// Error against exact, with the source frames.
+    pub diffuse_error: Option<f64>,
+    pub glossy_error: Option<f64>,
+}
+
+/// The sequence's summary: what `check` compares.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    pub frames: usize,
+    pub pairs: usize,
+    pub jitter_deg: f64,
+    pub jitter_p95_deg: f64,
+    pub jitter_max_deg: f64,
+    pub energy_flicker: f64,
+    pub churn: f64,
+    pub diffuse_flicker: f64,
+    pub glossy_flicker: f64,
+    pub diffuse_tv_ratio: Option<f64>,
+    pub glossy_tv_ratio: Option<f64>,
+    pub diffuse_excess_flicker: Option<f64>,
+    pub glossy_excess_flicker: Option<f64>,
+    pub diffuse_error: Option<f64>,
+    pub glossy_error: Option<f64>,
+}
+
+/// Everything measured over a sequence.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Measures {
+    pub frames: Vec<FrameMeasures>,
+    pub pairs: Vec<PairMeasures>,
+    pub summary: Summary,
+}
+
+/// The w-weighted q-quantile of values (0 for none).
+fn weighted_quantile(mut vw: Vec<(f64, f64)>, q: f64) -> f64 {
+    vw.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let total: f64 = vw.iter().map(|p| p.1).sum();
+    let mut acc = 0.0;
+    for (v, w) in &vw {
+        acc += w;
+        if acc >= q * total {
+            return *v;
+        }
+    }
+    vw.last().map(|p| p.0).unwrap_or(0.0)
+}
+
+/// Relative frame-to-frame change of a lobe quantity: mean |b − a| / mean (a + b)/2.
+fn relative_change(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
+    let (mut diff, mut mean) = (0.0, 0.0);
+    for (x, y) in a.iter().zip(b) {
+        let (x, y) = (luminance3(x), luminance3(y));
+        diff += (y - x).abs();
+        mean += 0.5 * (x + y);
+    }
+    if mean > 0.0 {
+        diff / mean
+    } else {
+        0.0
+    }
+}
+
+/// Accumulates Σ|ΔL|, Σ|ΔT|, Σ(ΔL − ΔT)² and the count, for one lobe.
+#[derive(Default)]
+struct Against {
+    tv_lights: f64,
+    tv_true: f64,
+    excess_sq: f64,
+    count: usize,
+}
+
+impl Against {
+    fn add(&mut self, la: &[[f64; 3]], lb: &[[f64; 3]], ta: &[[f64; 3]], tb: &[[f64; 3]]) {
+        for i in 0..la.len() {
+            let dl = luminance3(&lb[i]) - luminance3(&la[i]);
+            let dt = luminance3(&tb[i]) - luminance3(&ta[i]);
+            self.tv_lights += dl.abs();
+            self.tv_true += dt.abs();
+            self.excess_sq += (dl - dt) * (dl - dt);
+            self.count += 1;
+        }
+    }
+    fn tv_ratio(&self) -> Option<f64> {
+        (self.tv_true > 0.0).then(|| self.tv_lights / self.tv_true)
+    }
+    fn excess(&self, mean_true: f64) -> Option<f64> {
+        (self.count > 0 && mean_true > 0.0)
+            .then(|| (self.excess_sq / self.count as f64).sqrt() / mean_true)
+    }
+}
+
+/// RMS of (L − T) over normals relative to the mean of T.
+fn frame_error(l: &[[f64; 3]], t: &[[f64; 3]]) -> f64 {
+    let mean = t.iter().map(luminance3).sum::<f64>() / t.len().max(1) as f64;
+    if mean <= 0.0 {
+        return 0.0;
+    }
+    let sq: f64 = l
+        .iter()
+        .zip(t)
+        .map(|(a, b)| (luminance3(a) - luminance3(b)).powi(2))
+        .sum();
+    (sq / t.len() as f64).sqrt() / mean
+}
+
+/// Measures a tracked sequence; `exact` (one per frame, same order) adds the comparisons
+/// against the true lighting.
+pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measures {
+    let normals = measure_normals();
+    let diffuse: Vec<Vec<[f64; 3]>> = frames
+        .iter()
+        .map(|f| lights_lobe(&f.lights, &normals, Lobe::Diffuse))
+        .collect();
+    let glossy: Vec<Vec<[f64; 3]>> = frames
+        .iter()
+        .map(|f| lights_lobe(&f.lights, &normals, Lobe::Phong(GLOSSY_EXPONENT)))
+        .collect();
+    let exact = exact.filter(|e| e.len() == frames.len());
+
+    let mut pairs = Vec::new();
+    let mut moves: Vec<(f64, f64, f64)> = Vec::new(); // (θ degrees, |Δ ln E|, w)
+    for f in 1..frames.len() {
+        let (a, b) = (&frames[f - 1], &frames[f]);
+        let in_b: HashMap<u64, usize> = b.tracks.iter().enumerate().map(|(i, &t)| (t, i)).collect();
+        let mut pair_moves = Vec::new();
+        for (i, t) in a.tracks.iter().enumerate() {
+            if let Some(&j) = in_b.get(t) {
+                let (la, lb) = (&a.lights[i], &b.lights[j]);
+                let (ea, eb) = (la.energy(), lb.energy());
+                let theta = angle_between(la.direction, lb.direction).to_degrees();
+                let de = if ea > 0.0 && eb > 0.0 {
+                    (eb / ea).ln().abs()
+                } else {
+                    0.0
+                };
+                pair_moves.push((theta, de, 0.5 * (ea + eb)));
+            }
+        }
+        let wsum: f64 = pair_moves.iter().map(|m| m.2).sum();
+        let wmean = |k: fn(&(f64, f64, f64)) -> f64| {
+            if wsum > 0.0 {
+                pair_moves.iter().map(|m| k(m) * m.2).sum::<f64>() / wsum
+            } else {
+                0.0
+            }
+        };
+        let matched = pair_moves.len();
+        pairs.push(PairMeasures {
+            from: a.frame,
+            to: b.frame,
+            matched,
+            ended: a.lights.len() - matched,
+            begun: b.lights.len() - matched,
+            jitter_deg: wmean(|m| m.0),
+            jitter_p95_deg: weighted_quantile(
+                pair_moves.iter().map(|m| (m.0, m.2)).collect(),
+                0.95,
+            ),
+            jitter_max_deg: pair_moves.iter().map(|m| m.0).fold(0.0, f64::max),
+            energy_flicker: wmean(|m| m.1),
+            diffuse_flicker: relative_change(&diffuse[f - 1], &diffuse[f]),
+            glossy_flicker: relative_change(&glossy[f - 1], &glossy[f]),
+        });
+        moves.extend(pair_moves);
+    }
+
+    let frame_measures: Vec<FrameMeasures> = frames
+        .iter()
+        .enumerate()
+        .map(|(f, fr)| FrameMeasures {
+            frame: fr.frame,
+            lights: fr.lights.len(),
+            diffuse_error: exact.map(|e| frame_error(&diffuse[f], &e[f].diffuse)),
+            glossy_error: exact.map(|e| frame_error(&glossy[f], &e[f].glossy)),
+        })
+        .collect();
+
+    let (mut d_against, mut g_against) = (Against::default(), Against::default());
+    let (mut d_mean, mut g_mean) = (None, None);
+    if let Some(e) = exact {
+        for f in 1..frames.len() {
+            d_against.add(
+                &diffuse[f - 1],
+                &diffuse[f],
+                &e[f - 1].diffuse,
+                &e[f].diffuse,
+            );
+            g_against.add(&glossy[f - 1], &glossy[f], &e[f - 1].glossy, &e[f].glossy);
+        }
+        let count = (frames.len() * NORMALS).max(1) as f64;
+        d_mean = Some(
+            e.iter()
+                .flat_map(|x| x.diffuse.iter().map(luminance3))
+                .sum::<f64>()
+                / count,
+        );
+        g_mean = Some(
+            e.iter()
+                .flat_map(|x| x.glossy.iter().map(luminance3))
+                .sum::<f64>()
+                / count,
+        );
+    }
+    let wsum: f64 = moves.iter().map(|m| m.2).sum();
+    let wmean = |k: fn(&(f64, f64, f64)) -> f64| {
+        if wsum > 0.0 {
+            moves.iter().map(|m| k(m) * m.2).sum::<f64>() / wsum
+        } else {
+            0.0
+        }
+    };
+    let mean_of = |v: Vec<f64>| {
+        if v.is_empty() {
+            0.0
+        } else {
+            v.iter().sum::<f64>() / v.len() as f64
+        }
+    };
+    let errors = |k: fn(&FrameMeasures) -> Option<f64>| -> Option<f64> {
+        let v: Vec<f64> = frame_measures.iter().filter_map(k).collect();
+        (!v.is_empty()).then(|| mean_of(v))
+    };
+    let summary = Summary {
+        frames: frames.len(),
+        pairs: pairs.len(),
+        jitter_deg: wmean(|m| m.0),
+        jitter_p95_deg: weighted_quantile(moves.iter().map(|m| (m.0, m.2)).collect(), 0.95),
+        jitter_max_deg: moves.iter().map(|m| m.0).fold(0.0, f64::max),
+        energy_flicker: wmean(|m| m.1),
+        churn: mean_of(pairs.iter().map(|p| (p.ended + p.begun) as f64).collect()),
+        diffuse_flicker: mean_of(pairs.iter().map(|p| p.diffuse_flicker).collect()),
+        glossy_flicker: mean_of(pairs.iter().map(|p| p.glossy_flicker).collect()),
+        diffuse_tv_ratio: exact.and(d_against.tv_ratio()),
+        glossy_tv_ratio: exact.and(g_against.tv_ratio()),
+        diffuse_excess_flicker: d_mean.and_then(|m| d_against.excess(m)),
+        glossy_excess_flicker: g_mean.and_then(|m| g_against.excess(m)),
+        diffuse_error: errors(|f| f.diffuse_error),
+        glossy_error: errors(|f| f.glossy_error),
+    };
+    Measures {
+        frames: frame_measures,
+        pairs,
+        summary,
+    }
+}
+
+/// Each summary measure's definition, for report.json.
+pub fn definitions() -> Vec<(&'static str, &'static str)> {
+    vec![
+        ("move", "a light present in two consecutive frames with the same track id; weight w = (E_a + E_b)/2, E = Y of the light's rgb"),
+        ("jitter_deg", "sum(w * theta) / sum(w) over moves, theta = angle moved in degrees"),
+        ("jitter_p95_deg", "w-weighted 95th percentile of theta over moves"),
+        ("jitter_max_deg", "largest theta over moves"),
+        ("energy_flicker", "sum(w * |ln(E_b / E_a)|) / sum(w) over moves"),
+        ("churn", "tracks ended + tracks begun per frame pair, mean over pairs"),
+        ("diffuse_flicker", "per pair: mean over 64 Fibonacci normals of |E_b(n) - E_a(n)| / mean over n of (E_a(n) + E_b(n))/2, E = diffuse irradiance of the lights (luminance); mean over pairs"),
+        ("glossy_flicker", "as diffuse_flicker for a normalised Phong lobe (exponent 32) with axis n"),
+        ("diffuse_tv_ratio", "sum |dL| / sum |dT| over frame pairs and normals; L from the lights, T exact (every pixel); 1 is ideal; null if sum |dT| = 0 or without source frames"),
+        ("glossy_tv_ratio", "as diffuse_tv_ratio for the glossy lobe"),
+        ("diffuse_excess_flicker", "sqrt(mean (dL - dT)^2) over frame pairs and normals / mean T over frames and normals: the flicker the sampling added"),
+        ("glossy_excess_flicker", "as diffuse_excess_flicker for the glossy lobe"),
+        ("diffuse_error", "per frame sqrt(mean_n (L - T)^2) / mean_n T; mean over frames"),
+        ("glossy_error", "as diffuse_error for the glossy lobe"),
+    ]
+}

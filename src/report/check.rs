@@ -1,0 +1,90 @@
+//! The comparison behind `probecut check`: a report's summary against a baseline's, and
+//! against absolute limits. Pure: summaries in, findings out.
+
+use crate::measure::flicker::Summary;
+
+/// One summary measure that got worse.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Regression {
+    pub measure: &'static str,
+    pub baseline: f64,
+    pub now: f64,
+    /// What was exceeded, for the message ("+5% of baseline" or "limit 1.0").
+    pub bound: String,
+}
+
+/// The measures `check` compares, and how "worse" reads for each: for the total-variation
+/// ratios, the distance from 1 (both excess variation and over-smoothing are worse); for
+/// everything else, larger is worse.
+pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
+    vec![
+        ("jitter_deg", Some(s.jitter_deg), false),
+        ("jitter_p95_deg", Some(s.jitter_p95_deg), false),
+        ("jitter_max_deg", Some(s.jitter_max_deg), false),
+        ("energy_flicker", Some(s.energy_flicker), false),
+        ("churn", Some(s.churn), false),
+        ("diffuse_flicker", Some(s.diffuse_flicker), false),
+        ("glossy_flicker", Some(s.glossy_flicker), false),
+        ("diffuse_tv_ratio", s.diffuse_tv_ratio, true),
+        ("glossy_tv_ratio", s.glossy_tv_ratio, true),
+        ("diffuse_excess_flicker", s.diffuse_excess_flicker, false),
+        ("glossy_excess_flicker", s.glossy_excess_flicker, false),
+        ("diffuse_error", s.diffuse_error, false),
+        ("glossy_error", s.glossy_error, false),
+    ]
+}
+
+/// Measures of `now` worse than `baseline` by more than `tolerance` (a fraction: 0.05 =
+/// 5%). A measure only one of them has is not compared. A tiny absolute slack (1e-9) keeps
+/// a zero baseline from failing on rounding.
+pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Vec<Regression> {
+    let mut out = Vec::new();
+    for ((name, b, ratio), (_, n, _)) in measures(baseline).into_iter().zip(measures(now)) {
+        let (Some(b), Some(n)) = (b, n) else { continue };
+        let (bb, nn) = if ratio {
+            ((b - 1.0).abs(), (n - 1.0).abs())
+        } else {
+            (b, n)
+        };
+        if nn > bb * (1.0 + tolerance) + 1e-9 {
+            out.push(Regression {
+                measure: name,
+                baseline: b,
+                now: n,
+                bound: if ratio {
+                    format!("distance from 1 grew more than {}%", tolerance * 100.0)
+                } else {
+                    format!("more than +{}% of baseline", tolerance * 100.0)
+                },
+            });
+        }
+    }
+    out
+}
+
+/// Measures above an absolute limit (`limits` pairs a measure name with its largest
+/// allowed value). Err(name) for a limit on a measure the report does not have (the
+/// exact comparisons need the source frames).
+pub fn against_limits(
+    now: &Summary,
+    limits: &[(&'static str, f64)],
+) -> Result<Vec<Regression>, &'static str> {
+    let all = measures(now);
+    let mut out = Vec::new();
+    for &(name, limit) in limits {
+        let value = all
+            .iter()
+            .find(|m| m.0 == name)
+            .and_then(|m| m.1)
+            .ok_or(name)?;
+        if value > limit {
+            out.push(Regression {
+                measure: name,
+                baseline: limit,
+                now: value,
+                bound: format!("limit {limit}"),
+            });
+        }
+    }
+    Ok(out)
+}

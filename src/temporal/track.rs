@@ -1,0 +1,139 @@
+//! Tracks: the lights of consecutive frames matched one to one, so that the same id in two
+//! frames is the same light.
+//!
+//! Matching cost between a light a of one frame and b of the next:
+//!   cost(a, b) = θ(a, b) / gate + λ · |ln(E_b / E_a)|
+//! with θ the angle between their directions, E their energies (Y of rgb), λ the energy
+//! weight (default 0.25: doubling the energy costs as much as moving 17% of the gate).
+//! Pairs farther apart than the gate cannot match: a light that moves farther ends its
+//! track and a new one begins. The default gate is the mean spacing of N lights on the
+//! sphere, √(4π/N) radians (N the larger count of the two frames): 25.4° at 64 lights.
+
+use super::assign::assign;
+use crate::cut::Light;
+use crate::sphere::angle_between;
+use serde::{Deserialize, Serialize};
+
+/// How lights are matched between frames.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct MatchSettings {
+    /// Largest angle (degrees) a matched light may move; None = √(4π/N) radians.
+    pub gate_degrees: Option<f64>,
+    /// λ, the weight of |Δ ln E| against θ / gate.
+    pub energy_weight: f64,
+}
+
+impl Default for MatchSettings {
+    fn default() -> Self {
+        MatchSettings {
+            gate_degrees: None,
+            energy_weight: 0.25,
+        }
+    }
+}
+
+impl MatchSettings {
+    /// The gate in radians for frames of `n` lights.
+    pub fn gate(&self, n: usize) -> f64 {
+        match self.gate_degrees {
+            Some(d) => d.to_radians(),
+            None => mean_spacing(n),
+        }
+    }
+}
+
+/// Mean spacing of `n` lights spread evenly over the sphere: √(4π/n) radians.
+pub fn mean_spacing(n: usize) -> f64 {
+    (4.0 * std::f64::consts::PI / n.max(1) as f64).sqrt()
+}
+
+/// Matching cost of a → b, or +∞ when they cannot match (beyond the gate, or a light
+/// without energy).
+pub fn match_cost(a: &Light, b: &Light, gate: f64, energy_weight: f64) -> f64 {
+    if !a.direction.is_finite() || !b.direction.is_finite() {
+        return f64::INFINITY;
+    }
+    let theta = angle_between(a.direction, b.direction);
+    let (ea, eb) = (a.energy(), b.energy());
+    let usable = |e: f64| e > 0.0 && e.is_finite();
+    if theta > gate || theta.is_nan() || !usable(ea) || !usable(eb) {
+        return f64::INFINITY;
+    }
+    theta / gate + energy_weight * (eb / ea).ln().abs()
+}
+
+/// Indices of `lights` in a canonical order (by region, which is unique within a frame;
+/// then by direction and colour), so that the order lights are stored in cannot change a
+/// match or an id.
+fn canonical_order(lights: &[Light]) -> Vec<usize> {
+    let key = |l: &Light| {
+        let r = l.region;
+        (
+            [r.y0, r.x0, r.y1, r.x1],
+            [
+                l.direction.x,
+                l.direction.y,
+                l.direction.z,
+                l.rgb[0],
+                l.rgb[1],
+                l.rgb[2],
+            ]
+            .map(f64::to_bits),
+        )
+    };
+    let mut idx: Vec<usize> = (0..lights.len()).collect();
+    idx.sort_by_key(|&i| key(&lights[i]));
+    idx
+}
+
+/// For each light of `a`, the light of `b` it continues as (optimal assignment on
+/// [`match_cost`]), or None.
+pub fn match_frames(a: &[Light], b: &[Light], settings: &MatchSettings) -> Vec<Option<usize>> {
+    let gate = settings.gate(a.len().max(b.len()));
+    let (oa, ob) = (canonical_order(a), canonical_order(b));
+    let cost: Vec<f64> = oa
+        .iter()
+        .flat_map(|&i| ob.iter().map(move |&j| (i, j)))
+        .map(|(i, j)| match_cost(&a[i], &b[j], gate, settings.energy_weight))
+        .collect();
+    let m = assign(&cost, oa.len(), ob.len());
+    let mut out = vec![None; a.len()];
+    for (ci, cj) in m.iter().enumerate() {
+        if let Some(cj) = cj {
+            out[oa[ci]] = Some(ob[*cj]);
+        }
+    }
+    out
+}
+
+/// A track id for every light of every frame. Ids are given in frame order, and within a
+/// frame to the lights that begin a track in canonical order, so they are deterministic.
+/// Also returns each pair's matches (for light i of frame f, its index in frame f + 1).
+pub fn track_ids(
+    frames: &[&[Light]],
+    settings: &MatchSettings,
+) -> (Vec<Vec<u64>>, Vec<Vec<Option<usize>>>) {
+    let mut next = 0u64;
+    let mut ids: Vec<Vec<u64>> = Vec::with_capacity(frames.len());
+    let mut matches = Vec::with_capacity(frames.len().saturating_sub(1));
+    for (f, lights) in frames.iter().enumerate() {
+        let mut here: Vec<Option<u64>> = vec![None; lights.len()];
+        if f > 0 {
+            let m = match_frames(frames[f - 1], lights, settings);
+            for (i, j) in m.iter().enumerate() {
+                if let Some(j) = j {
+                    here[*j] = Some(ids[f - 1][i]);
+                }
+            }
+            matches.push(m);
+        }
+        for i in canonical_order(lights) {
+            if here[i].is_none() {
+                here[i] = Some(next);
+                next += 1;
+            }
+        }
+        ids.push(here.into_iter().map(|id| id.unwrap_or_default()).collect());
+    }
+    (ids, matches)
+}

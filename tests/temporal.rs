@@ -1,0 +1,237 @@
+//! Tracks, stability measures, smoothing, check and merge.
+
+mod common;
+
+use glam::{DQuat, DVec3};
+use probecut::cut::{cut_probe, total_rgb, CutSettings, Light, Placement};
+use probecut::measure::flicker::{measure, TrackedFrame};
+use probecut::temporal::smooth::{smooth, SmoothSettings};
+use probecut::temporal::track::{match_frames, track_ids, MatchSettings};
+
+fn lights_of(rel: &str, n: usize) -> Vec<Light> {
+    cut_probe(
+        &common::load(rel),
+        &CutSettings {
+            lights: n,
+            placement: Placement::Centroid,
+        },
+    )
+    .lights
+}
+
+fn tracked(frames: Vec<Vec<Light>>, settings: &MatchSettings) -> Vec<TrackedFrame> {
+    let refs: Vec<&[Light]> = frames.iter().map(|f| f.as_slice()).collect();
+    let (ids, _) = track_ids(&refs, settings);
+    frames
+        .into_iter()
+        .zip(ids)
+        .enumerate()
+        .map(|(f, (lights, tracks))| TrackedFrame {
+            frame: 1001 + f as i64,
+            lights,
+            tracks,
+        })
+        .collect()
+}
+
+#[test]
+fn an_unchanged_sequence_has_no_jitter_and_no_churn() {
+    let l = lights_of("probes/courtyard.exr", 64);
+    let frames = tracked(vec![l.clone(), l.clone(), l], &MatchSettings::default());
+    assert_eq!(frames[0].tracks, frames[2].tracks);
+    let s = measure(&frames, None).summary;
+    assert_eq!(
+        (s.jitter_deg, s.churn, s.energy_flicker, s.diffuse_flicker),
+        (0.0, 0.0, 0.0, 0.0)
+    );
+}
+
+#[test]
+fn shuffling_lights_inside_frames_changes_no_track() {
+    let a = lights_of("sun/sun.1001.exr", 64);
+    let b = lights_of("sun/sun.1002.exr", 64);
+    let c = lights_of("sun/sun.1003.exr", 64);
+    let s = MatchSettings::default();
+    let base = tracked(vec![a.clone(), b.clone(), c.clone()], &s);
+    // A fixed permutation of each frame (reversal, and a rotation by 17).
+    let mut b2 = b.clone();
+    b2.reverse();
+    let mut c2 = c.clone();
+    c2.rotate_left(17);
+    let mut a2 = a.clone();
+    a2.rotate_right(5);
+    let shuffled = tracked(vec![a2, b2, c2], &s);
+    for (x, y) in base.iter().zip(&shuffled) {
+        for (l, t) in x.lights.iter().zip(&x.tracks) {
+            let j = y
+                .lights
+                .iter()
+                .position(|m| m.region == l.region)
+                .expect("same lights");
+            assert_eq!(y.tracks[j], *t, "frame {}: region {:?}", x.frame, l.region);
+        }
+    }
+}
+
+#[test]
+fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
+    let a = lights_of("probes/courtyard.exr", 64);
+    for degrees in [0.5f64, 2.0, 7.0] {
+        let q =
+            DQuat::from_axis_angle(DVec3::new(0.3, 1.0, -0.2).normalize(), degrees.to_radians());
+        // Rotation about an axis moves each light by an angle ≤ the rotation; about the
+        // light's own great circle it is exact. Use lights rotated about an axis
+        // perpendicular to each light: then every light moves by exactly `degrees`.
+        let b: Vec<Light> = a
+            .iter()
+            .map(|l| {
+                let axis = l.direction.any_orthonormal_vector();
+                Light {
+                    direction: DQuat::from_axis_angle(axis, degrees.to_radians()) * l.direction,
+                    ..*l
+                }
+            })
+            .collect();
+        let s = measure(
+            &tracked(vec![a.clone(), b], &MatchSettings::default()),
+            None,
+        )
+        .summary;
+        assert!(
+            (s.jitter_deg - degrees).abs() < 1e-9,
+            "{degrees}: {}",
+            s.jitter_deg
+        );
+        assert!((s.jitter_max_deg - degrees).abs() < 1e-9);
+        assert_eq!(s.churn, 0.0);
+        // A rigid rotation of the whole set moves each light by at most the angle.
+        let c: Vec<Light> = a
+            .iter()
+            .map(|l| Light {
+                direction: q * l.direction,
+                ..*l
+            })
+            .collect();
+        let s = measure(
+            &tracked(vec![a.clone(), c], &MatchSettings::default()),
+            None,
+        )
+        .summary;
+        assert!(
+            s.jitter_max_deg <= degrees + 1e-9 && s.jitter_deg > 0.0,
+            "{degrees}: {s:?}"
+        );
+    }
+}
+
+#[test]
+fn different_counts_end_and_begin_tracks() {
+    let a = lights_of("probes/sunrise.exr", 64);
+    let b = lights_of("probes/sunrise.exr", 16);
+    let black: Vec<Light> = Vec::new();
+    let frames = tracked(
+        vec![a.clone(), b, black.clone(), a, black],
+        &MatchSettings::default(),
+    );
+    let m = measure(&frames, None);
+    assert_eq!(m.pairs.len(), 4);
+    let p = &m.pairs[0];
+    assert_eq!(p.ended + p.matched, 64);
+    assert_eq!(p.begun + p.matched, 16);
+    assert_eq!(
+        (m.pairs[1].ended, m.pairs[1].begun, m.pairs[1].matched),
+        (16, 0, 0)
+    );
+    assert_eq!((m.pairs[2].ended, m.pairs[2].begun), (0, 64));
+    assert!(m.summary.jitter_deg.is_finite());
+}
+
+#[test]
+fn a_far_jump_is_beyond_the_gate() {
+    // The default gate is the mean spacing of N lights: √(4π/64) rad = 25.4° at 64.
+    assert!((MatchSettings::default().gate(64).to_degrees() - 25.3885).abs() < 1e-3);
+    let a = lights_of("hard/hot_middle.exr", 1);
+    let mut b = a.clone();
+    b[0].direction =
+        DQuat::from_axis_angle(b[0].direction.any_orthonormal_vector(), 40f64.to_radians())
+            * b[0].direction;
+    let gate = |d: f64| MatchSettings {
+        gate_degrees: Some(d),
+        ..Default::default()
+    };
+    assert_eq!(
+        match_frames(&a, &b, &gate(30.0)),
+        vec![None],
+        "40° is beyond a 30° gate"
+    );
+    assert_eq!(match_frames(&a, &b, &gate(45.0)), vec![Some(0)]);
+}
+
+#[test]
+fn nan_lights_never_reach_the_solver() {
+    let mut a = lights_of("sun/sun.1001.exr", 8);
+    let b = a.clone();
+    a[3].rgb = [f64::NAN; 3];
+    a[4].direction = DVec3::NAN;
+    let m = match_frames(&a, &b, &MatchSettings::default());
+    assert_eq!(m[3], None);
+    assert_eq!(m[4], None);
+    assert_eq!(m.iter().flatten().count(), 6);
+}
+
+#[test]
+fn smoothing_keeps_every_frames_total_energy() {
+    let frames: Vec<Vec<Light>> = (1001..1013)
+        .map(|f| lights_of(&format!("sun/sun.{f}.exr"), 32))
+        .collect();
+    let totals: Vec<[f64; 3]> = frames.iter().map(|f| total_rgb(f)).collect();
+    let t = tracked(frames, &MatchSettings::default());
+    let s = smooth(&t, &totals, &SmoothSettings::default());
+    for (f, total) in s.iter().zip(&totals) {
+        assert!(
+            common::rel3(total_rgb(&f.lights), *total) < 1e-12,
+            "frame {}",
+            f.frame
+        );
+        assert_eq!(
+            f.tracks,
+            t.iter().find(|x| x.frame == f.frame).unwrap().tracks
+        );
+    }
+}
+
+#[test]
+fn a_step_is_followed_without_lag() {
+    // Two lights; at frame k = 6 the first switches from 1 to 10 (a real step). The
+    // smoothed energy must be the old value before k and the new value from k on (the
+    // issue asks for k + 1; a median gives it at k).
+    let mk = |e: f64, dir: DVec3, x: u32| Light {
+        direction: dir,
+        rgb: [e / 1.0; 3],
+        region: probecut::cut::Region::new(x, 0, x + 1, 1),
+    };
+    let (d1, d2) = (DVec3::X, DVec3::NEG_X);
+    let frames: Vec<Vec<Light>> = (0..12)
+        .map(|f| vec![mk(if f < 6 { 1.0 } else { 10.0 }, d1, 0), mk(5.0, d2, 1)])
+        .collect();
+    let totals: Vec<[f64; 3]> = frames.iter().map(|f| total_rgb(f)).collect();
+    let s = smooth(
+        &tracked(
+            frames,
+            &MatchSettings {
+                gate_degrees: Some(10.0),
+                energy_weight: 0.0,
+            },
+        ),
+        &totals,
+        &SmoothSettings::default(),
+    );
+    for (f, fr) in s.iter().enumerate() {
+        let want = if f < 6 { 1.0 } else { 10.0 };
+        assert!(
+            (fr.lights[0].rgb[0] - want).abs() < 1e-12,
+            "frame {f}: {}",
+            fr.lights[0].rgb[0]
+        );
+    }
+}
