@@ -22,6 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         read: ReadOptions::default(),
         nonfinite: NonFinite::Error,
         threads: None,
+        coherent: false,
     };
     let source = FrameSource { frame: 1, path };
     let mut ws = Workspace::default();

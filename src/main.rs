@@ -37,7 +37,8 @@ enum Command {
         probecut extract 'shot/probe.%04d.exr' --frames 1001-1100:2 -o lights.json\n  \
         probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  \
         probecut extract probe.hdr --lights 16            # one frame is a sequence of one\n  \
-        probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n\n\
+        probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n  \
+        probecut extract 'shot/probe.####.exr' --coherent --track -o tracks.json   # stable over time\n\n\
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
         the others are still written, and the exit status is 1.")]
     Extract(ExtractArgs),
@@ -231,6 +232,11 @@ struct ExtractArgs {
     /// No progress bar
     #[arg(short, long)]
     quiet: bool,
+    /// Temporally coherent cut: the same split tree from frame to frame (axes kept with
+    /// hysteresis) and sub-pixel split positions, so lights move continuously; frames are
+    /// cut in order
+    #[arg(long)]
+    coherent: bool,
     /// Also give every light a track id (as `probecut track`)
     #[arg(long)]
     track: bool,
@@ -303,6 +309,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         },
         nonfinite: nonfinite(args.nonfinite),
         threads: args.threads,
+        coherent: args.coherent,
     };
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);

@@ -1,6 +1,7 @@
 //! The frame pipeline: for every frame in parallel, read → sanitise → cut, streamed so that
 //! at most one decoded frame per thread is alive. It wires stages; it computes nothing.
 
+use crate::cut::coherent::CutTree;
 use crate::cut::sat::SanitizingSink;
 use crate::cut::{self, CutSettings, FrameCut, Workspace};
 use crate::error::{Error, Result};
@@ -29,6 +30,8 @@ pub struct ExtractOptions {
     pub nonfinite: NonFinite,
     /// Worker threads; None = one per core.
     pub threads: Option<usize>,
+    /// Cut with the temporally coherent cut (frames in order; decoding still parallel).
+    pub coherent: bool,
 }
 
 /// One frame read and sanitised, with what sanitising found.
@@ -111,6 +114,9 @@ pub fn extract(
     progress: &ProgressBar,
 ) -> Result<LightsFile> {
     let run = || -> Vec<Result<FrameRecord, FailedFrame>> {
+        if options.coherent {
+            return extract_coherent(frames, options, progress);
+        }
         frames
             .par_iter()
             .progress_with(progress.clone())
@@ -142,10 +148,52 @@ pub fn extract(
             place: options.cut.placement,
             nonfinite: Settings::nonfinite_name(options.nonfinite),
             layer: options.read.layer.clone(),
+            coherent: options.coherent,
         },
         frames: done,
         failed,
     })
+}
+
+/// The coherent cut of a sequence: frames are decoded in parallel a chunk at a time (so
+/// memory stays bounded), then cut in frame order, each following the previous frame's
+/// tree (see [`crate::cut::coherent`]). A failed frame is skipped; the next one follows
+/// the last frame that was cut.
+fn extract_coherent(
+    frames: &[FrameSource],
+    options: &ExtractOptions,
+    progress: &ProgressBar,
+) -> Vec<Result<FrameRecord, FailedFrame>> {
+    let chunk = 2 * rayon::current_num_threads().max(1);
+    let mut workspace = Workspace::default();
+    let mut tree: Option<CutTree> = None;
+    let mut out = Vec::with_capacity(frames.len());
+    for group in frames.chunks(chunk) {
+        let loaded: Vec<Result<LoadedFrame>> = group
+            .par_iter()
+            .map(|f| load_frame(f, &options.read, options.nonfinite))
+            .collect();
+        for (source, l) in group.iter().zip(loaded) {
+            out.push(match l {
+                Err(e) => Err(FailedFrame {
+                    frame: source.frame,
+                    file: source.path.display().to_string(),
+                    error: e.to_string(),
+                }),
+                Ok(loaded) => {
+                    workspace.table_mut().rebuild(&loaded.probe);
+                    let (cut, next) =
+                        workspace.coherent_tabled(&loaded.probe, options.cut.lights, tree.as_ref());
+                    if !cut.lights.is_empty() {
+                        tree = Some(next);
+                    }
+                    Ok(frame_record(source, &loaded, &cut))
+                }
+            });
+            progress.inc(1);
+        }
+    }
+    out
 }
 
 /// Gives every light of a lights file a track id (see [`crate::temporal::track`]).

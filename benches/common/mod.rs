@@ -69,5 +69,6 @@ pub fn options_64(threads: Option<usize>) -> ExtractOptions {
         read: ReadOptions::default(),
         nonfinite: NonFinite::Error,
         threads,
+        coherent: false,
     }
 }

@@ -2,6 +2,7 @@
 //!
 //! `cut_probe` = summed-area tables ([`sat`]) → regions ([`median`]) → lights ([`place`]).
 
+pub mod coherent;
 pub mod median;
 pub mod place;
 pub mod sat;
@@ -137,6 +138,43 @@ impl Workspace {
     /// [`sat::SanitizingSink`]); then [`cut_tabled`](Self::cut_tabled).
     pub fn table_mut(&mut self) -> &mut sat::EnergyTable {
         self.table.get_or_insert_with(Default::default)
+    }
+
+    /// The temporally coherent cut (see [`coherent`]) of a probe whose tables this
+    /// workspace holds, following the previous frame's tree; returns this frame's tree.
+    pub fn coherent_tabled(
+        &self,
+        probe: &Probe,
+        lights: usize,
+        previous: Option<&coherent::CutTree>,
+    ) -> (FrameCut, coherent::CutTree) {
+        let Some(table) = &self.table else {
+            return (
+                FrameCut {
+                    lights: Vec::new(),
+                    energetic_pixels: 0,
+                },
+                coherent::CutTree::default(),
+            );
+        };
+        let energetic_pixels = table.count(table.full());
+        if energetic_pixels == 0 {
+            return (
+                FrameCut {
+                    lights: Vec::new(),
+                    energetic_pixels,
+                },
+                coherent::CutTree::default(),
+            );
+        }
+        let (regions, tree) = coherent::coherent_regions(table, lights, previous);
+        (
+            FrameCut {
+                lights: coherent::place_frac(probe, &regions),
+                energetic_pixels,
+            },
+            tree,
+        )
     }
 
     /// The cut of a probe whose tables this workspace holds.

@@ -258,6 +258,12 @@ impl EnergyTable {
             .wrapping_add(t[y0 * s + x0]) as u64
     }
 
+    /// S(x, y): Σ e over [0, x) × [0, y), for 0 ≤ x ≤ W, 0 ≤ y ≤ H.
+    #[inline]
+    pub fn prefix(&self, x: usize, y: usize) -> f64 {
+        self.energy[y * (self.width + 1) + x]
+    }
+
     /// True when every pixel has energy (no count table is kept).
     pub fn is_dense(&self) -> bool {
         self.dense

@@ -26,6 +26,9 @@ pub struct Settings {
     pub nonfinite: String,
     /// EXR layer read, if not the first with R, G, B.
     pub layer: Option<String>,
+    /// The temporally coherent cut (sub-pixel splits, tree kept from frame to frame).
+    #[serde(default)]
+    pub coherent: bool,
 }
 
 impl Settings {

@@ -53,6 +53,13 @@ pub fn match_cost(a: &Light, b: &Light, gate: f64, energy_weight: f64) -> f64 {
     if !a.direction.is_finite() || !b.direction.is_finite() {
         return f64::INFINITY;
     }
+    // Cheap rejection of the many pairs far beyond the gate (directions are unit vectors;
+    // the margin keeps pairs near the gate for the exact test below).
+    if gate < std::f64::consts::PI
+        && a.direction.dot(b.direction) < (gate * 1.01 + 1e-6).min(std::f64::consts::PI).cos()
+    {
+        return f64::INFINITY;
+    }
     let theta = angle_between(a.direction, b.direction);
     let (ea, eb) = (a.energy(), b.energy());
     let usable = |e: f64| e > 0.0 && e.is_finite();

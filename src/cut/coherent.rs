@@ -1,0 +1,274 @@
+//! A temporally coherent median cut, for sequences: every frame is cut with the same tree
+//! (the same sequence of ⌊k/2⌋/k splits, which depends on N only), each node keeps the
+//! previous frame's split axis unless the other side has become clearly longer
+//! (hysteresis), and splits fall at sub-pixel positions, so that lights move and change
+//! continuously with the lighting instead of jumping a pixel or a subtree at a time.
+//!
+//! Sub-pixel positions are exact: the summed-area table of a piecewise-constant image is
+//! bilinear between its entries, so the energy of a region with fractional bounds, and the
+//! position that gives a part a target energy, follow from it without approximation.
+//! A region's light integrates its pixels weighted by how much of each the region covers;
+//! coverages of neighbouring regions sum to one, so the lights still sum to ∫ L dΩ.
+//!
+//! Unlike the per-frame cut, a region may hold a fraction of a pixel, so a single bright
+//! pixel can be shared by several lights at (almost) one direction, and a region of a dark
+//! frame part may hold no energy: such lights are dropped.
+
+use super::median::Axis;
+use super::sat::EnergyTable;
+use super::Light;
+use crate::probe::{Probe, LUMINANCE};
+use crate::sphere::{self, PixelAngles};
+use glam::DVec3;
+use std::f64::consts::PI;
+
+/// A region with fractional pixel bounds [x0, x1) × [y0, y1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FracRegion {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+}
+
+/// The split axis of every internal node of a cut, keyed by the node's path from the
+/// root (depth, and one bit per level: 0 = first part, 1 = second): what the next frame's
+/// cut starts from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct CutTree {
+    pub lights: usize,
+    pub axes: std::collections::BTreeMap<(u32, u128), Axis>,
+}
+
+/// How much longer the other side must be before a node changes axis.
+pub const HYSTERESIS: f64 = 1.2;
+
+/// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
+/// piecewise-constant energy image.
+fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
+    let (w, h) = (t.width(), t.height());
+    let x = x.clamp(0.0, w as f64);
+    let y = y.clamp(0.0, h as f64);
+    let ix = (x.floor() as usize).min(w.saturating_sub(1));
+    let iy = (y.floor() as usize).min(h.saturating_sub(1));
+    let (tx, ty) = (x - ix as f64, y - iy as f64);
+    let s = |xx: usize, yy: usize| t.prefix(xx, yy);
+    let top = s(ix, iy) * (1.0 - tx) + s(ix + 1, iy) * tx;
+    let bottom = s(ix, iy + 1) * (1.0 - tx) + s(ix + 1, iy + 1) * tx;
+    top * (1.0 - ty) + bottom * ty
+}
+
+/// Energy of a fractional region.
+pub fn frac_energy(t: &EnergyTable, r: FracRegion) -> f64 {
+    (sat_at(t, r.x1, r.y1) - sat_at(t, r.x0, r.y1))
+        - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))
+}
+
+fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {
+    match axis {
+        Axis::X => (FracRegion { x1: s, ..r }, FracRegion { x0: s, ..r }),
+        Axis::Y => (FracRegion { y1: s, ..r }, FracRegion { y0: s, ..r }),
+    }
+}
+
+/// The axis for a node: the longer side (width × sin θ at the centre row against height),
+/// but the previous frame's axis while the other side is less than `HYSTERESIS` × longer.
+fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) -> Axis {
+    let theta = PI * (r.y0 + r.y1) * 0.5 / height as f64;
+    let wx = (r.x1 - r.x0) * theta.sin();
+    let wy = r.y1 - r.y0;
+    match previous {
+        Some(Axis::X) if wy <= HYSTERESIS * wx => Axis::X,
+        Some(Axis::Y) if wx <= HYSTERESIS * wy => Axis::Y,
+        _ if wx >= wy => Axis::X,
+        _ => Axis::Y,
+    }
+}
+
+/// The position s along `axis` where the first part holds `fraction` of the region's
+/// energy: binary search over whole-pixel boundaries, then the exact linear solution
+/// within the pixel (energy is linear in s there).
+fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
+    let total = frac_energy(t, r);
+    let target = fraction * total;
+    let (start, end) = match axis {
+        Axis::X => (r.x0, r.x1),
+        Axis::Y => (r.y0, r.y1),
+    };
+    let before = |s: f64| frac_energy(t, halves(r, axis, s).0);
+    if total.is_nan() || total <= 0.0 {
+        return start + fraction * (end - start);
+    }
+    // Boundaries: start, the whole pixels inside, end.
+    let (mut lo, mut hi) = (start.ceil() as i64, end.floor() as i64);
+    let mut a = start;
+    let mut b = end;
+    // Find the smallest whole boundary with before ≥ target.
+    if lo <= hi {
+        let mut found = None;
+        while lo <= hi {
+            let mid = lo + (hi - lo) / 2;
+            if before(mid as f64) >= target {
+                found = Some(mid);
+                hi = mid - 1;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        match found {
+            Some(m) => {
+                b = m as f64;
+                a = ((m - 1) as f64).max(start);
+            }
+            None => a = (end.floor()).max(start),
+        }
+    }
+    let (ea, eb) = (before(a), before(b));
+    if eb > ea {
+        (a + (target - ea) / (eb - ea) * (b - a)).clamp(a, b)
+    } else {
+        a
+    }
+}
+
+/// Cuts a frame into `n` fractional regions, following `previous` (the last frame's tree)
+/// where hysteresis allows; returns the regions and this frame's tree.
+///
+/// A region at most one pixel wide and one pixel high is not split (splitting it would
+/// only share one pixel between lights at one direction); the lights it cannot take go
+/// on, in depth-first order, to the next part of the cut. (Requiring whole pixels on both
+/// sides of every split was tried: it makes leaves near a small sun switch on and off as
+/// the sun moves, and on the sunrise probe turning 0.25°/frame raised the diffuse excess
+/// flicker from 0.00012 to 0.0026 for no gain in error.)
+pub fn coherent_regions(
+    t: &EnergyTable,
+    n: usize,
+    previous: Option<&CutTree>,
+) -> (Vec<FracRegion>, CutTree) {
+    let root = FracRegion {
+        x0: 0.0,
+        y0: 0.0,
+        x1: t.width() as f64,
+        y1: t.height() as f64,
+    };
+    let mut cut = Coherent {
+        table: t,
+        previous: previous.filter(|p| p.lights == n),
+        tree: CutTree {
+            lights: n,
+            axes: Default::default(),
+        },
+        leaves: Vec::with_capacity(n),
+    };
+    if n > 0 {
+        let unplaced = cut.split_owed(root, n, (0, 0));
+        // Lights no part could take (a frame with fewer than N pixels' worth of room)
+        // stay unplaced: fewer lights, never a light without room.
+        let _ = unplaced;
+    }
+    (cut.leaves, cut.tree)
+}
+
+struct Coherent<'a> {
+    table: &'a EnergyTable,
+    previous: Option<&'a CutTree>,
+    tree: CutTree,
+    leaves: Vec<FracRegion>,
+}
+
+impl Coherent<'_> {
+    /// Cuts `r` for `owed` lights; returns how many it could not place.
+    fn split_owed(&mut self, r: FracRegion, owed: usize, path: (u32, u128)) -> usize {
+        if owed == 0 {
+            return 0;
+        }
+        let tiny = r.x1 - r.x0 <= 1.0 && r.y1 - r.y0 <= 1.0;
+        if owed == 1 || tiny || path.0 >= 127 {
+            self.leaves.push(r);
+            return owed - 1;
+        }
+        let axis = choose_axis(
+            r,
+            self.table.height(),
+            self.previous.and_then(|p| p.axes.get(&path).copied()),
+        );
+        self.tree.axes.insert(path, axis);
+        let first = owed / 2;
+        let s = split_position(self.table, r, axis, first as f64 / owed as f64);
+        let (a, b) = halves(r, axis, s);
+        let depth = path.0 + 1;
+        let left = self.split_owed(a, first, (depth, path.1));
+        self.split_owed(b, owed - first + left, (depth, path.1 | (1u128 << path.0)))
+    }
+}
+
+/// Coverage of pixel i by [lo, hi): the length of [i, i + 1) ∩ [lo, hi).
+fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
+    ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
+}
+
+/// One light per fractional region: Σ coverage · L · dΩ per channel, and the energy
+/// centroid on the sphere (the region's centre where the energy has no direction). Lights
+/// without energy are left out.
+pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
+    let angles = PixelAngles::new(probe.width, probe.height);
+    let d_omega = sphere::row_solid_angles(probe.width, probe.height);
+    let mut out = Vec::with_capacity(regions.len());
+    for r in regions {
+        let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
+        let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(probe.height);
+        let xs = r.x0.floor() as usize..(r.x1.ceil() as usize).min(probe.width);
+        for y in ys {
+            let wy = coverage(y, r.y0, r.y1) * d_omega[y];
+            if wy == 0.0 {
+                continue;
+            }
+            let (mut sr, mut sg, mut sb, mut sy, mut ssin, mut scos) =
+                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+            for x in xs.clone() {
+                let wx = coverage(x, r.x0, r.x1);
+                if wx == 0.0 {
+                    continue;
+                }
+                let p = probe.at(x, y);
+                let (pr, pg, pb) = (p[0] as f64 * wx, p[1] as f64 * wx, p[2] as f64 * wx);
+                let lum = LUMINANCE[0] * pr + LUMINANCE[1] * pg + LUMINANCE[2] * pb;
+                sr += pr;
+                sg += pg;
+                sb += pb;
+                sy += lum;
+                ssin += lum * angles.sin_phi[x];
+                scos += lum * angles.cos_phi[x];
+            }
+            rgb[0] += sr * wy;
+            rgb[1] += sg * wy;
+            rgb[2] += sb * wy;
+            energy += sy * wy;
+            let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
+            dir += DVec3::new(st * ssin, ct * sy, -st * scos) * wy;
+        }
+        if energy.is_nan() || energy <= 0.0 {
+            continue;
+        }
+        let len = dir.length();
+        let direction = if len > 1e-9 * energy && len.is_finite() {
+            dir / len
+        } else {
+            sphere::direction_from_uv(
+                (r.x0 + r.x1) * 0.5 / probe.width as f64,
+                (r.y0 + r.y1) * 0.5 / probe.height as f64,
+            )
+        };
+        out.push(Light {
+            direction,
+            rgb,
+            region: super::Region::new(
+                r.x0.floor() as u32,
+                r.y0.floor() as u32,
+                r.x1.ceil() as u32,
+                r.y1.ceil() as u32,
+            ),
+        });
+    }
+    out
+}

@@ -1,0 +1,226 @@
+//! The temporally coherent cut: the same guarantees as the per-frame cut where they
+//! apply, continuity where the per-frame cut jumps, and a measured gain in stability.
+
+mod common;
+
+use probecut::cut::coherent::{coherent_regions, frac_energy, place_frac, FracRegion};
+use probecut::cut::sat::EnergyTable;
+use probecut::cut::{total_rgb, CutSettings, Light, Placement, Workspace};
+use probecut::probe::Probe;
+
+fn coherent(
+    p: &Probe,
+    n: usize,
+    prev: Option<&probecut::cut::coherent::CutTree>,
+) -> (Vec<Light>, probecut::cut::coherent::CutTree) {
+    let mut ws = Workspace::default();
+    ws.table_mut().rebuild(p);
+    let (cut, tree) = ws.coherent_tabled(p, n, prev);
+    (cut.lights, tree)
+}
+
+#[test]
+fn conserves_energy_and_gives_n_lights_on_real_probes() {
+    for rel in [
+        "probes/courtyard.exr",
+        "probes/sunrise.exr",
+        "sun/sun.1001.exr",
+    ] {
+        let p = common::load(rel);
+        for n in [1, 3, 16, 64, 100] {
+            let (lights, _) = coherent(&p, n, None);
+            assert_eq!(lights.len(), n, "{rel} N = {n}");
+            // Fractional coverage splits pixels between neighbours; the weights sum to 1.
+            let err = common::rel3(total_rgb(&lights), p.total_rgb());
+            assert!(err < 1e-9, "{rel} N = {n}: {err:e}");
+        }
+    }
+}
+
+#[test]
+fn fractional_energy_is_exact_for_piecewise_constant_images() {
+    // Half a pixel of a pixel holds half its energy; fractional regions add up.
+    let p = common::load("codecs/half_zip.exr");
+    let t = EnergyTable::new(&p);
+    let whole = frac_energy(
+        &t,
+        FracRegion {
+            x0: 10.0,
+            y0: 5.0,
+            x1: 11.0,
+            y1: 6.0,
+        },
+    );
+    let half = frac_energy(
+        &t,
+        FracRegion {
+            x0: 10.0,
+            y0: 5.0,
+            x1: 10.5,
+            y1: 6.0,
+        },
+    );
+    assert!((half / whole - 0.5).abs() < 1e-12);
+    let a = frac_energy(
+        &t,
+        FracRegion {
+            x0: 3.3,
+            y0: 2.7,
+            x1: 40.25,
+            y1: 30.5,
+        },
+    );
+    let b = frac_energy(
+        &t,
+        FracRegion {
+            x0: 40.25,
+            y0: 2.7,
+            x1: 77.9,
+            y1: 30.5,
+        },
+    );
+    let ab = frac_energy(
+        &t,
+        FracRegion {
+            x0: 3.3,
+            y0: 2.7,
+            x1: 77.9,
+            y1: 30.5,
+        },
+    );
+    assert!(((a + b) / ab - 1.0).abs() < 1e-12);
+    // place_frac agrees with the table on every region's energy.
+    let r = FracRegion {
+        x0: 3.3,
+        y0: 2.7,
+        x1: 40.25,
+        y1: 30.5,
+    };
+    let l = place_frac(&p, &[r]);
+    assert!((l[0].energy() / a - 1.0).abs() < 1e-9);
+}
+
+#[test]
+fn an_unchanged_frame_gives_the_same_lights_and_tree() {
+    let p = common::load("probes/courtyard.exr");
+    let (a, tree) = coherent(&p, 64, None);
+    let (b, tree2) = coherent(&p, 64, Some(&tree));
+    assert_eq!(a, b);
+    assert_eq!(tree, tree2);
+}
+
+#[test]
+fn lights_move_continuously_with_a_sub_pixel_motion() {
+    // A soft blob moving 0.1 px per frame over a dim sky: the coherent lights move by a
+    // small fraction of a pixel per frame, the per-frame cut's by pixel steps or none.
+    let (w, h) = (128usize, 64usize);
+    let frame = |shift: f64| {
+        let mut p = Probe::constant(w, h, [0.05; 3]);
+        for y in 0..h {
+            for x in 0..w {
+                let d2 = (x as f64 + 0.5 - 60.0 - shift).powi(2) + (y as f64 + 0.5 - 30.0).powi(2);
+                let v = 50.0 * (-d2 / 18.0).exp() as f32;
+                let px = p.at_mut(x, y);
+                *px = px.map(|c| c + v);
+            }
+        }
+        p
+    };
+    let (mut prev_tree, mut prev_lights): (
+        Option<probecut::cut::coherent::CutTree>,
+        Option<Vec<Light>>,
+    ) = (None, None);
+    let mut worst_step = 0.0f64;
+    for f in 0..10 {
+        let p = frame(0.1 * f as f64);
+        let (lights, tree) = coherent(&p, 16, prev_tree.as_ref());
+        if let Some(prev) = &prev_lights {
+            for (a, b) in prev.iter().zip(&lights) {
+                worst_step =
+                    worst_step.max(probecut::sphere::angle_between(a.direction, b.direction));
+            }
+        }
+        prev_tree = Some(tree);
+        prev_lights = Some(lights);
+    }
+    let pixel = 2.0 * std::f64::consts::PI / w as f64;
+    assert!(
+        worst_step < 0.5 * pixel,
+        "a light jumped {:.3} px in one frame",
+        worst_step / pixel
+    );
+    let _ = CutSettings {
+        lights: 16,
+        placement: Placement::Centroid,
+    };
+}
+
+#[test]
+fn zero_energy_gives_no_lights() {
+    let (lights, _) = coherent(&Probe::constant(32, 16, [0.0; 3]), 8, None);
+    assert!(lights.is_empty());
+    let mut p = Probe::constant(32, 16, [0.0; 3]);
+    *p.at_mut(5, 5) = [9.0; 3];
+    let (lights, _) = coherent(&p, 8, None);
+    assert!(!lights.is_empty() && lights.len() <= 8);
+    assert!(common::rel3(total_rgb(&lights), p.total_rgb()) < 1e-12);
+}
+
+#[test]
+fn regions_cover_the_frame() {
+    let p = common::load("probes/sunrise.exr");
+    let t = EnergyTable::new(&p);
+    let (regions, _) = coherent_regions(&t, 64, None);
+    let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
+    assert!((area / (1024.0 * 512.0) - 1.0).abs() < 1e-12);
+}
+
+#[test]
+fn coherent_cut_flickers_less_on_the_sun_sequence() {
+    // Measured on sequences/sun (24 frames, 64 lights): per-frame diffuse excess flicker
+    // 0.00106, coherent 0.00044; churn 0.17 → 0. The bound leaves room for small changes
+    // to either cut while catching a loss of the coherence itself.
+    use probecut::io::sequence::resolve;
+    use probecut::measure::flicker::{measure, ExactFrame};
+    use probecut::pipeline::{self, ExtractOptions};
+    let frames = resolve(
+        &[common::fixture("sun/sun.####.exr").display().to_string()],
+        None,
+    )
+    .unwrap();
+    let exact: Vec<ExactFrame> = frames
+        .iter()
+        .map(|f| {
+            ExactFrame::of(&common::load(&format!(
+                "sun/{}",
+                f.path.file_name().unwrap().to_str().unwrap()
+            )))
+        })
+        .collect();
+    let summary = |coherent: bool| {
+        let options = ExtractOptions {
+            cut: CutSettings {
+                lights: 64,
+                placement: Placement::Centroid,
+            },
+            read: Default::default(),
+            nonfinite: Default::default(),
+            threads: Some(2),
+            coherent,
+        };
+        let mut file =
+            pipeline::extract(&frames, &options, &indicatif::ProgressBar::hidden()).unwrap();
+        pipeline::track(&mut file, &Default::default());
+        measure(&file.tracked_frames(), Some(&exact)).summary
+    };
+    let (per_frame, coherent) = (summary(false), summary(true));
+    let (a, b) = (
+        per_frame.diffuse_excess_flicker.unwrap(),
+        coherent.diffuse_excess_flicker.unwrap(),
+    );
+    assert!(b < 0.6 * a, "coherent {b} vs per-frame {a}");
+    assert_eq!(coherent.churn, 0.0);
+    assert!(coherent.glossy_tv_ratio.unwrap() < per_frame.glossy_tv_ratio.unwrap());
+    // No over-smoothing where the lighting changes.
+    assert!(coherent.diffuse_tv_ratio.unwrap() > 0.9);
+}
