@@ -12,7 +12,7 @@ use probecut::pipeline;
 use rayon::prelude::*;
 
 fn sequence(c: &mut Criterion) {
-    let dir = tempfile::tempdir().expect("temp dir");
+    let dir = common::tempdir::TempDir::new();
     let frames: Vec<FrameSource> = common::zip_sequence(dir.path(), 2048, 16)
         .into_iter()
         .enumerate()

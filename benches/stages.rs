@@ -13,7 +13,7 @@ use probecut::probe::NonFinite;
 use std::hint::black_box;
 
 fn stages(c: &mut Criterion) {
-    let dir = tempfile::tempdir().expect("temp dir");
+    let dir = common::tempdir::TempDir::new();
     for width in [1024usize, 2048] {
         let size = format!("{width}x{}", width / 2);
         let path = dir.path().join(format!("court_{width}.exr"));

@@ -11,7 +11,7 @@ use probecut::pipeline::{extract_frame_with, ExtractOptions};
 use probecut::probe::NonFinite;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let dir = tempfile::tempdir()?;
+    let dir = common::tempdir::TempDir::new();
     let path = dir.path().join("court_2048.exr");
     common::write_zip(&path, &common::courtyard(2048, 0));
     let options = ExtractOptions {

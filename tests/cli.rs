@@ -25,7 +25,7 @@ fn stderr(o: &Output) -> String {
 
 #[test]
 fn sequence_to_json_with_every_frame() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     let out = dir.path().join("lights.json");
     let o = probecut(
         &[
@@ -52,7 +52,7 @@ fn sequence_to_json_with_every_frame() {
 
 #[test]
 fn thread_count_does_not_change_a_byte() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     let run = |threads: &str, name: &str| {
         let out = dir.path().join(name);
         let o = probecut(
@@ -79,7 +79,7 @@ fn thread_count_does_not_change_a_byte() {
 
 #[test]
 fn missing_and_broken_frames_are_listed_and_the_rest_written() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     for f in [1001, 1002, 1004] {
         std::fs::copy(
             fixture(&format!("sun/sun.{f}.exr")),
@@ -128,7 +128,7 @@ fn missing_and_broken_frames_are_listed_and_the_rest_written() {
 
 #[test]
 fn unusable_input_exits_2_and_writes_nothing() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     std::fs::write(dir.path().join("out.json"), b"previous").unwrap();
     for args in [
         vec!["extract", "nothing.####.exr", "-o", "out.json"],
@@ -175,7 +175,7 @@ fn output_into_a_missing_directory_fails_cleanly() {
 
 #[test]
 fn csv_has_a_row_per_light() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     let o = probecut(
         &[
             "extract",
@@ -279,7 +279,7 @@ fn help_teaches_by_example() {
 
 #[test]
 fn track_report_check_chain() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     let d = dir.path();
     let seq = fixture("sun/sun.####.exr").display().to_string();
     let o = probecut(
@@ -396,7 +396,7 @@ fn track_report_check_chain() {
 
 #[test]
 fn merge_joins_disjoint_ranges_and_refuses_overlaps() {
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     let d = dir.path();
     let seq = fixture("sun/sun.####.exr").display().to_string();
     for (range, n, out) in [

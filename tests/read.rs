@@ -200,7 +200,7 @@ fn random_corruption_never_panics() {
     // (Ok or Err), never panic, and never allocate past the size guard.
     let good = std::fs::read(fixture("codecs/half_piz.exr")).unwrap();
     let hdr = std::fs::read(fixture("codecs/radiance.hdr")).unwrap();
-    let dir = tempfile::tempdir().unwrap();
+    let dir = common::tempdir::TempDir::new();
     let mut state = 0x9E3779B97F4A7C15u64;
     let mut next = || {
         state ^= state << 13;

@@ -3,6 +3,9 @@
 //! with the exr crate into a temporary directory.
 #![allow(dead_code)]
 
+#[path = "../../tests/common/tempdir.rs"]
+pub mod tempdir;
+
 use exr::prelude::*;
 use probecut::cut::{CutSettings, Placement};
 use probecut::io::frame::{read_frame, ReadOptions};

@@ -1,6 +1,8 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
+pub mod tempdir;
+
 use probecut::io::frame::{read_frame, ReadOptions};
 use probecut::probe::{NonFinite, Probe};
 use std::path::{Path, PathBuf};
