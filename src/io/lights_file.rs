@@ -180,21 +180,7 @@ impl LightsFile {
 
     /// Reads a lights file, checking its schema name.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let file: LightsFile = serde_json::from_str(&text).map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            message: format!("not a probecut lights file: {e}"),
-        })?;
-        if file.format != FORMAT {
-            return Err(Error::Input {
-                path: path.to_path_buf(),
-                message: format!("format is {:?}, expected {FORMAT:?}", file.format),
-            });
-        }
-        Ok(file)
+        super::load_json(path, "lights file", FORMAT, |f: &LightsFile| &f.format)
     }
 }
 

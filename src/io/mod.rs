@@ -47,3 +47,29 @@ pub fn write_atomic(
     }
     result.map_err(err)
 }
+
+/// Reads a JSON file of type `T` whose `format` field (given by `format_of`) must be
+/// `expected`; `what` names the kind of file in the error ("lights file", "report").
+pub fn load_json<T: serde::de::DeserializeOwned>(
+    path: &Path,
+    what: &str,
+    expected: &str,
+    format_of: impl Fn(&T) -> &str,
+) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    let value: T = serde_json::from_str(&text).map_err(|e| Error::Input {
+        path: path.to_path_buf(),
+        message: format!("not a probecut {what}: {e}"),
+    })?;
+    let found = format_of(&value);
+    if found != expected {
+        return Err(Error::Input {
+            path: path.to_path_buf(),
+            message: format!("format is {found:?}, expected {expected:?}"),
+        });
+    }
+    Ok(value)
+}

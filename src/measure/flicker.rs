@@ -116,6 +116,19 @@ pub struct Measures {
     pub summary: Summary,
 }
 
+/// A move: (θ in degrees, |Δ ln E|, weight w).
+type Move = (f64, f64, f64);
+
+/// Σ w·key / Σ w over moves (0 for none).
+fn weighted_mean(moves: &[Move], key: fn(&Move) -> f64) -> f64 {
+    let wsum: f64 = moves.iter().map(|m| m.2).sum();
+    if wsum > 0.0 {
+        moves.iter().map(|m| key(m) * m.2).sum::<f64>() / wsum
+    } else {
+        0.0
+    }
+}
+
 /// The w-weighted q-quantile of values (0 for none).
 fn weighted_quantile(mut vw: Vec<(f64, f64)>, q: f64) -> f64 {
     vw.sort_by(|a, b| a.0.total_cmp(&b.0));
@@ -203,11 +216,11 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
     let exact = exact.filter(|e| e.len() == frames.len());
 
     let mut pairs = Vec::new();
-    let mut moves: Vec<(f64, f64, f64)> = Vec::new(); // (θ degrees, |Δ ln E|, w)
+    let mut moves: Vec<Move> = Vec::new();
     for f in 1..frames.len() {
         let (a, b) = (&frames[f - 1], &frames[f]);
         let in_b: HashMap<u64, usize> = b.tracks.iter().enumerate().map(|(i, &t)| (t, i)).collect();
-        let mut pair_moves = Vec::new();
+        let mut pair_moves: Vec<Move> = Vec::new();
         for (i, t) in a.tracks.iter().enumerate() {
             if let Some(&j) = in_b.get(t) {
                 let (la, lb) = (&a.lights[i], &b.lights[j]);
@@ -221,14 +234,6 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
                 pair_moves.push((theta, de, 0.5 * (ea + eb)));
             }
         }
-        let wsum: f64 = pair_moves.iter().map(|m| m.2).sum();
-        let wmean = |k: fn(&(f64, f64, f64)) -> f64| {
-            if wsum > 0.0 {
-                pair_moves.iter().map(|m| k(m) * m.2).sum::<f64>() / wsum
-            } else {
-                0.0
-            }
-        };
         let matched = pair_moves.len();
         pairs.push(PairMeasures {
             from: a.frame,
@@ -236,13 +241,13 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             matched,
             ended: a.lights.len() - matched,
             begun: b.lights.len() - matched,
-            jitter_deg: wmean(|m| m.0),
+            jitter_deg: weighted_mean(&moves, |m| m.0),
             jitter_p95_deg: weighted_quantile(
                 pair_moves.iter().map(|m| (m.0, m.2)).collect(),
                 0.95,
             ),
             jitter_max_deg: pair_moves.iter().map(|m| m.0).fold(0.0, f64::max),
-            energy_flicker: wmean(|m| m.1),
+            energy_flicker: weighted_mean(&pair_moves, |m| m.1),
             diffuse_flicker: relative_change(&diffuse[f - 1], &diffuse[f]),
             glossy_flicker: relative_change(&glossy[f - 1], &glossy[f]),
         });
@@ -286,14 +291,6 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
                 / count,
         );
     }
-    let wsum: f64 = moves.iter().map(|m| m.2).sum();
-    let wmean = |k: fn(&(f64, f64, f64)) -> f64| {
-        if wsum > 0.0 {
-            moves.iter().map(|m| k(m) * m.2).sum::<f64>() / wsum
-        } else {
-            0.0
-        }
-    };
     let mean_of = |v: Vec<f64>| {
         if v.is_empty() {
             0.0
@@ -308,10 +305,10 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
     let summary = Summary {
         frames: frames.len(),
         pairs: pairs.len(),
-        jitter_deg: wmean(|m| m.0),
+        jitter_deg: weighted_mean(&moves, |m| m.0),
         jitter_p95_deg: weighted_quantile(moves.iter().map(|m| (m.0, m.2)).collect(), 0.95),
         jitter_max_deg: moves.iter().map(|m| m.0).fold(0.0, f64::max),
-        energy_flicker: wmean(|m| m.1),
+        energy_flicker: weighted_mean(&moves, |m| m.1),
         churn: mean_of(pairs.iter().map(|p| (p.ended + p.begun) as f64).collect()),
         diffuse_flicker: mean_of(pairs.iter().map(|p| p.diffuse_flicker).collect()),
         glossy_flicker: mean_of(pairs.iter().map(|p| p.glossy_flicker).collect()),

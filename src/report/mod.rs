@@ -79,20 +79,6 @@ impl Report {
 
     /// Reads a report.json, checking its schema name.
     pub fn load(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
-            path: path.to_path_buf(),
-            source,
-        })?;
-        let r: Report = serde_json::from_str(&text).map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            message: format!("not a probecut report: {e}"),
-        })?;
-        if r.format != FORMAT {
-            return Err(Error::Input {
-                path: path.to_path_buf(),
-                message: format!("format is {:?}, expected {FORMAT:?}", r.format),
-            });
-        }
-        Ok(r)
+        crate::io::load_json(path, "report", FORMAT, |r: &Report| &r.format)
     }
 }
