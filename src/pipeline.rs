@@ -87,11 +87,7 @@ pub fn extract_frame_with(
     source: &FrameSource,
     options: &ExtractOptions,
 ) -> Result<FrameRecord, FailedFrame> {
-    let fail = |e: Error| FailedFrame {
-        frame: source.frame,
-        file: source.path.display().to_string(),
-        error: e.to_string(),
-    };
+    let fail = |e: Error| FailedFrame::new(source, &e);
     // Rows are sanitised and tabled as the reader decodes them.
     let mut sink = SanitizingSink::new(workspace.table_mut());
     let probe = read_frame_into(&source.path, &options.read, &mut sink).map_err(fail)?;
@@ -175,11 +171,7 @@ fn extract_coherent(
             .collect();
         for (source, l) in group.iter().zip(loaded) {
             out.push(match l {
-                Err(e) => Err(FailedFrame {
-                    frame: source.frame,
-                    file: source.path.display().to_string(),
-                    error: e.to_string(),
-                }),
+                Err(e) => Err(FailedFrame::new(source, &e)),
                 Ok(loaded) => {
                     workspace.table_mut().rebuild(&loaded.probe);
                     let (cut, next) =

@@ -148,17 +148,8 @@ impl Workspace {
         lights: usize,
         previous: Option<&coherent::CutTree>,
     ) -> (FrameCut, coherent::CutTree) {
-        let Some(table) = &self.table else {
-            return (
-                FrameCut {
-                    lights: Vec::new(),
-                    energetic_pixels: 0,
-                },
-                coherent::CutTree::default(),
-            );
-        };
-        let energetic_pixels = table.count(table.full());
-        if energetic_pixels == 0 {
+        let energetic_pixels = self.table.as_ref().map_or(0, |t| t.count(t.full()));
+        let Some(table) = self.table.as_ref().filter(|_| energetic_pixels > 0) else {
             return (
                 FrameCut {
                     lights: Vec::new(),
@@ -166,7 +157,7 @@ impl Workspace {
                 },
                 coherent::CutTree::default(),
             );
-        }
+        };
         let (regions, tree) = coherent::coherent_regions(table, lights, previous);
         (
             FrameCut {

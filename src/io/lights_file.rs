@@ -106,6 +106,17 @@ pub struct FailedFrame {
     pub error: String,
 }
 
+impl FailedFrame {
+    /// The failure of one frame of a sequence.
+    pub fn new(source: &crate::io::sequence::FrameSource, error: &crate::error::Error) -> Self {
+        FailedFrame {
+            frame: source.frame,
+            file: source.path.display().to_string(),
+            error: error.to_string(),
+        }
+    }
+}
+
 /// A whole lights file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LightsFile {
