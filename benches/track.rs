@@ -26,6 +26,7 @@ fn track(c: &mut Criterion) {
         &CutSettings {
             lights: 256,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
     )
     .lights;

@@ -18,11 +18,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         cut: CutSettings {
             lights: 64,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
         read: ReadOptions::default(),
         nonfinite: NonFinite::Error,
         threads: None,
         coherent: false,
+        budget: Default::default(),
     };
     let source = FrameSource { frame: 1, path };
     let mut ws = Workspace::default();

@@ -44,6 +44,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let settings = CutSettings {
         lights: 64,
         placement: Placement::Centroid,
+        split: probecut::cut::Split::Median,
     };
     let mut ws = Workspace::default();
     let (mut frames, mut coherent, mut rigid, mut exact, mut totals) =

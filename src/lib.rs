@@ -10,6 +10,7 @@
 
 pub mod cut;
 pub mod error;
+pub mod eval;
 pub mod io;
 pub mod measure;
 pub mod pipeline;

@@ -4,7 +4,9 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use probecut::cut::{CutSettings, Placement};
+use probecut::cut::adaptive::Budget;
+use probecut::cut::{CutSettings, Placement, Split};
+use probecut::eval::{EvalSettings, Method};
 use probecut::io::frame::ReadOptions;
 use probecut::io::lights_file::{self, LightsFile, OutputFormat};
 use probecut::io::sequence::{self, FrameRange};
@@ -65,6 +67,49 @@ enum Command {
     /// Join lights files of disjoint frame ranges (cut on several machines) into one
     #[command(after_help = "Example:\n  probecut merge part1.json part2.json -o all.json")]
     Merge(MergeArgs),
+    /// Speed against error: every method and count timed and compared with exact integration
+    #[command(after_help = "Examples:\n  \
+        probecut eval probe.exr --lights 4,16,64,256,1024 -o eval/\n  \
+        probecut eval a.exr b.hdr --methods median-centroid,variance --lights 64 -o eval/\n  \
+        probecut eval 'shot/probe.####.exr' --frames 1001-1010:5 -o eval/\n\n\
+        Writes eval.md (tables), eval.csv (every number) and eval.svg (diffuse error\n\
+        against time, log-log). Times are medians on one thread, decode shown apart.")]
+    Eval(EvalArgs),
+}
+
+#[derive(clap::Args)]
+struct EvalArgs {
+    /// Probes: files, a pattern, or a directory (every frame is evaluated)
+    #[arg(required = true)]
+    inputs: Vec<String>,
+    /// Frames of a sequence to evaluate: A-B or A-B:step
+    #[arg(long, value_name = "A-B[:STEP]")]
+    frames: Option<String>,
+    /// Light counts, comma separated
+    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [4usize, 16, 64, 256, 1024])]
+    lights: Vec<usize>,
+    /// Methods, comma separated: median-centroid, median-center, variance, sh9, sampled
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "median-centroid,median-center,variance,sh9,sampled"
+    )]
+    methods: Vec<String>,
+    /// Timed runs per measurement (the median is reported)
+    #[arg(long, default_value_t = 7)]
+    repeats: usize,
+    /// Seeds the sampled baseline's errors are averaged over
+    #[arg(long, default_value_t = 16)]
+    seeds: u64,
+    /// Output directory for eval.md, eval.csv, eval.svg
+    #[arg(short = 'o', long, default_value = "eval")]
+    output: PathBuf,
+    /// EXR layer to read
+    #[arg(long, value_name = "NAME")]
+    layer: Option<String>,
+    /// NaN and infinite pixels: refuse the frame, or count them as black
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    nonfinite: NonFiniteArg,
 }
 
 #[derive(clap::Args, Clone)]
@@ -211,6 +256,21 @@ struct ExtractArgs {
     /// Where each light sits in its region
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
     place: PlaceArg,
+    /// How regions are cut: Debevec's median cut, or variance minimisation (more accurate
+    /// for the same count, about 3× slower per frame)
+    #[arg(long, value_enum, default_value_t = SplitArg::Median)]
+    split: SplitArg,
+    /// Per frame, the fewest lights whose diffuse RMS error is at most this (1% or 0.01);
+    /// --lights is then ignored
+    #[arg(long, value_name = "ERROR")]
+    max_error: Option<String>,
+    /// The most lights --max-error may use per frame
+    #[arg(long, default_value_t = 1024)]
+    max_lights: usize,
+    /// Merge lights holding less than this share of their frame's energy (0.1% or 0.001)
+    /// into their nearest neighbour
+    #[arg(long, value_name = "SHARE")]
+    min_share: Option<String>,
     /// Output format
     #[arg(long, value_enum, default_value_t = FormatArg::Json)]
     format: FormatArg,
@@ -259,6 +319,14 @@ enum PlaceArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum SplitArg {
+    /// Equal energy across the longest side (the paper)
+    Median,
+    /// The cut that minimises the larger part's energy-weighted spatial variance
+    Variance,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum FormatArg {
     Json,
     Csv,
@@ -302,6 +370,10 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
                 PlaceArg::Centroid => Placement::Centroid,
                 PlaceArg::Center => Placement::Center,
             },
+            split: match args.split {
+                SplitArg::Median => Split::Median,
+                SplitArg::Variance => Split::Variance,
+            },
         },
         read: ReadOptions {
             layer: args.layer,
@@ -310,7 +382,25 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         nonfinite: nonfinite(args.nonfinite),
         threads: args.threads,
         coherent: args.coherent,
+        budget: Budget {
+            max_error: args
+                .max_error
+                .as_deref()
+                .map(|t| parse_fraction("--max-error", t))
+                .transpose()?,
+            max_lights: args.max_lights,
+            min_share: args
+                .min_share
+                .as_deref()
+                .map(|t| parse_fraction("--min-share", t))
+                .transpose()?,
+        },
     };
+    if options.budget.max_error.is_some_and(|e| e <= 0.0) || args.max_lights == 0 {
+        return Err(probecut::Error::Settings(
+            "--max-error needs a target above 0 and --max-lights at least 1".into(),
+        ));
+    }
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);
     let mut file = pipeline::extract(&frames, &options, &pb)?;
@@ -437,10 +527,11 @@ fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
     Ok(ExitCode::SUCCESS)
 }
 
-fn parse_tolerance(t: &str) -> Result<f64, probecut::Error> {
+/// A percentage (5%) or a fraction (0.05), finite and ≥ 0, for the option `name`.
+fn parse_fraction(name: &str, t: &str) -> Result<f64, probecut::Error> {
     let bad = || {
         probecut::Error::Settings(format!(
-            "--tolerance {t:?}: give a percentage like 5% or a fraction like 0.05"
+            "{name} {t:?}: give a percentage like 5% or a fraction like 0.05"
         ))
     };
     let v = match t.strip_suffix('%') {
@@ -455,7 +546,7 @@ fn parse_tolerance(t: &str) -> Result<f64, probecut::Error> {
 }
 
 fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
-    let tolerance = parse_tolerance(&args.tolerance)?;
+    let tolerance = parse_fraction("--tolerance", &args.tolerance)?;
     let limits: Vec<(&'static str, f64)> = [
         ("jitter_deg", args.max_jitter),
         ("energy_flicker", args.max_energy_flicker),
@@ -530,6 +621,58 @@ fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
     })
 }
 
+fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
+    let methods = args
+        .methods
+        .iter()
+        .map(|m| {
+            Method::from_name(m.trim()).ok_or_else(|| {
+                probecut::Error::Settings(format!(
+                    "--methods: unknown method {m:?} (median-centroid, median-center, variance, sh9, sampled)"
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if args.lights.is_empty() || args.lights.contains(&0) {
+        return Err(probecut::Error::Settings(
+            "--lights: give counts of at least 1".into(),
+        ));
+    }
+    let range = args.frames.as_deref().map(FrameRange::parse).transpose()?;
+    let frames = sequence::resolve(&args.inputs, range)?;
+    let settings = EvalSettings {
+        methods,
+        counts: args.lights,
+        repeats: args.repeats.max(1),
+        seeds: args.seeds.max(1),
+        ..EvalSettings::default()
+    };
+    let read = ReadOptions {
+        layer: args.layer,
+        ..ReadOptions::default()
+    };
+    let mut rows = Vec::new();
+    for source in &frames {
+        let name = source
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| source.path.display().to_string());
+        eprintln!("probecut eval: {name}");
+        let (loaded, decode_ms) =
+            pipeline::timed_load(source, &read, nonfinite(args.nonfinite), settings.repeats)?;
+        rows.extend(probecut::eval::evaluate(
+            &name,
+            &loaded.probe,
+            decode_ms,
+            &settings,
+        ));
+    }
+    probecut::report::eval::save(&rows, &args.output)?;
+    eprintln!("probecut: wrote {}", args.output.join("eval.md").display());
+    Ok(ExitCode::SUCCESS)
+}
+
 /// Frame numbers as a short list: 1001-1003, 1007.
 fn list(frames: &[i64]) -> String {
     let mut parts: Vec<String> = Vec::new();
@@ -558,6 +701,7 @@ fn main() -> ExitCode {
         Command::Smooth(args) => smooth(args),
         Command::Check(args) => check_reports(args),
         Command::Merge(args) => merge(args),
+        Command::Eval(args) => eval(args),
     };
     match result {
         Ok(code) => code,

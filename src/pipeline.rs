@@ -1,9 +1,10 @@
 //! The frame pipeline: for every frame in parallel, read → sanitise → cut, streamed so that
 //! at most one decoded frame per thread is alive. It wires stages; it computes nothing.
 
+use crate::cut::adaptive::Budget;
 use crate::cut::coherent::CutTree;
 use crate::cut::sat::SanitizingSink;
-use crate::cut::{self, CutSettings, FrameCut, Workspace};
+use crate::cut::{self, CutSettings, FrameCut, Split, Workspace};
 use crate::error::{Error, Result};
 use crate::io::frame::{read_frame, read_frame_into, ReadOptions};
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
@@ -32,6 +33,8 @@ pub struct ExtractOptions {
     pub threads: Option<usize>,
     /// Cut with the temporally coherent cut (frames in order; decoding still parallel).
     pub coherent: bool,
+    /// Adaptive count and merging of small lights.
+    pub budget: Budget,
 }
 
 /// One frame read and sanitised, with what sanitising found.
@@ -56,6 +59,21 @@ pub fn load_frame(
     Ok(LoadedFrame { probe, counts })
 }
 
+/// Reads and sanitises a frame, then decodes it `repeats` times more for the median decode
+/// time (ms). A frame that cannot be read fails at once.
+pub fn timed_load(
+    source: &FrameSource,
+    read: &ReadOptions,
+    nonfinite: NonFinite,
+    repeats: usize,
+) -> Result<(LoadedFrame, f64)> {
+    let loaded = load_frame(source, read, nonfinite)?;
+    let ms = crate::eval::median_ms(repeats, || {
+        let _ = std::hint::black_box(read_frame(&source.path, read));
+    });
+    Ok((loaded, ms))
+}
+
 /// The record of one frame's cut.
 fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> FrameRecord {
     FrameRecord {
@@ -69,6 +87,7 @@ fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> F
         nonfinite_pixels: loaded.counts.nonfinite,
         energetic_pixels: cut.energetic_pixels,
         zero_energy: cut.energetic_pixels == 0,
+        error_estimate: cut.error_estimate,
         lights: cut.lights.iter().map(LightRecord::from).collect(),
     }
 }
@@ -97,7 +116,7 @@ pub fn extract_frame_with(
             count,
         })
     })?;
-    let cut = workspace.cut_tabled(&probe, &options.cut);
+    let cut = workspace.cut_budgeted(&probe, &options.cut, &options.budget);
     let loaded = LoadedFrame { probe, counts };
     Ok(frame_record(source, &loaded, &cut))
 }
@@ -109,6 +128,17 @@ pub fn extract(
     options: &ExtractOptions,
     progress: &ProgressBar,
 ) -> Result<LightsFile> {
+    if options.coherent
+        && (options.cut.split != Split::Median
+            || options.budget.max_error.is_some()
+            || options.budget.min_share.is_some())
+    {
+        return Err(Error::Settings(
+            "the coherent cut is a median cut with a fixed count: it cannot be combined with \
+             --split variance, --max-error or --min-share"
+                .into(),
+        ));
+    }
     let run = || -> Vec<Result<FrameRecord, FailedFrame>> {
         if options.coherent {
             return extract_coherent(frames, options, progress);
@@ -145,6 +175,10 @@ pub fn extract(
             nonfinite: Settings::nonfinite_name(options.nonfinite),
             layer: options.read.layer.clone(),
             coherent: options.coherent,
+            split: options.cut.split,
+            max_error: options.budget.max_error,
+            max_lights: options.budget.max_error.map(|_| options.budget.max_lights),
+            min_share: options.budget.min_share,
         },
         frames: done,
         failed,

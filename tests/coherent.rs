@@ -152,6 +152,7 @@ fn lights_move_continuously_with_a_sub_pixel_motion() {
     let _ = CutSettings {
         lights: 16,
         placement: Placement::Centroid,
+        split: probecut::cut::Split::Median,
     };
 }
 
@@ -202,11 +203,13 @@ fn coherent_cut_flickers_less_on_the_sun_sequence() {
             cut: CutSettings {
                 lights: 64,
                 placement: Placement::Centroid,
+                split: probecut::cut::Split::Median,
             },
             read: Default::default(),
             nonfinite: Default::default(),
             threads: Some(2),
             coherent,
+            budget: Default::default(),
         };
         let mut file =
             pipeline::extract(&frames, &options, &indicatif::ProgressBar::hidden()).unwrap();

@@ -16,6 +16,7 @@ fn cut(p: &Probe, n: usize) -> Vec<probecut::cut::Light> {
         &CutSettings {
             lights: n,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
     )
     .lights
@@ -232,6 +233,7 @@ fn fewer_pixels_than_lights_and_no_energy() {
         &CutSettings {
             lights: 64,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
     );
     assert_eq!((fc.lights.len(), fc.energetic_pixels), (3, 3));
@@ -241,6 +243,7 @@ fn fewer_pixels_than_lights_and_no_energy() {
         &CutSettings {
             lights: 64,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
     );
     assert_eq!((fc.lights.len(), fc.energetic_pixels), (0, 0));
@@ -254,6 +257,7 @@ fn center_placement_uses_the_region_centre() {
         &CutSettings {
             lights: 16,
             placement: Placement::Center,
+            split: probecut::cut::Split::Median,
         },
     )
     .lights;

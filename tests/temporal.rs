@@ -14,6 +14,7 @@ fn lights_of(rel: &str, n: usize) -> Vec<Light> {
         &CutSettings {
             lights: n,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
     )
     .lights

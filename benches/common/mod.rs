@@ -68,10 +68,12 @@ pub fn options_64(threads: Option<usize>) -> ExtractOptions {
         cut: CutSettings {
             lights: 64,
             placement: Placement::Centroid,
+            split: probecut::cut::Split::Median,
         },
         read: ReadOptions::default(),
         nonfinite: NonFinite::Error,
         threads,
         coherent: false,
+        budget: Default::default(),
     }
 }

@@ -55,10 +55,10 @@ fn split_owed(
     split_owed(table, b, owed - first, leaves, unplaced);
 }
 
-/// A leaf waiting in the heap: most energy first, then the earliest leaf (determinism).
-struct Candidate {
-    energy: f64,
-    index: usize,
+/// A leaf waiting in a heap: the largest key first, then the earliest leaf (determinism).
+pub(crate) struct Candidate {
+    pub key: f64,
+    pub index: usize,
 }
 
 impl PartialEq for Candidate {
@@ -74,8 +74,8 @@ impl PartialOrd for Candidate {
 }
 impl Ord for Candidate {
     fn cmp(&self, other: &Self) -> Ordering {
-        self.energy
-            .total_cmp(&other.energy)
+        self.key
+            .total_cmp(&other.key)
             .then_with(|| other.index.cmp(&self.index))
     }
 }
@@ -88,7 +88,7 @@ fn give_to_brightest(table: &EnergyTable, leaves: &mut Vec<Region>, mut unplaced
         .enumerate()
         .filter(|(_, r)| table.count(**r) >= 2)
         .map(|(index, r)| Candidate {
-            energy: table.energy(*r),
+            key: table.energy(*r),
             index,
         })
         .collect();
@@ -102,7 +102,7 @@ fn give_to_brightest(table: &EnergyTable, leaves: &mut Vec<Region>, mut unplaced
         for i in [index, leaves.len() - 1] {
             if table.count(leaves[i]) >= 2 {
                 heap.push(Candidate {
-                    energy: table.energy(leaves[i]),
+                    key: table.energy(leaves[i]),
                     index: i,
                 });
             }

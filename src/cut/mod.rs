@@ -2,10 +2,13 @@
 //!
 //! `cut_probe` = summed-area tables ([`sat`]) → regions ([`median`]) → lights ([`place`]).
 
+pub mod adaptive;
 pub mod coherent;
 pub mod median;
 pub mod place;
+pub mod sampled;
 pub mod sat;
+pub mod variance;
 
 use crate::probe::{NonFinite, PixelCounts, Probe, LUMINANCE};
 use crate::sphere;
@@ -84,12 +87,25 @@ pub enum Placement {
     Center,
 }
 
+/// How a region is chosen and cut in two.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Split {
+    /// Debevec's median cut ([`median`]): halves of equal energy across the longest side.
+    #[default]
+    Median,
+    /// Variance minimisation ([`variance`]): the cut that leaves the smaller worst
+    /// variance, the region with the largest spread first.
+    Variance,
+}
+
 /// How a frame is cut.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct CutSettings {
     /// Lights requested per frame.
     pub lights: usize,
     pub placement: Placement,
+    pub split: Split,
 }
 
 /// The lights of one frame and what the cut saw.
@@ -98,6 +114,9 @@ pub struct FrameCut {
     pub lights: Vec<Light>,
     /// Pixels with positive energy (a frame with fewer than N gets one light per pixel).
     pub energetic_pixels: u64,
+    /// With a target error ([`adaptive::Budget::max_error`]): the estimated diffuse RMS
+    /// error of these lights.
+    pub error_estimate: Option<f64>,
 }
 
 /// Cuts a sanitised probe (see [`Probe::sanitize`]) into lights.
@@ -110,6 +129,8 @@ pub fn cut_probe(probe: &Probe, settings: &CutSettings) -> FrameCut {
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
     table: Option<sat::EnergyTable>,
+    /// Moment tables, built only for [`Split::Variance`].
+    moments: Option<variance::MomentTable>,
 }
 
 impl Workspace {
@@ -154,6 +175,7 @@ impl Workspace {
                 FrameCut {
                     lights: Vec::new(),
                     energetic_pixels,
+                    error_estimate: None,
                 },
                 coherent::CutTree::default(),
             );
@@ -163,24 +185,87 @@ impl Workspace {
             FrameCut {
                 lights: coherent::place_frac(probe, &regions),
                 energetic_pixels,
+                error_estimate: None,
             },
             tree,
         )
     }
 
-    /// The cut of a probe whose tables this workspace holds.
-    pub fn cut_tabled(&self, probe: &Probe, settings: &CutSettings) -> FrameCut {
+    /// The cut of a probe whose energy table this workspace holds (the moment tables a
+    /// variance cut needs are built here from the probe).
+    pub fn cut_tabled(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
         let Some(table) = &self.table else {
             return FrameCut {
                 lights: Vec::new(),
                 energetic_pixels: 0,
+                error_estimate: None,
             };
         };
-        let regions = median::median_cut(table, settings.lights);
+        let regions = match settings.split {
+            Split::Median => median::median_cut(table, settings.lights),
+            Split::Variance => {
+                let moments = self.moments.get_or_insert_with(Default::default);
+                moments.rebuild(probe);
+                let tables = variance::VarianceTables {
+                    energy: table,
+                    moments,
+                };
+                variance::variance_cut(&tables, settings.lights)
+            }
+        };
         FrameCut {
             lights: place::place_lights(probe, &regions, settings.placement),
             energetic_pixels: table.count(table.full()),
+            error_estimate: None,
         }
+    }
+
+    /// The cut of a probe whose energy table this workspace holds, under a budget: the
+    /// count found for a target error (see [`adaptive`]) or the fixed count, then small
+    /// lights merged away.
+    pub fn cut_budgeted(
+        &mut self,
+        probe: &Probe,
+        settings: &CutSettings,
+        budget: &adaptive::Budget,
+    ) -> FrameCut {
+        let reference = budget
+            .max_error
+            .map(|_| adaptive::ErrorReference::new(probe));
+        let mut cut = match (&reference, budget.max_error) {
+            (Some(reference), Some(target)) => {
+                let mut energetic_pixels = 0;
+                let (lights, error) = adaptive::smallest_count(
+                    target,
+                    budget.max_lights,
+                    |n| {
+                        let cut = self.cut_tabled(
+                            probe,
+                            &CutSettings {
+                                lights: n,
+                                ..*settings
+                            },
+                        );
+                        energetic_pixels = cut.energetic_pixels;
+                        cut.lights
+                    },
+                    |lights| reference.error(lights),
+                );
+                FrameCut {
+                    lights,
+                    energetic_pixels,
+                    error_estimate: Some(error),
+                }
+            }
+            _ => self.cut_tabled(probe, settings),
+        };
+        if let Some(share) = budget.min_share {
+            cut.lights = adaptive::merge_small(std::mem::take(&mut cut.lights), share);
+            if let Some(reference) = &reference {
+                cut.error_estimate = Some(reference.error(&cut.lights));
+            }
+        }
+        cut
     }
 }
 

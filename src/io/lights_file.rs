@@ -1,7 +1,7 @@
 //! The lights file: JSON schema `probecut.lights/1` (the source of truth) and a CSV view
 //! with one row per light.
 
-use crate::cut::{Light, Placement, Region};
+use crate::cut::{Light, Placement, Region, Split};
 use crate::error::{Error, Result};
 use crate::measure::flicker::TrackedFrame;
 use crate::probe::NonFinite;
@@ -29,6 +29,18 @@ pub struct Settings {
     /// The temporally coherent cut (sub-pixel splits, tree kept from frame to frame).
     #[serde(default)]
     pub coherent: bool,
+    /// How regions are cut in two (files written before the option are median cuts).
+    #[serde(default)]
+    pub split: Split,
+    /// Target diffuse RMS error per frame (a fraction) when the count is adaptive.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_error: Option<f64>,
+    /// The cap on the adaptive count.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max_lights: Option<usize>,
+    /// Lights below this share of their frame's energy were merged into a neighbour.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min_share: Option<f64>,
 }
 
 impl Settings {
@@ -95,6 +107,10 @@ pub struct FrameRecord {
     pub energetic_pixels: u64,
     /// True when the frame has no energy at all (and so no lights).
     pub zero_energy: bool,
+    /// With `--max-error`: the estimated diffuse RMS error of this frame's lights (a
+    /// fraction), whose count is the length of `lights`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub error_estimate: Option<f64>,
     pub lights: Vec<LightRecord>,
 }
 

@@ -10,6 +10,7 @@ use crate::cut::Light;
 use crate::probe::{Probe, LUMINANCE};
 use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
+use rayon::prelude::*;
 
 /// The Phong exponent of the glossy lobe the reports use.
 pub const GLOSSY_EXPONENT: i32 = 32;
@@ -36,7 +37,8 @@ impl Lobe {
     }
 }
 
-/// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64.
+/// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64, the
+/// axes in parallel.
 pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
     let angles = PixelAngles::new(probe.width, probe.height);
     let d_omega = sphere::row_solid_angles(probe.width, probe.height);
@@ -54,7 +56,8 @@ pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
             }
         }
     }
-    axes.iter()
+    // Each axis is summed in pixel order on one thread: the same result for any thread count.
+    axes.par_iter()
         .map(|n| {
             let mut e = [0.0f64; 3];
             for (d, rgb) in &pixels {

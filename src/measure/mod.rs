@@ -2,3 +2,4 @@
 
 pub mod flicker;
 pub mod irradiance;
+pub mod sh9;

@@ -2,6 +2,7 @@
 //! definitions) and a self-contained `report.html`; and the comparison `check` makes.
 
 pub mod check;
+pub mod eval;
 pub mod html;
 
 use crate::error::{Error, Result};

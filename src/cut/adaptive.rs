@@ -1,0 +1,180 @@
+//! Lights only where a scene needs them.
+//!
+//! - [`Budget::max_error`]: per frame, the smallest N whose diffuse irradiance error meets a
+//!   target. The error of a cut is its RMS over [`NORMALS`] Fibonacci normals, relative to
+//!   the mean, against exact irradiance integrated over a copy of the frame downsampled to
+//!   at most [`COARSE_WIDTH`] columns that keeps its energy ([`downsample`]); diffuse
+//!   irradiance is smooth, so the coarse reference costs little accuracy (a test compares it
+//!   with full resolution). The lights themselves are always cut from the full frame. N is
+//!   found by doubling from 1 until the target is met, then bisecting between the last
+//!   count that failed and the first that passed (about 2·log₂ N cuts, not N); this assumes
+//!   the error falls as N grows, which holds for these cuts up to small wiggles.
+//! - [`Budget::min_share`]: a light whose energy is below that share of the frame's is merged
+//!   into its nearest neighbour (by angle): the rgb is added, the direction becomes the
+//!   energy-weighted mean, and the receiver keeps its region. Total energy is unchanged.
+
+use super::Light;
+use crate::measure::irradiance::{exact_irradiance, lights_irradiance, relative_errors};
+use crate::probe::Probe;
+use crate::sphere;
+use glam::DVec3;
+
+/// Columns of the coarse copy the error is measured against.
+pub const COARSE_WIDTH: usize = 256;
+/// Fibonacci normals the error is measured on.
+pub const NORMALS: usize = 256;
+
+/// How many lights a frame gets beyond the fixed count.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Budget {
+    /// Target diffuse RMS error (a fraction: 0.01 is 1%); None = the fixed count.
+    pub max_error: Option<f64>,
+    /// The most lights `max_error` may use.
+    pub max_lights: usize,
+    /// Merge away lights holding less than this share of the frame's energy.
+    pub min_share: Option<f64>,
+}
+
+/// A copy of a lat-long frame downsampled by the integer factor f (a divisor of its width
+/// and height) that keeps its energy: each coarse pixel's radiance is Σ L·dΩ over its f×f
+/// block divided by the coarse pixel's solid angle, so ∫ L dΩ is the same.
+pub fn downsample(probe: &Probe, f: usize) -> Probe {
+    let f = f.max(1);
+    if f == 1 || probe.width % f != 0 || probe.height % f != 0 {
+        return probe.clone();
+    }
+    let (w, h) = (probe.width / f, probe.height / f);
+    let fine = sphere::row_solid_angles(probe.width, probe.height);
+    let coarse = sphere::row_solid_angles(w, h);
+    let mut out = Probe::constant(w, h, [0.0; 3]);
+    for cy in 0..h {
+        let mut acc = vec![[0.0f64; 3]; w];
+        for y in cy * f..(cy + 1) * f {
+            let row = &probe.rgb[y * probe.width..(y + 1) * probe.width];
+            for (x, p) in row.iter().enumerate() {
+                for c in 0..3 {
+                    acc[x / f][c] += p[c] as f64 * fine[y];
+                }
+            }
+        }
+        for (cx, a) in acc.iter().enumerate() {
+            *out.at_mut(cx, cy) = a.map(|v| (v / coarse[cy]) as f32);
+        }
+    }
+    out
+}
+
+/// The factor that brings a frame to at most [`COARSE_WIDTH`] columns: the largest power
+/// of two no larger than W / COARSE_WIDTH that divides both sides (1 when none does).
+pub fn coarse_factor(width: usize, height: usize) -> usize {
+    let mut f = 1;
+    while width / f > COARSE_WIDTH && width % (2 * f) == 0 && height % (2 * f) == 0 {
+        f *= 2;
+    }
+    f
+}
+
+/// The reference a cut's error is measured against: exact irradiance of the coarse copy.
+pub struct ErrorReference {
+    normals: Vec<DVec3>,
+    exact: Vec<[f64; 3]>,
+}
+
+impl ErrorReference {
+    /// The reference for a sanitised frame.
+    pub fn new(probe: &Probe) -> Self {
+        let coarse = downsample(probe, coarse_factor(probe.width, probe.height));
+        let normals = sphere::fibonacci_sphere(NORMALS);
+        let exact = exact_irradiance(&coarse, &normals);
+        ErrorReference { normals, exact }
+    }
+
+    /// Diffuse RMS error of the lights, relative to the mean (0 for a frame with no energy).
+    pub fn error(&self, lights: &[Light]) -> f64 {
+        relative_errors(&lights_irradiance(lights, &self.normals), &self.exact).0
+    }
+}
+
+/// The smallest count in [1, max] whose cut meets `target` under `error_of`, with the
+/// lights; the cut at `max` when none does. `cut(n)` makes the lights for n.
+pub fn smallest_count(
+    target: f64,
+    max: usize,
+    mut cut: impl FnMut(usize) -> Vec<Light>,
+    error_of: impl Fn(&[Light]) -> f64,
+) -> (Vec<Light>, f64) {
+    let max = max.max(1);
+    let (mut lo, mut n) = (0usize, 1usize);
+    let (mut best, mut best_error);
+    loop {
+        let lights = cut(n);
+        let e = error_of(&lights);
+        // Fewer lights than asked means the frame has no more pixels with energy: more
+        // cannot help.
+        if e <= target || n >= max || lights.len() < n {
+            best = lights;
+            best_error = e;
+            break;
+        }
+        lo = n;
+        n = (2 * n).min(max);
+    }
+    // The target is met at n (or n is the cap) and failed at lo: bisect in (lo, n).
+    let mut hi = n;
+    while hi - lo > 1 && best_error <= target {
+        let mid = lo + (hi - lo) / 2;
+        let lights = cut(mid);
+        let e = error_of(&lights);
+        if e <= target {
+            hi = mid;
+            best = lights;
+            best_error = e;
+        } else {
+            lo = mid;
+        }
+    }
+    (best, best_error)
+}
+
+/// Merges every light holding less than `share` of the lights' total energy into its
+/// nearest remaining neighbour, the weakest first (ties: the earlier light), until every
+/// light holds at least that share or one light is left. Σ rgb is unchanged.
+pub fn merge_small(mut lights: Vec<Light>, share: f64) -> Vec<Light> {
+    let total: f64 = lights.iter().map(Light::energy).sum();
+    if share.is_nan() || share <= 0.0 || total.is_nan() || total <= 0.0 {
+        return lights;
+    }
+    loop {
+        if lights.len() < 2 {
+            return lights;
+        }
+        let weakest = (0..lights.len()).min_by(|&a, &b| {
+            lights[a]
+                .energy()
+                .total_cmp(&lights[b].energy())
+                .then(a.cmp(&b))
+        });
+        let Some(i) = weakest.filter(|&i| lights[i].energy() < share * total) else {
+            return lights;
+        };
+        let small = lights.remove(i);
+        let Some(j) = (0..lights.len()).max_by(|&a, &b| {
+            let (da, db) = (
+                lights[a].direction.dot(small.direction),
+                lights[b].direction.dot(small.direction),
+            );
+            da.total_cmp(&db).then(b.cmp(&a))
+        }) else {
+            return vec![small];
+        };
+        let receiver = &mut lights[j];
+        let (ea, eb) = (receiver.energy(), small.energy());
+        let d = receiver.direction * ea + small.direction * eb;
+        if d.length() > 1e-12 * (ea + eb) && d.is_finite() {
+            receiver.direction = d.normalize();
+        }
+        for c in 0..3 {
+            receiver.rgb[c] += small.rgb[c];
+        }
+    }
+}
