@@ -23,6 +23,9 @@ def write(path, rgb, fmt=oiio.HALF, compression="zip", tile=None, channels=None)
     spec = oiio.ImageSpec(w, h, c, fmt)
     if channels:
         spec.channelnames = channels
+    # A fixed date: OpenImageIO otherwise stamps the current time (capDate), and re-running
+    # the script would change every file.
+    spec.attribute("DateTime", "2026:01:01 00:00:00")
     if path.endswith(".exr"):
         spec.attribute("compression", compression)
     if tile:
@@ -71,6 +74,28 @@ def sun_sequence():
         disc = (xx - cx) ** 2 + (yy - cy) ** 2 <= 2.0
         img[disc] = np.array([4000.0, 3600.0, 3000.0], dtype=np.float32)
         write(f"{HERE}/sun/sun.{1001 + i:04d}.exr", img, oiio.HALF, "zip")
+
+
+def interior():
+    """A busy interior, 256 x 128, half ZIP: walls of patchy brightness, 20 window and panel
+    lights of different sizes and strengths all round, and 40 lamps at irregular places
+    (numpy's generator with a fixed seed). Light from many directions at once, the opposite
+    of a clear sky with one sun."""
+    w, h = 256, 128
+    rng = np.random.default_rng(20261214)
+    yy, xx = np.mgrid[0:h, 0:w]
+    patches = rng.uniform(0.03, 0.6, size=(h // 8, w // 8, 3)).astype(np.float32)
+    img = np.repeat(np.repeat(patches, 8, axis=0), 8, axis=1)
+    for _ in range(20):
+        cx, cy = rng.uniform(0, w), rng.uniform(20, 100)
+        hw, hh = rng.uniform(4, 16), rng.uniform(3, 10)
+        dx = np.minimum(abs(xx - cx), w - abs(xx - cx))
+        img[(dx <= hw) & (abs(yy - cy) <= hh)] = rng.uniform(2, 20) * rng.uniform(0.7, 1.0, 3)
+    for _ in range(40):
+        cx, cy = rng.uniform(0, w), rng.uniform(3, 60)
+        dx = np.minimum(abs(xx - cx), w - abs(xx - cx))
+        img[dx**2 + (yy - cy) ** 2 <= 2.0] = rng.uniform(50, 500) * np.array([1.0, 0.85, 0.65])
+    write(f"{HERE}/scenes/interior.exr", img.astype(np.float32), oiio.HALF, "zip")
 
 
 def codec_image():
@@ -196,6 +221,7 @@ def huge_header():
 
 if __name__ == "__main__":
     sun_sequence()
+    interior()
     codecs()
     hard_cases()
     huge_header()

@@ -150,8 +150,11 @@ pub struct Row {
     pub energy_error: f64,
 }
 
-/// Median of the durations of `repeats` runs of `f`, in ms.
+/// Median of the durations of `repeats` runs of `f`, in ms, after one untimed run (which
+/// takes the page faults of first-touched memory and warms the caches, as criterion's
+/// warm-up does).
 pub fn median_ms(repeats: usize, mut f: impl FnMut()) -> f64 {
+    f();
     let mut times: Vec<f64> = (0..repeats.max(1))
         .map(|_| {
             let t = Instant::now();

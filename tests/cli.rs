@@ -53,28 +53,166 @@ fn sequence_to_json_with_every_frame() {
 #[test]
 fn thread_count_does_not_change_a_byte() {
     let dir = common::tempdir::TempDir::new();
-    let run = |threads: &str, name: &str| {
+    let run = |threads: &str, name: &str, extra: &[&str]| {
         let out = dir.path().join(name);
-        let o = probecut(
-            &[
-                "extract",
-                "sequences/sun/sun.%04d.exr",
-                "--lights",
-                "100",
-                "--threads",
-                threads,
-                "-q",
-                "-o",
-                out.to_str().unwrap(),
-            ],
-            repo(),
-        );
+        let mut args = vec![
+            "extract",
+            "sequences/sun/sun.%04d.exr",
+            "--lights",
+            "100",
+            "--threads",
+            threads,
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = probecut(&args, repo());
         assert!(o.status.success(), "{}", stderr(&o));
         std::fs::read(out).unwrap()
     };
-    let one = run("1", "t1.json");
-    assert_eq!(one, run("2", "t2.json"));
-    assert_eq!(one, run("7", "t7.json"));
+    let one = run("1", "t1.json", &[]);
+    assert_eq!(one, run("2", "t2.json", &[]));
+    assert_eq!(one, run("7", "t7.json", &[]));
+    // The variance split, the adaptive count and merging too.
+    let extra = [
+        "--split",
+        "variance",
+        "--max-error",
+        "1%",
+        "--min-share",
+        "0.1%",
+    ];
+    let one = run("1", "v1.json", &extra);
+    assert_eq!(one, run("2", "v2.json", &extra));
+    assert_eq!(one, run("7", "v7.json", &extra));
+}
+
+#[test]
+fn adaptive_count_is_recorded_per_frame() {
+    let dir = common::tempdir::TempDir::new();
+    let out = dir.path().join("a.json");
+    let o = probecut(
+        &[
+            "extract",
+            "sequences/sun/sun.####.exr",
+            "--frames",
+            "1001-1004",
+            "--max-error",
+            "2%",
+            "--max-lights",
+            "512",
+            "--split",
+            "variance",
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = LightsFile::load(&out).unwrap();
+    assert_eq!(file.settings.max_error, Some(0.02));
+    assert_eq!(file.settings.max_lights, Some(512));
+    assert_eq!(file.settings.split, probecut::cut::Split::Variance);
+    for f in &file.frames {
+        let e = f.error_estimate.unwrap();
+        assert!(
+            e <= 0.02 && !f.lights.is_empty() && f.lights.len() < 64,
+            "{e} {}",
+            f.lights.len()
+        );
+    }
+}
+
+#[test]
+fn budget_arguments_are_checked() {
+    for bad in [
+        &["--max-error", "0%"][..],
+        &["--max-error", "lots"],
+        &["--min-share", "-1"],
+        &["--coherent", "--split", "variance"],
+        &["--coherent", "--max-error", "1%"],
+    ] {
+        let mut args = vec!["extract", "sequences/sun/sun.1001.exr", "-q"];
+        args.extend_from_slice(bad);
+        let o = probecut(&args, repo());
+        assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("error"), "{bad:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn eval_writes_table_csv_and_plot() {
+    let dir = common::tempdir::TempDir::new();
+    let out = dir.path().join("eval");
+    let o = probecut(
+        &[
+            "eval",
+            "sequences/sun/sun.1001.exr",
+            "sequences/scenes/interior.exr",
+            "--lights",
+            "4,16",
+            "--repeats",
+            "3",
+            "--seeds",
+            "4",
+            "-o",
+            out.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("eval.md")).unwrap();
+    assert!(md.contains("## sun.1001.exr") && md.contains("## interior.exr"));
+    for m in [
+        "median-centroid",
+        "median-center",
+        "variance",
+        "sh9",
+        "sampled",
+    ] {
+        assert!(md.contains(&format!("| {m} |")), "{m}");
+    }
+    let csv = std::fs::read_to_string(out.join("eval.csv")).unwrap();
+    // Header + 2 probes × (4 methods × 2 counts + SH9).
+    assert_eq!(csv.lines().count(), 1 + 2 * 9);
+    for line in csv.lines().skip(1) {
+        let cols: Vec<&str> = line.split(',').collect();
+        assert_eq!(cols.len(), 13, "{line}");
+        for v in &cols[6..] {
+            let v: f64 = v.parse().unwrap();
+            assert!(v.is_finite() && v >= 0.0, "{line}");
+        }
+    }
+    let svg = std::fs::read_to_string(out.join("eval.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert_eq!(svg.matches("<circle").count(), 18);
+    // Unknown methods and bad inputs: exit 2, nothing written.
+    let bad = dir.path().join("bad");
+    let o = probecut(
+        &[
+            "eval",
+            "sequences/sun/sun.1001.exr",
+            "--methods",
+            "magic",
+            "-o",
+            bad.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    assert_eq!(o.status.code(), Some(2));
+    let o = probecut(
+        &[
+            "eval",
+            "sequences/hard/corrupt.exr",
+            "-o",
+            bad.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(!bad.exists());
 }
 
 #[test]

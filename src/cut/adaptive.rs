@@ -3,7 +3,7 @@
 //! - [`Budget::max_error`]: per frame, the smallest N whose diffuse irradiance error meets a
 //!   target. The error of a cut is its RMS over [`NORMALS`] Fibonacci normals, relative to
 //!   the mean, against exact irradiance integrated over a copy of the frame downsampled to
-//!   at most [`COARSE_WIDTH`] columns that keeps its energy ([`downsample`]); diffuse
+//!   at most [`COARSE_WIDTH`] blocks across that keeps its energy ([`downsample`]); diffuse
 //!   irradiance is smooth, so the coarse reference costs little accuracy (a test compares it
 //!   with full resolution). The lights themselves are always cut from the full frame. N is
 //!   found by doubling from 1 until the target is met, then bisecting between the last
@@ -13,8 +13,9 @@
 //!   into its nearest neighbour (by angle): the rgb is added, the direction becomes the
 //!   energy-weighted mean, and the receiver keeps its region. Total energy is unchanged.
 
-use super::Light;
-use crate::measure::irradiance::{exact_irradiance, lights_irradiance, relative_errors};
+use super::place::place_lights;
+use super::{Light, Placement, Region};
+use crate::measure::irradiance::{lights_irradiance, relative_errors};
 use crate::probe::Probe;
 use crate::sphere;
 use glam::DVec3;
@@ -35,40 +36,38 @@ pub struct Budget {
     pub min_share: Option<f64>,
 }
 
-/// A copy of a lat-long frame downsampled by the integer factor f (a divisor of its width
-/// and height) that keeps its energy: each coarse pixel's radiance is Σ L·dΩ over its f×f
-/// block divided by the coarse pixel's solid angle, so ∫ L dΩ is the same.
-pub fn downsample(probe: &Probe, f: usize) -> Probe {
+/// A copy of a lat-long frame downsampled by the integer factor f that keeps its energy and
+/// where it comes from: one point per f×f block (the last blocks of a row or column may be
+/// smaller), carrying the block's Σ L·dΩ per channel, at the block's energy centroid on the
+/// sphere (its centre when it has no energy). A sun inside one block keeps its direction,
+/// so only the spread within blocks is lost, which diffuse irradiance barely sees.
+pub fn downsample(probe: &Probe, f: usize) -> Vec<Light> {
     let f = f.max(1);
-    if f == 1 || probe.width % f != 0 || probe.height % f != 0 {
-        return probe.clone();
-    }
-    let (w, h) = (probe.width / f, probe.height / f);
-    let fine = sphere::row_solid_angles(probe.width, probe.height);
-    let coarse = sphere::row_solid_angles(w, h);
-    let mut out = Probe::constant(w, h, [0.0; 3]);
-    for cy in 0..h {
-        let mut acc = vec![[0.0f64; 3]; w];
-        for y in cy * f..(cy + 1) * f {
-            let row = &probe.rgb[y * probe.width..(y + 1) * probe.width];
-            for (x, p) in row.iter().enumerate() {
-                for c in 0..3 {
-                    acc[x / f][c] += p[c] as f64 * fine[y];
-                }
-            }
-        }
-        for (cx, a) in acc.iter().enumerate() {
-            *out.at_mut(cx, cy) = a.map(|v| (v / coarse[cy]) as f32);
+    let (w, h) = (probe.width, probe.height);
+    let mut blocks = Vec::with_capacity(w.div_ceil(f) * h.div_ceil(f));
+    for by in (0..h).step_by(f) {
+        for bx in (0..w).step_by(f) {
+            let region = Region::new(
+                bx as u32,
+                by as u32,
+                (bx + f).min(w) as u32,
+                (by + f).min(h) as u32,
+            );
+            blocks.push(region);
         }
     }
-    out
+    // Blocks with no energy add nothing to any irradiance: dropped.
+    place_lights(probe, &blocks, Placement::Centroid)
+        .into_iter()
+        .filter(|l| l.rgb != [0.0; 3])
+        .collect()
 }
 
-/// The factor that brings a frame to at most [`COARSE_WIDTH`] columns: the largest power
-/// of two no larger than W / COARSE_WIDTH that divides both sides (1 when none does).
-pub fn coarse_factor(width: usize, height: usize) -> usize {
+/// The block size that brings a frame to at most [`COARSE_WIDTH`] blocks across: the
+/// smallest power of two that does.
+pub fn coarse_factor(width: usize) -> usize {
     let mut f = 1;
-    while width / f > COARSE_WIDTH && width % (2 * f) == 0 && height % (2 * f) == 0 {
+    while width / f > COARSE_WIDTH {
         f *= 2;
     }
     f
@@ -83,9 +82,9 @@ pub struct ErrorReference {
 impl ErrorReference {
     /// The reference for a sanitised frame.
     pub fn new(probe: &Probe) -> Self {
-        let coarse = downsample(probe, coarse_factor(probe.width, probe.height));
+        let coarse = downsample(probe, coarse_factor(probe.width));
         let normals = sphere::fibonacci_sphere(NORMALS);
-        let exact = exact_irradiance(&coarse, &normals);
+        let exact = lights_irradiance(&coarse, &normals);
         ErrorReference { normals, exact }
     }
 

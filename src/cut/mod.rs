@@ -194,24 +194,37 @@ impl Workspace {
     /// The cut of a probe whose energy table this workspace holds (the moment tables a
     /// variance cut needs are built here from the probe).
     pub fn cut_tabled(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
-        let Some(table) = &self.table else {
+        self.prepare(probe, settings.split);
+        self.cut_prepared(probe, settings)
+    }
+
+    /// Builds the tables beyond the energy table that `split` needs.
+    fn prepare(&mut self, probe: &Probe, split: Split) {
+        if split == Split::Variance {
+            self.moments
+                .get_or_insert_with(Default::default)
+                .rebuild(probe);
+        }
+    }
+
+    /// The cut, once [`prepare`](Self::prepare) has built the tables for its split.
+    fn cut_prepared(&self, probe: &Probe, settings: &CutSettings) -> FrameCut {
+        let (Some(table), moments) = (&self.table, &self.moments) else {
             return FrameCut {
                 lights: Vec::new(),
                 energetic_pixels: 0,
                 error_estimate: None,
             };
         };
-        let regions = match settings.split {
-            Split::Median => median::median_cut(table, settings.lights),
-            Split::Variance => {
-                let moments = self.moments.get_or_insert_with(Default::default);
-                moments.rebuild(probe);
-                let tables = variance::VarianceTables {
+        let regions = match (settings.split, moments) {
+            (Split::Variance, Some(moments)) => variance::variance_cut(
+                &variance::VarianceTables {
                     energy: table,
                     moments,
-                };
-                variance::variance_cut(&tables, settings.lights)
-            }
+                },
+                settings.lights,
+            ),
+            _ => median::median_cut(table, settings.lights),
         };
         FrameCut {
             lights: place::place_lights(probe, &regions, settings.placement),
@@ -234,6 +247,7 @@ impl Workspace {
             .map(|_| adaptive::ErrorReference::new(probe));
         let mut cut = match (&reference, budget.max_error) {
             (Some(reference), Some(target)) => {
+                self.prepare(probe, settings.split);
                 let mut energetic_pixels = 0;
                 let (lights, error) = adaptive::smallest_count(
                     target,

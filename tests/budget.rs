@@ -1,0 +1,144 @@
+//! Lights only where a scene needs them: the adaptive count (`--max-error`) and merging of
+//! small lights (`--min-share`).
+mod common;
+
+use probecut::cut::adaptive::{self, Budget, ErrorReference};
+use probecut::cut::{total_rgb, CutSettings, Placement, Split, Workspace};
+use probecut::measure::irradiance::{exact_irradiance, lights_irradiance, relative_errors};
+use probecut::probe::Probe;
+use probecut::sphere::fibonacci_sphere;
+
+fn settings(lights: usize, split: Split) -> CutSettings {
+    CutSettings {
+        lights,
+        placement: Placement::Centroid,
+        split,
+    }
+}
+
+fn budgeted(p: &Probe, split: Split, budget: &Budget) -> probecut::cut::FrameCut {
+    let mut ws = Workspace::default();
+    ws.table_mut().rebuild(p);
+    ws.cut_budgeted(p, &settings(64, split), budget)
+}
+
+/// The coarse reference's error estimate agrees with the error against exact irradiance
+/// of the full-resolution frame, on 1024 normals (what `eval` measures).
+#[test]
+fn coarse_error_estimate_matches_full_resolution() {
+    let normals = fibonacci_sphere(1024);
+    for name in ["probes/courtyard.exr", "probes/sunrise.exr"] {
+        let p = common::load(name);
+        let full = exact_irradiance(&p, &normals);
+        let reference = ErrorReference::new(&p);
+        let mut ws = Workspace::default();
+        for n in [4, 16, 64, 256] {
+            let lights = ws.cut(&p, &settings(n, Split::Median)).lights;
+            let coarse = reference.error(&lights);
+            let exact = relative_errors(&lights_irradiance(&lights, &normals), &full).0;
+            eprintln!("{name} {n}: coarse {coarse:.5} full {exact:.5}");
+            assert!(
+                (coarse - exact).abs() <= 0.03 * exact + 1e-4,
+                "{name} at {n}: coarse {coarse} against full {exact}"
+            );
+        }
+    }
+}
+
+#[test]
+fn downsampling_keeps_energy() {
+    let p = common::load("probes/sunrise.exr");
+    let f = adaptive::coarse_factor(p.width);
+    assert_eq!(f, 4);
+    let c = adaptive::downsample(&p, f);
+    assert!(c.len() <= 256 * 128);
+    assert!(common::rel3(total_rgb(&c), p.total_rgb()) < 1e-9);
+    // Sides that the block size does not divide: partial blocks keep the rest.
+    let q = common::smooth_sky(37, 19);
+    assert!(common::rel3(total_rgb(&adaptive::downsample(&q, 8)), q.total_rgb()) < 1e-9);
+}
+
+/// The count found meets the target, one fewer light does not (the bisection's bracket),
+/// and the error is re-measured from scratch.
+#[test]
+fn max_error_finds_the_smallest_count_that_meets_it() {
+    let p = common::load("probes/courtyard.exr");
+    let reference = ErrorReference::new(&p);
+    for split in [Split::Median, Split::Variance] {
+        let budget = Budget {
+            max_error: Some(0.01),
+            max_lights: 1024,
+            min_share: None,
+        };
+        let cut = budgeted(&p, split, &budget);
+        let n = cut.lights.len();
+        let e = cut.error_estimate.unwrap();
+        assert!(e <= 0.01, "{split:?}: {n} lights give {e}");
+        assert!((reference.error(&cut.lights) - e).abs() < 1e-15);
+        let mut ws = Workspace::default();
+        let fewer = ws.cut(&p, &settings(n - 1, split)).lights;
+        assert!(
+            reference.error(&fewer) > 0.01,
+            "{split:?}: {} lights suffice",
+            n - 1
+        );
+        assert!(common::rel3(total_rgb(&cut.lights), p.total_rgb()) < 1e-9);
+    }
+}
+
+/// A small sun on a clear sky needs at most half the lights of a busy interior (40 lamps
+/// and 20 windows and panels) for the same target, with either split; the cap is respected.
+#[test]
+fn a_clear_sky_needs_fewer_lights_than_a_busy_scene() {
+    let budget = Budget {
+        max_error: Some(0.01),
+        max_lights: 1024,
+        min_share: None,
+    };
+    let sky = common::load("sun/sun.1001.exr");
+    let interior = common::load("scenes/interior.exr");
+    for split in [Split::Median, Split::Variance] {
+        let (a, b) = (
+            budgeted(&sky, split, &budget).lights.len(),
+            budgeted(&interior, split, &budget).lights.len(),
+        );
+        eprintln!("{split:?}: sun sky {a} lights, interior {b}");
+        // Measured: median 40 against 81, variance 17 against 39.
+        assert!(2 * a <= b, "{split:?}: sun sky {a}, interior {b}");
+    }
+    let court = common::load("probes/courtyard.exr");
+    let capped = budgeted(
+        &court,
+        Split::Median,
+        &Budget {
+            max_error: Some(1e-6),
+            max_lights: 40,
+            min_share: None,
+        },
+    );
+    assert_eq!(capped.lights.len(), 40);
+    assert!(capped.error_estimate.unwrap() > 1e-6);
+}
+
+#[test]
+fn min_share_merges_small_lights_and_keeps_energy() {
+    let p = common::load("sun/sun.1001.exr");
+    let plain = budgeted(&p, Split::Median, &Budget::default());
+    let merged = budgeted(
+        &p,
+        Split::Median,
+        &Budget {
+            min_share: Some(0.01),
+            ..Budget::default()
+        },
+    );
+    let total: f64 = merged.lights.iter().map(|l| l.energy()).sum();
+    assert!(merged.lights.len() < plain.lights.len());
+    assert!(merged.lights.iter().all(|l| l.energy() >= 0.01 * total));
+    assert!(common::rel3(total_rgb(&merged.lights), total_rgb(&plain.lights)) < 1e-12);
+    assert!(merged
+        .lights
+        .iter()
+        .all(|l| (l.direction.length() - 1.0).abs() < 1e-12));
+    eprintln!("{} → {} lights", plain.lights.len(), merged.lights.len());
+}
