@@ -13,6 +13,7 @@ pub mod error;
 pub mod eval;
 pub mod io;
 pub mod measure;
+pub mod picture;
 pub mod pipeline;
 pub mod probe;
 pub mod report;

@@ -75,6 +75,79 @@ enum Command {
         Writes eval.md (tables), eval.csv (every number) and eval.svg (diffuse error\n\
         against time, log-log). Times are medians on one thread, decode shown apart.")]
     Eval(EvalArgs),
+    /// Draw a frame with its regions and lights (the paper's Fig. 1) as PNG
+    #[command(after_help = "Examples:\n  \
+        probecut preview probe.exr --lights 64 -o preview.png\n  \
+        probecut preview 'shot/probe.####.exr' --lights 64 -o previews/   # one PNG per frame\n  \
+        probecut preview 'shot/probe.####.exr' --tracks tracks.json -o previews/   # coloured by track\n\n\
+        A disc's area is its light's share of the frame's energy (x 1/20 of the picture).")]
+    Preview(PreviewArgs),
+    /// Light a sphere with 16, 64, 256 lights beside the exact answer (the paper's Fig. 2)
+    #[command(after_help = "Examples:\n  \
+        probecut render probe.exr --lights 16,64,256 -o render.png\n  \
+        probecut render 'shot/probe.####.exr' --frames 1001-1010 -o renders/   # one PNG per frame\n\n\
+        Rows: diffuse sphere, its difference from exact, glossy sphere (Phong 32), its\n\
+        difference; the RMS error is printed under each difference panel.")]
+    Render(RenderArgs),
+}
+
+#[derive(clap::Args)]
+struct PictureInputs {
+    /// A probe, a pattern ('probe.####.exr'), a directory, or files
+    #[arg(required = true)]
+    inputs: Vec<String>,
+    /// Frames of a sequence: A-B or A-B:step
+    #[arg(long, value_name = "A-B[:STEP]")]
+    frames: Option<String>,
+    /// How regions are cut
+    #[arg(long, value_enum, default_value_t = SplitArg::Median)]
+    split: SplitArg,
+    /// Where each light sits in its region
+    #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
+    place: PlaceArg,
+    /// EXR layer to read
+    #[arg(long, value_name = "NAME")]
+    layer: Option<String>,
+    /// NaN and infinite pixels: refuse the frame, or count them as black
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    nonfinite: NonFiniteArg,
+}
+
+#[derive(clap::Args)]
+struct PreviewArgs {
+    #[command(flatten)]
+    source: PictureInputs,
+    /// Lights per frame
+    #[arg(short = 'n', long, default_value_t = 64)]
+    lights: usize,
+    /// Draw the lights of this tracked lights file (by frame number), coloured by track,
+    /// instead of cutting
+    #[arg(long)]
+    tracks: Option<PathBuf>,
+    /// Exposure in stops: radiance × 2^EV [default: the frame's log-average at 18% grey]
+    #[arg(long, value_name = "EV", allow_negative_numbers = true)]
+    exposure: Option<f64>,
+    /// Picture width in pixels [default: the frame's, at least 512]
+    #[arg(long)]
+    width: Option<u32>,
+    /// Output PNG for one frame; a directory for several (preview.FRAME.png)
+    #[arg(short = 'o', long, default_value = "preview.png")]
+    output: PathBuf,
+}
+
+#[derive(clap::Args)]
+struct RenderArgs {
+    #[command(flatten)]
+    source: PictureInputs,
+    /// Light counts, one column each, comma separated
+    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [16usize, 64, 256])]
+    lights: Vec<usize>,
+    /// Sphere diameter in pixels
+    #[arg(long, default_value_t = 128)]
+    size: u32,
+    /// Output PNG for one frame; a directory for several (render.FRAME.png)
+    #[arg(short = 'o', long, default_value = "render.png")]
+    output: PathBuf,
 }
 
 #[derive(clap::Args)]
@@ -326,10 +399,12 @@ enum SplitArg {
     Variance,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum FormatArg {
     Json,
     Csv,
+    /// A USD text layer: one DistantLight per track, animated per frame
+    Usda,
 }
 
 #[derive(Clone, Copy, ValueEnum)]
@@ -404,7 +479,11 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);
     let mut file = pipeline::extract(&frames, &options, &pb)?;
-    if args.track || args.smooth {
+    let usda_needs_tracks = args.format == FormatArg::Usda && file.frames.len() > 1;
+    if usda_needs_tracks && !(args.track || args.smooth) {
+        eprintln!("probecut: --format usda on a sequence: tracking the lights (one DistantLight per track)");
+    }
+    if args.track || args.smooth || usda_needs_tracks {
         pipeline::track(&mut file, &matching);
     }
     if args.smooth {
@@ -436,6 +515,7 @@ fn output_format(f: FormatArg) -> OutputFormat {
     match f {
         FormatArg::Json => OutputFormat::Json,
         FormatArg::Csv => OutputFormat::Csv,
+        FormatArg::Usda => OutputFormat::Usda,
     }
 }
 
@@ -673,6 +753,182 @@ fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// Where each frame's picture goes: `output` itself for one frame, `output/NAME.FRAME.png`
+/// for several. Err when several frames are asked to go into one .png file.
+fn picture_paths(
+    output: &std::path::Path,
+    name: &str,
+    frames: &[sequence::FrameSource],
+) -> Result<Vec<PathBuf>, probecut::Error> {
+    if frames.len() == 1 {
+        return Ok(vec![output.to_path_buf()]);
+    }
+    if output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(probecut::Error::Settings(format!(
+            "{} frames cannot go into one file {}: give a directory with -o",
+            frames.len(),
+            output.display()
+        )));
+    }
+    std::fs::create_dir_all(output).map_err(|source| probecut::Error::Write {
+        path: output.to_path_buf(),
+        source,
+    })?;
+    Ok(frames
+        .iter()
+        .map(|f| output.join(format!("{name}.{}.png", f.frame)))
+        .collect())
+}
+
+/// Draws a picture of every frame with `draw`, which writes the frame's PNG to the path
+/// given; failures are listed and the other frames still drawn (exit 1), as in extract.
+fn pictures(
+    source: &PictureInputs,
+    output: &std::path::Path,
+    name: &str,
+    mut draw: impl FnMut(
+        &sequence::FrameSource,
+        &pipeline::LoadedFrame,
+        &std::path::Path,
+    ) -> Result<(), probecut::Error>,
+) -> Result<ExitCode, probecut::Error> {
+    let range = source
+        .frames
+        .as_deref()
+        .map(FrameRange::parse)
+        .transpose()?;
+    let frames = sequence::resolve(&source.inputs, range)?;
+    let paths = picture_paths(output, name, &frames)?;
+    let read = ReadOptions {
+        layer: source.layer.clone(),
+        ..ReadOptions::default()
+    };
+    let mut failed = Vec::new();
+    for (f, path) in frames.iter().zip(&paths) {
+        let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))
+            .and_then(|loaded| draw(f, &loaded, path));
+        match result {
+            Ok(()) => eprintln!("probecut: wrote {}", path.display()),
+            Err(e) if frames.len() == 1 => return Err(e),
+            Err(e) => {
+                eprintln!("probecut: frame {} failed: {e}", f.frame);
+                failed.push(f.frame);
+            }
+        }
+    }
+    if failed.is_empty() {
+        Ok(ExitCode::SUCCESS)
+    } else {
+        eprintln!(
+            "probecut: {} of {} frames failed: {}",
+            failed.len(),
+            frames.len(),
+            list(&failed)
+        );
+        Ok(ExitCode::from(1))
+    }
+}
+
+fn cut_settings(lights: usize, source: &PictureInputs) -> CutSettings {
+    CutSettings {
+        lights,
+        placement: match source.place {
+            PlaceArg::Centroid => Placement::Centroid,
+            PlaceArg::Center => Placement::Center,
+        },
+        split: match source.split {
+            SplitArg::Median => Split::Median,
+            SplitArg::Variance => Split::Variance,
+        },
+    }
+}
+
+fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
+    use probecut::picture::preview::{preview, PreviewSettings};
+    if let Some(ev) = args.exposure {
+        if !ev.is_finite() {
+            return Err(probecut::Error::Settings(format!(
+                "--exposure {ev}: give a finite number of stops"
+            )));
+        }
+    }
+    let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
+    let settings = cut_settings(args.lights, &args.source);
+    let mut workspace = probecut::cut::Workspace::default();
+    pictures(&args.source, &args.output, "preview", |f, loaded, path| {
+        let (lights, ids) = match &tracks {
+            Some(file) => {
+                let record = file
+                    .frames
+                    .iter()
+                    .find(|r| r.frame == f.frame)
+                    .ok_or_else(|| {
+                        probecut::Error::Sequence(format!(
+                            "frame {} is not in {}",
+                            f.frame,
+                            args.tracks
+                                .as_deref()
+                                .map(|p| p.display().to_string())
+                                .unwrap_or_default()
+                        ))
+                    })?;
+                let lights: Vec<_> = record.lights.iter().map(|l| l.light()).collect();
+                let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
+                (lights, ids)
+            }
+            None => (workspace.cut(&loaded.probe, &settings).lights, None),
+        };
+        let picture = PreviewSettings {
+            width: args.width.unwrap_or((loaded.probe.width as u32).max(512)),
+            exposure: args.exposure.map(|ev| 2f64.powf(ev)),
+        };
+        let (img, _) = preview(&loaded.probe, &lights, ids.as_deref(), &picture);
+        probecut::picture::save_png(&img, path)
+    })
+}
+
+fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
+    if args.lights.is_empty() || args.lights.contains(&0) {
+        return Err(probecut::Error::Settings(
+            "--lights: give counts of at least 1".into(),
+        ));
+    }
+    if !(8..=2048).contains(&args.size) {
+        return Err(probecut::Error::Settings(format!(
+            "--size {}: give 8 to 2048 pixels",
+            args.size
+        )));
+    }
+    let mut workspace = probecut::cut::Workspace::default();
+    pictures(&args.source, &args.output, "render", |_, loaded, path| {
+        let sets: Vec<(usize, Vec<probecut::cut::Light>)> = args
+            .lights
+            .iter()
+            .map(|&n| {
+                (
+                    n,
+                    workspace
+                        .cut(&loaded.probe, &cut_settings(n, &args.source))
+                        .lights,
+                )
+            })
+            .collect();
+        let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
+        for e in &errors {
+            eprintln!(
+                "probecut: {} lights: diffuse RMS {:.3}%, glossy RMS {:.2}%",
+                e.lights,
+                e.diffuse_rms * 100.0,
+                e.glossy_rms * 100.0
+            );
+        }
+        probecut::picture::save_png(&img, path)
+    })
+}
+
 /// Frame numbers as a short list: 1001-1003, 1007.
 fn list(frames: &[i64]) -> String {
     let mut parts: Vec<String> = Vec::new();
@@ -702,6 +958,8 @@ fn main() -> ExitCode {
         Command::Check(args) => check_reports(args),
         Command::Merge(args) => merge(args),
         Command::Eval(args) => eval(args),
+        Command::Preview(args) => preview(args),
+        Command::Render(args) => render(args),
     };
     match result {
         Ok(code) => code,

@@ -153,6 +153,8 @@ pub struct LightsFile {
 pub enum OutputFormat {
     Json,
     Csv,
+    /// A USD text layer (see [`super::usda`]).
+    Usda,
 }
 
 impl LightsFile {
@@ -191,6 +193,7 @@ impl LightsFile {
         let write = |out: &mut dyn Write| match format {
             OutputFormat::Json => self.write_json(out),
             OutputFormat::Csv => self.write_csv(out),
+            OutputFormat::Usda => super::usda::write_usda(self, out),
         };
         match path {
             Some(p) => super::write_atomic(p, write),

@@ -3,6 +3,7 @@
 pub mod frame;
 pub mod lights_file;
 pub mod sequence;
+pub mod usda;
 
 use crate::error::{Error, Result};
 use std::io::Write;

@@ -37,39 +37,90 @@ impl Lobe {
     }
 }
 
-/// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64, the
-/// axes in parallel.
-pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
-    let angles = PixelAngles::new(probe.width, probe.height);
-    let d_omega = sphere::row_solid_angles(probe.width, probe.height);
-    // Each pixel as a tiny light: its direction and L·dΩ.
-    let mut pixels = Vec::with_capacity(probe.rgb.len());
-    for y in 0..probe.height {
-        for x in 0..probe.width {
-            let p = probe.at(x, y);
-            if p != [0.0; 3] {
-                let w = d_omega[y];
-                pixels.push((
-                    angles.direction(x, y),
-                    [p[0] as f64 * w, p[1] as f64 * w, p[2] as f64 * w],
-                ));
-            }
-        }
-    }
-    // Each axis is summed in pixel order on one thread: the same result for any thread count.
-    axes.par_iter()
-        .map(|n| {
-            let mut e = [0.0f64; 3];
-            for (d, rgb) in &pixels {
-                let w = lobe.weight(n.dot(*d));
-                if w > 0.0 {
-                    for k in 0..3 {
-                        e[k] += rgb[k] * w;
+/// Every pixel with light as a point: direction and L·dΩ, stored by component so that the
+/// integration loop over pixels runs as straight vector arithmetic.
+struct PixelPoints {
+    x: Vec<f64>,
+    y: Vec<f64>,
+    z: Vec<f64>,
+    rgb: [Vec<f64>; 3],
+}
+
+impl PixelPoints {
+    fn of(probe: &Probe) -> Self {
+        let angles = PixelAngles::new(probe.width, probe.height);
+        let d_omega = sphere::row_solid_angles(probe.width, probe.height);
+        let n = probe.rgb.iter().filter(|p| **p != [0.0; 3]).count();
+        let mut pts = PixelPoints {
+            x: Vec::with_capacity(n),
+            y: Vec::with_capacity(n),
+            z: Vec::with_capacity(n),
+            rgb: [
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+                Vec::with_capacity(n),
+            ],
+        };
+        for y in 0..probe.height {
+            for x in 0..probe.width {
+                let p = probe.at(x, y);
+                if p != [0.0; 3] {
+                    let d = angles.direction(x, y);
+                    pts.x.push(d.x);
+                    pts.y.push(d.y);
+                    pts.z.push(d.z);
+                    for c in 0..3 {
+                        pts.rgb[c].push(p[c] as f64 * d_omega[y]);
                     }
                 }
             }
-            e
-        })
+        }
+        pts
+    }
+
+    /// Σ over the points of rgb · lobe(n·d), in point order. Points behind the axis are
+    /// skipped by a branch that neighbouring pixels make predictable (they lie on the same
+    /// side of the axis in long runs).
+    fn integrate(&self, n: DVec3, lobe: Lobe) -> [f64; 3] {
+        match lobe {
+            Lobe::Diffuse => self.sum(n, |c| c),
+            // The reports' exponent, as five squarings.
+            Lobe::Phong(32) => {
+                let k = 33.0 / (2.0 * std::f64::consts::PI);
+                self.sum(n, |c| {
+                    let c2 = c * c;
+                    let c4 = c2 * c2;
+                    let c8 = c4 * c4;
+                    let c16 = c8 * c8;
+                    k * (c16 * c16)
+                })
+            }
+            Lobe::Phong(_) => self.sum(n, |c| lobe.weight(c)),
+        }
+    }
+
+    fn sum(&self, n: DVec3, weight: impl Fn(f64) -> f64) -> [f64; 3] {
+        let mut acc = [0.0f64; 3];
+        for k in 0..self.x.len() {
+            let c = n.x * self.x[k] + n.y * self.y[k] + n.z * self.z[k];
+            if c > 0.0 {
+                let w = weight(c);
+                for ch in 0..3 {
+                    acc[ch] += w * self.rgb[ch][k];
+                }
+            }
+        }
+        acc
+    }
+}
+
+/// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64, the
+/// axes in parallel (each axis summed in a fixed order on one thread: the same result for
+/// any thread count).
+pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
+    let points = PixelPoints::of(probe);
+    axes.par_iter()
+        .map(|n| points.integrate(*n, lobe))
         .collect()
 }
 

@@ -70,7 +70,7 @@ fn chart(title: &str, unit: &str, x: &[f64], series: &[(&str, Vec<f64>, &str)]) 
             s,
             r#"<polyline fill="none" stroke="{color}" stroke-width="1.5" points="{}"/><text x="{}" y="18" font-size="12" fill="{color}">{}</text>"#,
             pts.join(" "),
-            w - right - 150.0 * (series.len() - i) as f64 + 10.0,
+            w - right - 80.0 * (series.len() - i) as f64 + 10.0,
             esc(name)
         );
     }

@@ -1,0 +1,149 @@
+//! `probecut preview`, the paper's Fig. 1: the frame tone-mapped for display, each region's
+//! boundary drawn, and each light as a disc at its direction whose area is its share of the
+//! frame's energy.
+
+use super::{blend, rgb, srgb8, track_colour};
+use crate::cut::Light;
+use crate::probe::Probe;
+use image::RgbImage;
+
+/// How a preview is drawn.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PreviewSettings {
+    /// Picture width in pixels (height = width / 2).
+    pub width: u32,
+    /// Linear scale applied to radiance before display; None = [`super::auto_exposure`].
+    pub exposure: Option<f64>,
+}
+
+/// Where a light's disc was drawn: centre (in picture pixels, continuous) and radius.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Marker {
+    pub x: f64,
+    pub y: f64,
+    pub radius: f64,
+    pub colour: [u8; 3],
+}
+
+/// A disc's area is its light's share of the frame's energy times this fraction of the
+/// picture's area: 64 equal lights get discs of 1/1280 of the picture each.
+pub const AREA_PER_SHARE: f64 = 0.05;
+
+/// Colour of the lights' discs when no track colours them.
+pub const LIGHT_COLOUR: [u8; 3] = [255, 48, 48];
+/// Colour of region boundaries.
+pub const BOUNDARY_COLOUR: [u8; 3] = [255, 214, 0];
+
+/// The picture, and where each light was drawn (in the order of `lights`). `tracks`, when
+/// given, holds each light's track id, which chooses its colour.
+pub fn preview(
+    probe: &Probe,
+    lights: &[Light],
+    tracks: Option<&[u64]>,
+    settings: &PreviewSettings,
+) -> (RgbImage, Vec<Marker>) {
+    let w = settings.width.max(2);
+    let h = (w / 2).max(1);
+    let exposure = settings
+        .exposure
+        .unwrap_or_else(|| super::auto_exposure(probe));
+    let mut img = RgbImage::new(w, h);
+    // Each picture pixel averages the frame's pixels it covers (box filter), or takes the
+    // nearest one when the picture is larger.
+    let (sx, sy) = (
+        probe.width as f64 / w as f64,
+        probe.height as f64 / h as f64,
+    );
+    for py in 0..h {
+        let y0 = (py as f64 * sy) as usize;
+        let y1 = (((py + 1) as f64 * sy).ceil() as usize).clamp(y0 + 1, probe.height.max(1));
+        for px in 0..w {
+            let x0 = (px as f64 * sx) as usize;
+            let x1 = (((px + 1) as f64 * sx).ceil() as usize).clamp(x0 + 1, probe.width.max(1));
+            let mut acc = [0.0f64; 3];
+            let mut n = 0.0;
+            for y in y0..y1.min(probe.height) {
+                for x in x0..x1.min(probe.width) {
+                    let p = probe.at(x, y);
+                    for c in 0..3 {
+                        acc[c] += p[c] as f64;
+                    }
+                    n += 1.0;
+                }
+            }
+            let n = if n > 0.0 { n } else { 1.0 };
+            img.put_pixel(px, py, rgb(acc.map(|v| srgb8(v / n * exposure))));
+        }
+    }
+    // Region boundaries: the left and top edge of every region (the right and bottom edges
+    // are the next region's left and top, or the frame's border).
+    let to_px = |x: u32| (x as f64 / probe.width.max(1) as f64 * w as f64).floor() as i64;
+    let to_py = |y: u32| (y as f64 / probe.height.max(1) as f64 * h as f64).floor() as i64;
+    for l in lights {
+        let r = l.region;
+        let (x0, x1, y0, y1) = (to_px(r.x0), to_px(r.x1), to_py(r.y0), to_py(r.y1));
+        for x in x0..x1.max(x0 + 1) {
+            blend(&mut img, x, y0, BOUNDARY_COLOUR, 0.7);
+        }
+        for y in y0..y1.max(y0 + 1) {
+            blend(&mut img, x0, y, BOUNDARY_COLOUR, 0.7);
+        }
+    }
+    // Discs, largest first so that small lights stay visible on top.
+    let total: f64 = lights.iter().map(|l| l.energy().max(0.0)).sum();
+    let picture_area = w as f64 * h as f64;
+    let markers: Vec<Marker> = lights
+        .iter()
+        .enumerate()
+        .map(|(i, l)| {
+            let [u, v] = l.uv();
+            let share = if total > 0.0 {
+                l.energy().max(0.0) / total
+            } else {
+                0.0
+            };
+            Marker {
+                x: u * w as f64,
+                y: v * h as f64,
+                radius: (share * AREA_PER_SHARE * picture_area / std::f64::consts::PI)
+                    .sqrt()
+                    .max(2.0),
+                colour: tracks
+                    .and_then(|t| t.get(i))
+                    .map_or(LIGHT_COLOUR, |&id| track_colour(id)),
+            }
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..markers.len()).collect();
+    order.sort_by(|&a, &b| {
+        markers[b]
+            .radius
+            .total_cmp(&markers[a].radius)
+            .then(a.cmp(&b))
+    });
+    for &i in &order {
+        disc(&mut img, &markers[i]);
+    }
+    (img, markers)
+}
+
+/// A filled disc with a dark outline, wrapping across the left–right seam.
+fn disc(img: &mut RgbImage, m: &Marker) {
+    let w = img.width() as i64;
+    let r = m.radius;
+    let reach = r.ceil() as i64 + 1;
+    let (cx, cy) = (m.x.floor() as i64, m.y.floor() as i64);
+    for dy in -reach..=reach {
+        for dx in -reach..=reach {
+            let (x, y) = (cx + dx, cy + dy);
+            // Distance from the pixel centre to the disc's centre.
+            let d = ((x as f64 + 0.5 - m.x).powi(2) + (y as f64 + 0.5 - m.y).powi(2)).sqrt();
+            let xw = x.rem_euclid(w);
+            if d <= r - 1.0 {
+                blend(img, xw, y, m.colour, 1.0);
+            } else if d <= r {
+                blend(img, xw, y, [0, 0, 0], 0.85);
+            }
+        }
+    }
+}

@@ -1,0 +1,180 @@
+//! Checks by independent production tools: Pixar's USD library reads the `.usda` export,
+//! and headless Chromium loads report.html.
+//!
+//! These need tools from outside cargo (`pip install usd-core`; Debian's `chromium`).
+//! `.ci/run` installs them and sets `PROBECUT_EXTERNAL_TESTS=require`, under which a missing
+//! tool fails the test. Without that variable a missing tool is reported on stderr and the
+//! test returns early, so that `cargo test` on a fresh machine still runs everything else.
+mod common;
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn required() -> bool {
+    std::env::var("PROBECUT_EXTERNAL_TESTS").is_ok_and(|v| v == "require")
+}
+
+/// Whether `program args` runs and succeeds; panics when it does not and tools are required.
+fn have(what: &str, program: &str, args: &[&str]) -> bool {
+    let ok = Command::new(program)
+        .args(args)
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !ok {
+        assert!(
+            !required(),
+            "{what} is required (PROBECUT_EXTERNAL_TESTS=require) but missing"
+        );
+        eprintln!("SKIPPED: {what} is not installed (`.ci/run` installs it)");
+    }
+    ok
+}
+
+fn probecut(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_probecut"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+}
+
+fn usd_check(usda: &Path, json: &Path) {
+    let o = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/usd_check.py"))
+        .arg(usda)
+        .arg(json)
+        .output()
+        .expect("python3 runs");
+    ok(&o);
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+}
+
+#[test]
+fn usd_library_reads_the_export() {
+    if !have(
+        "Pixar's USD (pip install usd-core)",
+        "python3",
+        &["-c", "import pxr.UsdLux"],
+    ) {
+        return;
+    }
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    // Writes `name`.json and `name`.usda with the same command, and checks one against the
+    // other.
+    let both = |command: &[&str], name: &str| {
+        for (format, ext) in [("json", "json"), ("usda", "usda")] {
+            let out = s(&format!("{name}.{ext}"));
+            let mut args = command.to_vec();
+            args.extend_from_slice(&["--format", format, "-o", &out]);
+            ok(&probecut(&args));
+        }
+        usd_check(
+            &dir.path().join(format!("{name}.usda")),
+            &dir.path().join(format!("{name}.json")),
+        );
+    };
+    // A tracked sequence: one DistantLight per track, time-sampled; then its smoothed
+    // version; then a single untracked frame, one light per light.
+    let seq = "sequences/sun/sun.####.exr";
+    both(
+        &[
+            "extract",
+            seq,
+            "--frames",
+            "1001-1006",
+            "-n",
+            "16",
+            "--track",
+            "-q",
+        ],
+        "t",
+    );
+    both(&["smooth", &s("t.json")], "s");
+    both(
+        &["extract", "sequences/probes/sunrise.exr", "-n", "32", "-q"],
+        "one",
+    );
+}
+
+/// Share of a screenshot's pixels close to an sRGB colour.
+fn share_near(img: &image::RgbImage, colour: [u8; 3]) -> f64 {
+    let near = img
+        .pixels()
+        .filter(|p| (0..3).all(|c| (p.0[c] as i32 - colour[c] as i32).abs() <= 40))
+        .count();
+    near as f64 / (img.width() as f64 * img.height() as f64)
+}
+
+#[test]
+fn report_html_loads_in_headless_chromium() {
+    let have_browser = have(
+        "Chromium (apt-get install chromium)",
+        "chromium",
+        &["--version"],
+    );
+    if !have_browser {
+        return;
+    }
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    ok(&probecut(&[
+        "extract",
+        "sequences/sun/sun.####.exr",
+        "--lights",
+        "16",
+        "--track",
+        "-q",
+        "-o",
+        &s("t.json"),
+    ]));
+    ok(&probecut(&[
+        "report",
+        &s("t.json"),
+        "--frames",
+        "sequences/sun/sun.####.exr",
+        "-q",
+        "-o",
+        &s("report"),
+    ]));
+    let shot = dir.path().join("report.png");
+    // Six charts: jitter, energy flicker, irradiance flicker, churn, light count, error.
+    let o = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser_check.py"))
+        .arg(dir.path().join("report/report.html"))
+        .arg(&shot)
+        .args(["--expect-svg", "6"])
+        .output()
+        .expect("python3 runs");
+    ok(&o);
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+    // The screenshot shows the plots: the series colours are on it.
+    let img = image::open(&shot)
+        .expect("the screenshot is a PNG")
+        .to_rgb8();
+    assert!(
+        img.height() > 1500,
+        "the whole page: {}×{}",
+        img.width(),
+        img.height()
+    );
+    for (name, colour) in [
+        ("blue", [0x1f, 0x77, 0xb4]),
+        ("orange", [0xff, 0x7f, 0x0e]),
+        ("red", [0xd6, 0x27, 0x28]),
+    ] {
+        let share = share_near(&img, colour);
+        assert!(share > 1e-4, "{name} plot lines: {share}");
+    }
+    // Most of the page is the white background, not an error page or a blank one.
+    assert!(share_near(&img, [255, 255, 255]) > 0.5);
+}

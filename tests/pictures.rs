@@ -1,0 +1,215 @@
+//! Pictures: `preview` (regions and lights over the frame) and `render` (a sphere lit by
+//! the lights beside the exact answer).
+mod common;
+
+use probecut::cut::{cut_probe, CutSettings, Light, Placement, Split};
+use probecut::picture::preview::{preview, PreviewSettings, LIGHT_COLOUR};
+use probecut::picture::render::{panel_origin, render, sphere_normals};
+use probecut::picture::track_colour;
+use probecut::probe::Probe;
+use std::path::Path;
+use std::process::Command;
+
+fn lights(p: &Probe, n: usize) -> Vec<Light> {
+    cut_probe(
+        p,
+        &CutSettings {
+            lights: n,
+            placement: Placement::Centroid,
+            split: Split::Median,
+        },
+    )
+    .lights
+}
+
+#[test]
+fn preview_has_the_asked_size_and_discs_where_lights_point() {
+    // Three hot pixels on black, far apart: one light each, at the pixel's direction.
+    let (w, h) = (128usize, 64usize);
+    let hot = [(10usize, 5usize), (64, 32), (120, 60)];
+    let mut p = Probe::constant(w, h, [0.0; 3]);
+    for &(x, y) in &hot {
+        *p.at_mut(x, y) = [50.0; 3];
+    }
+    let l = lights(&p, 8);
+    assert_eq!(l.len(), 3);
+    for width in [256u32, 300, 64] {
+        let (img, markers) = preview(
+            &p,
+            &l,
+            None,
+            &PreviewSettings {
+                width,
+                exposure: None,
+            },
+        );
+        assert_eq!((img.width(), img.height()), (width, width / 2));
+        for (light, m) in l.iter().zip(&markers) {
+            // The hot pixel this light stands for (its region holds exactly one).
+            let &(x, y) = hot
+                .iter()
+                .find(|&&(x, y)| {
+                    let r = light.region;
+                    (r.x0 as usize..r.x1 as usize).contains(&x)
+                        && (r.y0 as usize..r.y1 as usize).contains(&y)
+                })
+                .unwrap();
+            let (x, y) = (x as f64, y as f64);
+            let want = (
+                (x + 0.5) / w as f64 * width as f64,
+                (y + 0.5) / h as f64 * (width / 2) as f64,
+            );
+            assert!(
+                (m.x - want.0).abs() < 1e-6 && (m.y - want.1).abs() < 1e-6,
+                "{m:?} {want:?}"
+            );
+            let px = img.get_pixel(m.x.floor() as u32, m.y.floor() as u32).0;
+            assert_eq!(px, LIGHT_COLOUR, "disc colour at {m:?}");
+        }
+    }
+}
+
+#[test]
+fn disc_area_is_the_energy_share_and_tracks_colour_them() {
+    let p = common::load("probes/sunrise.exr");
+    let l = lights(&p, 64);
+    let ids: Vec<u64> = (0..l.len() as u64).map(|i| 1000 + i).collect();
+    let settings = PreviewSettings {
+        width: 1024,
+        exposure: Some(1.0),
+    };
+    let (img, markers) = preview(&p, &l, Some(&ids), &settings);
+    let total: f64 = l.iter().map(|l| l.energy()).sum();
+    let area = 1024.0 * 512.0 * probecut::picture::preview::AREA_PER_SHARE;
+    for (light, m) in l.iter().zip(&markers) {
+        let want = (light.energy() / total * area / std::f64::consts::PI)
+            .sqrt()
+            .max(2.0);
+        assert!((m.radius - want).abs() < 1e-9);
+    }
+    // The smallest disc is drawn last, on top: its centre has its track's colour.
+    let (i, m) = markers
+        .iter()
+        .enumerate()
+        .min_by(|a, b| a.1.radius.total_cmp(&b.1.radius))
+        .unwrap();
+    assert_eq!(
+        img.get_pixel(m.x as u32, m.y as u32).0,
+        track_colour(ids[i])
+    );
+}
+
+/// A constant environment lights a sphere evenly: every pixel of both exact panels has
+/// one value (to one 8-bit step).
+#[test]
+fn exact_panels_of_a_constant_environment_are_uniform() {
+    let p = Probe::constant(64, 32, [0.5, 0.6, 0.7]);
+    let size = 48;
+    let (img, _) = render(&p, &[(4, lights(&p, 4))], size);
+    let pixels = sphere_normals(size);
+    for row in [0, 2] {
+        let (ox, oy) = panel_origin(row, 0, size);
+        let values: Vec<[u8; 3]> = pixels
+            .iter()
+            .map(|(x, y, _)| img.get_pixel(ox + x, oy + y).0)
+            .collect();
+        for c in 0..3 {
+            let lo = values.iter().map(|v| v[c]).min().unwrap();
+            let hi = values.iter().map(|v| v[c]).max().unwrap();
+            assert!(hi - lo <= 1, "row {row} channel {c}: {lo}..{hi}");
+        }
+    }
+}
+
+#[test]
+fn more_lights_give_a_smaller_render_error() {
+    let p = common::load("sun/sun.1001.exr");
+    let sets: Vec<(usize, Vec<Light>)> =
+        [16, 64, 256].iter().map(|&n| (n, lights(&p, n))).collect();
+    let size = 64;
+    let (img, errors) = render(&p, &sets, size);
+    assert_eq!(img.width(), panel_origin(0, 4, size).0);
+    assert_eq!(img.height(), panel_origin(4, 0, size).1);
+    assert!(errors[2].diffuse_rms < errors[0].diffuse_rms, "{errors:?}");
+    assert!(errors[2].glossy_rms < errors[0].glossy_rms, "{errors:?}");
+    assert!(errors
+        .iter()
+        .all(|e| e.diffuse_rms.is_finite() && e.glossy_rms.is_finite()));
+}
+
+fn probecut(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_probecut"))
+        .args(args)
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .output()
+        .expect("the binary runs")
+}
+
+fn png_size(path: &Path) -> (u32, u32) {
+    let img = image::open(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    (img.width(), img.height())
+}
+
+#[test]
+fn commands_write_one_png_per_frame() {
+    let dir = common::tempdir::TempDir::new();
+    let one = dir.path().join("p.png");
+    let o = probecut(&[
+        "preview",
+        "sequences/sun/sun.1001.exr",
+        "-o",
+        one.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(png_size(&one), (512, 256));
+    let many = dir.path().join("previews");
+    let o = probecut(&[
+        "preview",
+        "sequences/sun/sun.####.exr",
+        "--frames",
+        "1001-1003",
+        "--width",
+        "256",
+        "--exposure",
+        "-2",
+        "-o",
+        many.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in 1001..=1003 {
+        assert_eq!(png_size(&many.join(format!("preview.{f}.png"))), (256, 128));
+    }
+    // Several frames into one .png: refused, nothing written.
+    let bad = dir.path().join("bad.png");
+    let o = probecut(&[
+        "preview",
+        "sequences/sun/sun.####.exr",
+        "-o",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!bad.exists());
+    let r = dir.path().join("r.png");
+    let o = probecut(&[
+        "render",
+        "sequences/sun/sun.1001.exr",
+        "--lights",
+        "4,16",
+        "--size",
+        "32",
+        "-o",
+        r.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        png_size(&r),
+        (panel_origin(0, 3, 32).0, panel_origin(4, 0, 32).1)
+    );
+    let o = probecut(&[
+        "render",
+        "sequences/hard/corrupt.exr",
+        "-o",
+        r.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+}

@@ -1,0 +1,96 @@
+#!/usr/bin/env python3
+"""Opens a probecut .usda with Pixar's own USD library (pip install usd-core) and checks it
+against the lights JSON it was written beside: light count, orientation, colour x intensity,
+angle, time samples. Exit 0 when everything matches; otherwise prints what differs, exit 1.
+
+    python3 tests/usd_check.py lights.usda lights.json
+"""
+import json
+import math
+import sys
+
+from pxr import Gf, Usd, UsdGeom, UsdLux
+
+LUM = (0.2125, 0.7154, 0.0721)
+
+
+def fail(msg):
+    print("usd_check:", msg)
+    sys.exit(1)
+
+
+def close(a, b, tol):
+    return all(abs(x - y) <= tol * max(1.0, abs(y)) for x, y in zip(a, b))
+
+
+def angle_of(region, w, h):
+    x0, y0, x1, y1 = region
+    dphi = 2 * math.pi * (x1 - x0) / w
+    omega = dphi * (math.cos(math.pi * y0 / h) - math.cos(math.pi * y1 / h))
+    c = max(-1.0, min(1.0, 1 - omega / (2 * math.pi)))
+    return min(math.degrees(2 * math.acos(c)), 359.9)
+
+
+def main(usda, lights_json):
+    data = json.load(open(lights_json))
+    stage = Usd.Stage.Open(usda)
+    if stage is None:
+        fail(f"USD cannot open {usda}")
+    if UsdGeom.GetStageUpAxis(stage) != UsdGeom.Tokens.y:
+        fail("upAxis is not Y")
+    lights = [p for p in stage.Traverse() if p.IsA(UsdLux.DistantLight)]
+    frames = data["frames"]
+    animated = len(frames) > 1
+    by_track = {}
+    for f in frames:
+        for l in f["lights"]:
+            by_track.setdefault(l.get("track"), []).append((f, l))
+    want = len(by_track) if animated else len(frames[0]["lights"])
+    if len(lights) != want:
+        fail(f"{len(lights)} DistantLights, the JSON has {want}")
+    checked = 0
+    for prim in lights:
+        light = UsdLux.DistantLight(prim)
+        if not light.GetNormalizeAttr().Get():
+            fail(f"{prim.GetPath()}: inputs:normalize is not true")
+        if animated:
+            track = prim.GetAttribute("probecut:track").Get()
+            samples = by_track.get(track)
+            if samples is None:
+                fail(f"{prim.GetPath()}: track {track} is not in the JSON")
+            present = {f["frame"] for f, _ in samples}
+            for f in frames:
+                if f["frame"] not in present:
+                    t = Usd.TimeCode(f["frame"])
+                    if light.GetIntensityAttr().Get(t) != 0:
+                        fail(f"{prim.GetPath()}: lit at frame {f['frame']} where the track has no light")
+        else:
+            index = [p for p in lights].index(prim)
+            samples = [(frames[0], frames[0]["lights"][index])]
+        for f, l in samples:
+            t = Usd.TimeCode(f["frame"]) if animated else Usd.TimeCode.Default()
+            xf = UsdGeom.Xformable(prim).ComputeLocalToWorldTransform(t)
+            # The light shines along its local -Z: local +Z points at the light.
+            to_light = xf.TransformDir(Gf.Vec3d(0, 0, 1)).GetNormalized()
+            if not close(to_light, l["direction"], 1e-5):
+                fail(f"{prim.GetPath()} frame {f['frame']}: +Z is {to_light}, direction {l['direction']}")
+            colour = light.GetColorAttr().Get(t)
+            intensity = light.GetIntensityAttr().Get(t)
+            rgb = [c * intensity for c in colour]
+            if not close(rgb, l["rgb"], 1e-5):
+                fail(f"{prim.GetPath()} frame {f['frame']}: colour x intensity {rgb}, rgb {l['rgb']}")
+            y = sum(w * c for w, c in zip(LUM, l["rgb"]))
+            if abs(intensity - y) > 1e-5 * max(1.0, y):
+                fail(f"{prim.GetPath()}: intensity {intensity}, luminance {y}")
+            a = light.GetAngleAttr().Get(t)
+            if abs(a - angle_of(l["region"], f["width"], f["height"])) > 1e-3:
+                fail(f"{prim.GetPath()}: angle {a}")
+            checked += 1
+    if animated:
+        if stage.GetStartTimeCode() != frames[0]["frame"] or stage.GetEndTimeCode() != frames[-1]["frame"]:
+            fail("start/end time codes are not the first and last frames")
+    print(f"usd_check: {len(lights)} DistantLights, {checked} light samples match the JSON")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1], sys.argv[2])
