@@ -390,3 +390,52 @@ fn directions_are_sphere_centroids() {
         }
     }
 }
+
+/// Variance minimisation against median cut on the shipped probes (1024 normals, as
+/// `eval`): measured 0.28× and 0.21× the diffuse RMS at 64 lights, 0.59× and 0.57× at 16.
+/// Guarded at 0.4× (64) and 0.7× (16); the glossy lobe at 64 lights too (0.31×, 0.28×).
+#[test]
+fn variance_split_beats_median_cut_on_real_probes() {
+    use probecut::measure::irradiance::{exact_lobe, lights_lobe, Lobe};
+    let normals = fibonacci_sphere(1024);
+    for name in ["probes/courtyard.exr", "probes/sunrise.exr"] {
+        let p = load(name);
+        let exact_d = exact_lobe(&p, &normals, Lobe::Diffuse);
+        let exact_g = exact_lobe(&p, &normals, Lobe::Phong(32));
+        let errors = |n: usize, split| {
+            let lights = cut_probe(
+                &p,
+                &CutSettings {
+                    lights: n,
+                    placement: Placement::Centroid,
+                    split,
+                },
+            )
+            .lights;
+            assert_eq!(lights.len(), n);
+            (
+                relative_errors(&lights_lobe(&lights, &normals, Lobe::Diffuse), &exact_d).0,
+                relative_errors(&lights_lobe(&lights, &normals, Lobe::Phong(32)), &exact_g).0,
+            )
+        };
+        use probecut::cut::Split::{Median, Variance};
+        for (n, bound) in [(16, 0.7), (64, 0.4)] {
+            let (m, v) = (errors(n, Median), errors(n, Variance));
+            eprintln!("{name} {n}: median {m:?}, variance {v:?}");
+            assert!(
+                v.0 < bound * m.0,
+                "{name} {n}: diffuse {} against {}",
+                v.0,
+                m.0
+            );
+            if n == 64 {
+                assert!(
+                    v.1 < 0.4 * m.1,
+                    "{name} {n}: glossy {} against {}",
+                    v.1,
+                    m.1
+                );
+            }
+        }
+    }
+}
