@@ -24,7 +24,7 @@ use std::process::ExitCode;
     name = "probecut",
     version,
     about = "Median-cut point lights for HDR light-probe sequences, stable over time",
-    after_help = "Examples:\n  probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json\n  probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  probecut extract probe.hdr --lights 16"
+    after_help = "Examples:\n  probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json\n  probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  probecut extract probe.hdr --split variance --max-error 1% -o lights.json\n  probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n  probecut eval probe.exr --lights 4,16,64,256,1024 -o eval/\n  probecut preview probe.exr --lights 64 -o preview.png\n  probecut render probe.exr --lights 16,64,256 -o render.png"
 )]
 struct Cli {
     #[command(subcommand)]
@@ -40,7 +40,9 @@ enum Command {
         probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  \
         probecut extract probe.hdr --lights 16            # one frame is a sequence of one\n  \
         probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n  \
-        probecut extract 'shot/probe.####.exr' --coherent --track -o tracks.json   # stable over time\n\n\
+        probecut extract 'shot/probe.####.exr' --coherent --track -o tracks.json   # stable over time\n  \
+        probecut extract probe.exr --split variance --max-error 1% --max-lights 256 -o lights.json\n  \
+        probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n\n\
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
         the others are still written, and the exit status is 1.")]
     Extract(ExtractArgs),
