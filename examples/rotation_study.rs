@@ -9,26 +9,9 @@
 use probecut::cut::{CutSettings, Placement, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
-use probecut::probe::{NonFinite, Probe};
+use probecut::probe::NonFinite;
 use probecut::temporal::smooth::{smooth, SmoothSettings};
 use probecut::temporal::track::{track_ids, MatchSettings};
-
-/// The probe turned about +Y by `degrees` (columns resampled linearly, wrapping the seam).
-fn rotated(p: &Probe, degrees: f64) -> Probe {
-    let shift = degrees / 360.0 * p.width as f64;
-    let mut out = Probe::constant(p.width, p.height, [0.0; 3]);
-    for y in 0..p.height {
-        for x in 0..p.width {
-            let sx = x as f64 + shift;
-            let x0 = sx.floor();
-            let t = (sx - x0) as f32;
-            let a = p.at((x0 as usize) % p.width, y);
-            let b = p.at((x0 as usize + 1) % p.width, y);
-            *out.at_mut(x, y) = [0, 1, 2].map(|c| a[c] * (1.0 - t) + b[c] * t);
-        }
-    }
-    out
-}
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let name = std::env::args()
@@ -63,7 +46,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut seed = 0x9E3779B97F4A7C15u64;
     for f in 0..24 {
         let p = match motion.as_str() {
-            "rotate" => rotated(&base, step * f as f64),
+            "rotate" => base.turned(step * f as f64),
             "noise" => {
                 let mut p = base.clone();
                 for px in &mut p.rgb {

@@ -143,6 +143,27 @@ impl Probe {
         total
     }
 
+    /// The probe turned about +Y: each row resampled linearly at columns x + W·degrees/360
+    /// (wrapping across the seam), so the content moves towards −x; Σ over a row is kept
+    /// exactly. Used to make turning sequences for tests and studies.
+    pub fn turned(&self, degrees: f64) -> Probe {
+        let w = self.width;
+        let mut out = Probe::constant(w, self.height, [0.0; 3]);
+        if w == 0 {
+            return out;
+        }
+        let shift = (degrees / 360.0 * w as f64).rem_euclid(w as f64);
+        let (whole, t) = (shift.floor() as usize, (shift - shift.floor()) as f32);
+        for y in 0..self.height {
+            for x in 0..w {
+                let a = self.at((x + whole) % w, y);
+                let b = self.at((x + whole + 1) % w, y);
+                *out.at_mut(x, y) = [0, 1, 2].map(|c| a[c] * (1.0 - t) + b[c] * t);
+            }
+        }
+        out
+    }
+
     /// Multiplies every sample by `k`.
     pub fn scaled(&self, k: f32) -> Probe {
         Probe {

@@ -227,3 +227,123 @@ fn coherent_cut_flickers_less_on_the_sun_sequence() {
     // No over-smoothing where the lighting changes.
     assert!(coherent.diffuse_tv_ratio.unwrap() > 0.9);
 }
+
+/// The seam turns with the lighting: a turn of the whole probe is found to a small
+/// fraction of a column; noise, a moving sun over a still sky and a passing shadow are not
+/// turns and leave the seam alone.
+#[test]
+fn the_seam_follows_a_turning_probe_and_nothing_else() {
+    use probecut::cut::coherent::CutTree;
+    let tree_of = |p: &Probe, prev: Option<&CutTree>| coherent(p, 16, prev).1;
+    let base = common::load("probes/courtyard.exr");
+    let t0 = tree_of(&base, None);
+    assert_eq!(t0.seam, 0.0);
+    // 0.25° is 0.711 columns at 1024; `turned` moves content towards −x.
+    let mut prev = t0.clone();
+    for f in 1..=4 {
+        let t = tree_of(&base.turned(0.25 * f as f64), Some(&prev));
+        let want = (-0.25 * f as f64 / 360.0 * 1024.0).rem_euclid(1024.0);
+        assert!(
+            (t.seam - want).abs() < 0.02,
+            "frame {f}: seam {} want {want}",
+            t.seam
+        );
+        prev = t;
+    }
+    // Noise: every pixel ×(1 ± 3%).
+    let mut noisy = base.clone();
+    let mut seed = 12345u64;
+    for p in &mut noisy.rgb {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let k = 1.0 + 0.03 * (((seed >> 33) as f64 / (1u64 << 31) as f64) * 2.0 - 1.0);
+        *p = p.map(|c| c * k as f32);
+    }
+    assert_eq!(tree_of(&noisy, Some(&t0)).seam, 0.0);
+    // A small sun moving one pixel over a still sky (the shipped fixture).
+    let a = tree_of(&common::load("sun/sun.1001.exr"), None);
+    assert_eq!(
+        tree_of(&common::load("sun/sun.1002.exr"), Some(&a)).seam,
+        0.0
+    );
+    // Dimming half the probe.
+    let mut dim = base.clone();
+    for y in 0..dim.height {
+        for x in 0..dim.width / 2 {
+            *dim.at_mut(x, y) = dim.at(x, y).map(|c| c * 0.5);
+        }
+    }
+    assert_eq!(tree_of(&dim, Some(&t0)).seam, 0.0);
+}
+
+/// The rotation targets on the courtyard probe turning 0.25°/frame for 24 frames
+/// at 64 lights (the study of `examples/rotation_study.rs`): measured diffuse excess
+/// flicker 0.00024 against the per-frame cuts' 0.00107 (4.5× lower; target 3×), and glossy
+/// total-variation ratio 1.087 against the rigid ideal's 1.080 (target ≤ 1.1×).
+#[test]
+fn a_turning_probe_meets_the_rotation_targets() {
+    use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
+    use probecut::temporal::track::{track_ids, MatchSettings};
+    let base = common::load("probes/courtyard.exr");
+    let settings = CutSettings {
+        lights: 64,
+        placement: Placement::Centroid,
+        split: probecut::cut::Split::Median,
+    };
+    let mut ws = Workspace::default();
+    let (mut per_frame, mut coherent, mut rigid, mut exact) = (vec![], vec![], vec![], vec![]);
+    let mut tree = None;
+    for f in 0..24i64 {
+        let p = base.turned(0.25 * f as f64);
+        per_frame.push(ws.cut(&p, &settings).lights);
+        let (c, t) = ws.coherent_tabled(&p, 64, tree.as_ref());
+        tree = Some(t);
+        coherent.push(c.lights);
+        exact.push(ExactFrame::of(&p));
+        let turned: Vec<Light> = per_frame[0]
+            .iter()
+            .map(|l| {
+                let [u, v] = l.uv();
+                Light {
+                    direction: probecut::sphere::direction_from_uv(
+                        (u - 0.25 * f as f64 / 360.0).rem_euclid(1.0),
+                        v,
+                    ),
+                    ..*l
+                }
+            })
+            .collect();
+        rigid.push(turned);
+    }
+    let summary = |sets: &[Vec<Light>]| {
+        let refs: Vec<&[Light]> = sets.iter().map(|l| l.as_slice()).collect();
+        let (ids, _) = track_ids(&refs, &MatchSettings::default());
+        let frames: Vec<TrackedFrame> = sets
+            .iter()
+            .zip(ids)
+            .enumerate()
+            .map(|(f, (l, tracks))| TrackedFrame {
+                frame: f as i64,
+                lights: l.clone(),
+                tracks,
+            })
+            .collect();
+        measure(&frames, Some(&exact)).summary
+    };
+    let (p, c, r) = (summary(&per_frame), summary(&coherent), summary(&rigid));
+    let excess = |s: &probecut::measure::flicker::Summary| s.diffuse_excess_flicker.unwrap();
+    let glossy_tv = |s: &probecut::measure::flicker::Summary| s.glossy_tv_ratio.unwrap();
+    eprintln!(
+        "excess: per-frame {} coherent {} rigid {}; glossy tv: coherent {} rigid {}",
+        excess(&p),
+        excess(&c),
+        excess(&r),
+        glossy_tv(&c),
+        glossy_tv(&r)
+    );
+    assert!(excess(&c) * 3.0 <= excess(&p));
+    assert!(glossy_tv(&c) <= 1.1 * glossy_tv(&r));
+    assert!(c.diffuse_tv_ratio.unwrap() >= 0.9);
+    assert!(c.diffuse_error.unwrap() <= 1.1 * p.diffuse_error.unwrap());
+}

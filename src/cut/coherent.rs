@@ -31,22 +31,152 @@ pub struct FracRegion {
     pub y1: f64,
 }
 
-/// The split axis of every internal node of a cut, keyed by the node's path from the
-/// root (depth, and one bit per level: 0 = first part, 1 = second): what the next frame's
-/// cut starts from.
+/// What the next frame's cut starts from: the split axis of every internal node, keyed by
+/// the node's path from the root (depth, and one bit per level: 0 = first part, 1 =
+/// second); the seam; and the frame's low azimuthal harmonics, to tell how far the next
+/// frame has turned.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CutTree {
     pub lights: usize,
     pub axes: std::collections::BTreeMap<(u32, u128), Axis>,
+    /// Where the cut's root begins, in columns from the frame's left edge, in [0, W).
+    pub seam: f64,
+    /// Per band of rows, the first [`HARMONICS`] Fourier coefficients of the frame's
+    /// column energies.
+    pub harmonics: Vec<Vec<(f64, f64)>>,
+    pub width: usize,
+}
+
+/// Azimuthal harmonics compared between frames to find a turn of the lighting, in each of
+/// [`BANDS`] bands of rows.
+pub const HARMONICS: usize = 8;
+pub const BANDS: usize = 4;
+
+/// Per band of rows, the k = 1..=HARMONICS coefficients of the band's column energies E_x:
+/// Σ_x E_x e^(−2πik(x+½)/W).
+fn harmonics(t: &EnergyTable) -> Vec<Vec<(f64, f64)>> {
+    let (w, h) = (t.width(), t.height());
+    let trig: Vec<Vec<(f64, f64)>> = (1..=HARMONICS)
+        .map(|k| {
+            (0..w)
+                .map(|x| {
+                    let a = -2.0 * PI * k as f64 * (x as f64 + 0.5) / w as f64;
+                    (a.cos(), a.sin())
+                })
+                .collect()
+        })
+        .collect();
+    (0..BANDS)
+        .map(|b| {
+            let (y0, y1) = (b * h / BANDS, (b + 1) * h / BANDS);
+            let column = |x: usize| {
+                (t.prefix(x + 1, y1) - t.prefix(x, y1)) - (t.prefix(x + 1, y0) - t.prefix(x, y0))
+            };
+            let columns: Vec<f64> = (0..w).map(column).collect();
+            trig.iter()
+                .map(|tk| {
+                    tk.iter()
+                        .zip(&columns)
+                        .fold((0.0, 0.0), |(re, im), ((c, s), e)| (re + e * c, im + e * s))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Σ_k |c_k − p_k e^(−2πiks/W)|²: what a turn by s columns leaves unexplained.
+fn turn_residual(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
+    prev.iter()
+        .zip(cur)
+        .enumerate()
+        .map(|(i, (p, c))| {
+            let a = -2.0 * PI * (i + 1) as f64 * s / w;
+            let (ca, sa) = (a.cos(), a.sin());
+            let (tr, ti) = (p.0 * ca - p.1 * sa, p.0 * sa + p.1 * ca);
+            (c.0 - tr).powi(2) + (c.1 - ti).powi(2)
+        })
+        .sum()
+}
+
+/// How many columns the lighting has turned from `prev` to `cur` (positive: towards +x),
+/// or 0 when a turn of the whole sphere does not explain the change.
+///
+/// A turn by s columns multiplies every harmonic k of every band of rows by e^(−2πiks/W),
+/// whatever the image (linear resampling included: it is a convolution). s is fitted to
+/// all bands at once (each band weighted by its own size, so a bright sun does not outvote
+/// the sky), by Newton steps from the first harmonic's phase. It is accepted only when, in
+/// every band, the turned previous frame explains at least 3/4 of the change. So a sun
+/// moving over a still sky, noise and dimming, which do not turn the whole sphere, leave
+/// the seam where it is.
+pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: usize) -> f64 {
+    if prev.len() != cur.len() || prev.is_empty() || width == 0 {
+        return 0.0;
+    }
+    let w = width as f64;
+    let size = |c: &[(f64, f64)]| c.iter().map(|v| v.0 * v.0 + v.1 * v.1).sum::<f64>();
+    let weights: Vec<f64> = cur
+        .iter()
+        .map(|c| {
+            let n = size(c);
+            if n > 0.0 {
+                1.0 / n
+            } else {
+                0.0
+            }
+        })
+        .collect();
+    let objective = |s: f64| -> f64 {
+        prev.iter()
+            .zip(cur)
+            .zip(&weights)
+            .map(|((p, c), wt)| wt * turn_residual(p, c, s, w))
+            .sum()
+    };
+    // The start: the first harmonic's phase change in the band with the most energy.
+    let Some(band) = (0..cur.len()).max_by(|&a, &b| size(&cur[a]).total_cmp(&size(&cur[b]))) else {
+        return 0.0;
+    };
+    let (Some(p1), Some(c1)) = (prev[band].first(), cur[band].first()) else {
+        return 0.0;
+    };
+    let dphase = (c1.1 * p1.0 - c1.0 * p1.1).atan2(c1.0 * p1.0 + c1.1 * p1.1);
+    let mut s = -dphase * w / (2.0 * PI);
+    let h = 1e-3;
+    for _ in 0..20 {
+        let (r0, rp, rm) = (objective(s), objective(s + h), objective(s - h));
+        let d1 = (rp - rm) / (2.0 * h);
+        let d2 = (rp - 2.0 * r0 + rm) / (h * h);
+        if d2.is_nan() || d2 <= 0.0 {
+            break;
+        }
+        let step = (d1 / d2).clamp(-1.0, 1.0);
+        s -= step;
+        if step.abs() < 1e-9 {
+            break;
+        }
+    }
+    let explained = prev.iter().zip(cur).all(|(p, c)| {
+        let (before, after) = (turn_residual(p, c, 0.0, w), turn_residual(p, c, s, w));
+        size(c) == 0.0 || after <= 0.25 * before
+    });
+    if s.is_finite() && s.abs() > 1e-3 && explained {
+        s
+    } else {
+        0.0
+    }
 }
 
 /// How much longer the other side must be before a node changes axis.
 pub const HYSTERESIS: f64 = 1.2;
 
 /// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
-/// piecewise-constant energy image.
+/// piecewise-constant energy image. x may run on past W into the frame's second turn
+/// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
 fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
     let (w, h) = (t.width(), t.height());
+    if x > w as f64 && w > 0 {
+        return sat_at(t, x - w as f64, y) + sat_at(t, w as f64, y);
+    }
     let x = x.clamp(0.0, w as f64);
     let y = y.clamp(0.0, h as f64);
     let ix = (x.floor() as usize).min(w.saturating_sub(1));
@@ -145,10 +275,21 @@ pub fn coherent_regions(
     n: usize,
     previous: Option<&CutTree>,
 ) -> (Vec<FracRegion>, CutTree) {
+    let width = t.width();
+    let harmonics = harmonics(t);
+    // The seam turns with the lighting (see [`azimuth_shift`]), so that a turning probe is
+    // cut the same way each frame instead of having its content cross a fixed seam.
+    let seam = match previous.filter(|p| p.width == width && width > 0) {
+        Some(p) => {
+            (p.seam + azimuth_shift(&p.harmonics, &harmonics, width)).rem_euclid(width as f64)
+        }
+        None => 0.0,
+    };
+    let seam = if seam < width as f64 { seam } else { 0.0 };
     let root = FracRegion {
-        x0: 0.0,
+        x0: seam,
         y0: 0.0,
-        x1: t.width() as f64,
+        x1: seam + width as f64,
         y1: t.height() as f64,
     };
     let mut cut = Coherent {
@@ -157,6 +298,9 @@ pub fn coherent_regions(
         tree: CutTree {
             lights: n,
             axes: Default::default(),
+            seam,
+            harmonics,
+            width,
         },
         leaves: Vec::with_capacity(n),
     };
@@ -217,7 +361,9 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
     for r in regions {
         let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
         let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(probe.height);
-        let xs = r.x0.floor() as usize..(r.x1.ceil() as usize).min(probe.width);
+        // Columns in the cut's unrolled coordinates (past W after a moved seam); pixel
+        // x % W.
+        let xs = r.x0.floor() as usize..(r.x1.ceil() as usize).min(2 * probe.width);
         for y in ys {
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
             if wy == 0.0 {
@@ -230,15 +376,16 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
                 if wx == 0.0 {
                     continue;
                 }
-                let p = probe.at(x, y);
+                let px = x % probe.width;
+                let p = probe.at(px, y);
                 let (pr, pg, pb) = (p[0] as f64 * wx, p[1] as f64 * wx, p[2] as f64 * wx);
                 let lum = LUMINANCE[0] * pr + LUMINANCE[1] * pg + LUMINANCE[2] * pb;
                 sr += pr;
                 sg += pg;
                 sb += pb;
                 sy += lum;
-                ssin += lum * angles.sin_phi[x];
-                scos += lum * angles.cos_phi[x];
+                ssin += lum * angles.sin_phi[px];
+                scos += lum * angles.cos_phi[px];
             }
             rgb[0] += sr * wy;
             rgb[1] += sg * wy;
@@ -255,17 +402,23 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
             dir / len
         } else {
             sphere::direction_from_uv(
-                (r.x0 + r.x1) * 0.5 / probe.width as f64,
+                ((r.x0 + r.x1) * 0.5 / probe.width as f64).rem_euclid(1.0),
                 (r.y0 + r.y1) * 0.5 / probe.height as f64,
             )
+        };
+        // Reported in frame columns: a region that crosses the frame's edge has x1 > W.
+        let shift = if r.x0 >= probe.width as f64 {
+            probe.width as f64
+        } else {
+            0.0
         };
         out.push(Light {
             direction,
             rgb,
             region: super::Region::new(
-                r.x0.floor() as u32,
+                (r.x0 - shift).floor() as u32,
                 r.y0.floor() as u32,
-                r.x1.ceil() as u32,
+                (r.x1 - shift).ceil() as u32,
                 r.y1.ceil() as u32,
             ),
         });

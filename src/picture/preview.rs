@@ -76,17 +76,19 @@ pub fn preview(
         }
     }
     // Region boundaries: the left and top edge of every region (the right and bottom edges
-    // are the next region's left and top, or the frame's border).
+    // are the next region's left and top, or the frame's border). A region of the coherent
+    // cut may run past the right edge (x1 > W): it wraps round to the left.
     let to_px = |x: u32| (x as f64 / probe.width.max(1) as f64 * w as f64).floor() as i64;
     let to_py = |y: u32| (y as f64 / probe.height.max(1) as f64 * h as f64).floor() as i64;
     for l in lights {
         let r = l.region;
         let (x0, x1, y0, y1) = (to_px(r.x0), to_px(r.x1), to_py(r.y0), to_py(r.y1));
+        let wrap = |x: i64| x.rem_euclid(w as i64);
         for x in x0..x1.max(x0 + 1) {
-            blend(&mut img, x, y0, BOUNDARY_COLOUR, 0.7);
+            blend(&mut img, wrap(x), y0, BOUNDARY_COLOUR, 0.7);
         }
         for y in y0..y1.max(y0 + 1) {
-            blend(&mut img, x0, y, BOUNDARY_COLOUR, 0.7);
+            blend(&mut img, wrap(x0), y, BOUNDARY_COLOUR, 0.7);
         }
     }
     // Discs, largest first so that small lights stay visible on top.
