@@ -179,7 +179,7 @@ fn regions_cover_the_frame() {
 #[test]
 fn coherent_cut_flickers_less_on_the_sun_sequence() {
     // Measured on sequences/sun (24 frames, 64 lights): per-frame diffuse excess flicker
-    // 0.00106, coherent 0.00044; churn 0.17 → 0. The bound leaves room for small changes
+    // 0.00106, coherent 0.00058; churn 0.17 → 0. The bound leaves room for small changes
     // to either cut while catching a loss of the coherence itself.
     use probecut::io::sequence::resolve;
     use probecut::measure::flicker::{measure, ExactFrame};
@@ -277,15 +277,16 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
     assert_eq!(tree_of(&dim, Some(&t0)).seam, 0.0);
 }
 
-/// The rotation targets on the courtyard probe turning 0.25°/frame for 24 frames
-/// at 64 lights (the study of `examples/rotation_study.rs`): measured diffuse excess
-/// flicker 0.00024 against the per-frame cuts' 0.00107 (4.5× lower; target 3×), and glossy
-/// total-variation ratio 1.087 against the rigid ideal's 1.080 (target ≤ 1.1×).
-#[test]
-fn a_turning_probe_meets_the_rotation_targets() {
+/// Per-frame cuts, coherent cuts and (for a turn) the rigid ideal over 24 frames of a
+/// shipped probe at 64 lights, as `examples/rotation_study.rs` makes them: their summaries
+/// against exact integration of every frame.
+fn study(
+    probe: &str,
+    frame: impl Fn(&Probe, i64) -> Probe,
+) -> [probecut::measure::flicker::Summary; 3] {
     use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
     use probecut::temporal::track::{track_ids, MatchSettings};
-    let base = common::load("probes/courtyard.exr");
+    let base = common::load(probe);
     let settings = CutSettings {
         lights: 64,
         placement: Placement::Centroid,
@@ -295,12 +296,13 @@ fn a_turning_probe_meets_the_rotation_targets() {
     let (mut per_frame, mut coherent, mut rigid, mut exact) = (vec![], vec![], vec![], vec![]);
     let mut tree = None;
     for f in 0..24i64 {
-        let p = base.turned(0.25 * f as f64);
+        let p = frame(&base, f);
         per_frame.push(ws.cut(&p, &settings).lights);
         let (c, t) = ws.coherent_tabled(&p, 64, tree.as_ref());
         tree = Some(t);
         coherent.push(c.lights);
         exact.push(ExactFrame::of(&p));
+        // Frame 0's lights turned by 0.25° per frame (meaningful for the turn only).
         let turned: Vec<Light> = per_frame[0]
             .iter()
             .map(|l| {
@@ -331,19 +333,84 @@ fn a_turning_probe_meets_the_rotation_targets() {
             .collect();
         measure(&frames, Some(&exact)).summary
     };
-    let (p, c, r) = (summary(&per_frame), summary(&coherent), summary(&rigid));
+    [summary(&per_frame), summary(&coherent), summary(&rigid)]
+}
+
+/// The rotation targets on the courtyard probe turning 0.25°/frame: measured
+/// diffuse excess flicker 0.00024 against the per-frame cuts' 0.00107 (4.5× lower; target
+/// 3×), glossy total-variation ratio 1.087 against the rigid ideal's 1.080 (target ≤ 1.1×),
+/// diffuse error 2.11% against 2.30%.
+#[test]
+fn a_turning_probe_meets_the_rotation_targets() {
+    let [p, c, r] = study("probes/courtyard.exr", |b, f| b.turned(0.25 * f as f64));
     let excess = |s: &probecut::measure::flicker::Summary| s.diffuse_excess_flicker.unwrap();
     let glossy_tv = |s: &probecut::measure::flicker::Summary| s.glossy_tv_ratio.unwrap();
-    eprintln!(
-        "excess: per-frame {} coherent {} rigid {}; glossy tv: coherent {} rigid {}",
-        excess(&p),
+    assert!(
+        excess(&c) * 3.0 <= excess(&p),
+        "{} {}",
         excess(&c),
-        excess(&r),
+        excess(&p)
+    );
+    assert!(
+        glossy_tv(&c) <= 1.1 * glossy_tv(&r),
+        "{} {}",
         glossy_tv(&c),
         glossy_tv(&r)
     );
-    assert!(excess(&c) * 3.0 <= excess(&p));
-    assert!(glossy_tv(&c) <= 1.1 * glossy_tv(&r));
     assert!(c.diffuse_tv_ratio.unwrap() >= 0.9);
     assert!(c.diffuse_error.unwrap() <= 1.1 * p.diffuse_error.unwrap());
+}
+
+/// Noise (each pixel × 1 ± 3% per frame) and a soft shadow passing over the brightest
+/// spot, on the courtyard: measured excess flicker 25× and 5.5× below the per-frame cuts'
+/// (target 3×), diffuse TV ratio 1.02 and 1.04, error within 1% of the per-frame cuts'.
+#[test]
+fn noise_and_a_shadow_meet_the_flicker_target_on_the_courtyard() {
+    let noise = |b: &Probe, f: i64| {
+        let mut p = b.clone();
+        let mut seed = 0x9E37_79B9_7F4A_7C15u64 ^ (f as u64).wrapping_mul(0x1000_0000_01b3);
+        for px in &mut p.rgb {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+            *px = px.map(|c| c * (1.0 + 0.03 * 3f64.sqrt() * (2.0 * u - 1.0)) as f32);
+        }
+        p
+    };
+    let shadow = |b: &Probe, f: i64| {
+        let i = (0..b.rgb.len())
+            .max_by(|&x, &y| {
+                probecut::probe::luminance(b.rgb[x])
+                    .total_cmp(&probecut::probe::luminance(b.rgb[y]))
+            })
+            .unwrap();
+        let (sx, sy) = ((i % b.width) as f64, (i / b.width) as f64);
+        let mut p = b.clone();
+        let cx = sx - 36.0 + 3.0 * f as f64;
+        for y in 0..p.height {
+            for x in 0..p.width {
+                let d = ((x as f64 - cx).powi(2) + (y as f64 - sy).powi(2)).sqrt();
+                let shade = (0.1 + 0.9 * ((d - 12.0) / 6.0).clamp(0.0, 1.0)) as f32;
+                *p.at_mut(x, y) = p.at(x, y).map(|c| c * shade);
+            }
+        }
+        p
+    };
+    for (name, [p, c, _]) in [
+        ("noise", study("probes/courtyard.exr", noise)),
+        ("shadow", study("probes/courtyard.exr", shadow)),
+    ] {
+        let (a, b) = (
+            p.diffuse_excess_flicker.unwrap(),
+            c.diffuse_excess_flicker.unwrap(),
+        );
+        eprintln!("{name}: per-frame {a} coherent {b}");
+        assert!(b * 3.0 <= a, "{name}: coherent {b} per-frame {a}");
+        assert!(c.diffuse_tv_ratio.unwrap() >= 0.9, "{name}");
+        assert!(
+            c.diffuse_error.unwrap() <= 1.1 * p.diffuse_error.unwrap(),
+            "{name}"
+        );
+    }
 }

@@ -1,8 +1,10 @@
 //! A temporally coherent median cut, for sequences: every frame is cut with the same tree
 //! (the same sequence of ⌊k/2⌋/k splits, which depends on N only), each node keeps the
 //! previous frame's split axis unless the other side has become clearly longer
-//! (hysteresis), and splits fall at sub-pixel positions, so that lights move and change
-//! continuously with the lighting instead of jumping a pixel or a subtree at a time.
+//! (hysteresis) and its split position while the energy balance stays within a dead band,
+//! the seam turns with the lighting, and splits fall at sub-pixel positions, so that
+//! lights move and change continuously with the lighting instead of jumping a pixel or a
+//! subtree at a time.
 //!
 //! Sub-pixel positions are exact: the summed-area table of a piecewise-constant image is
 //! bilinear between its entries, so the energy of a region with fractional bounds, and the
@@ -39,6 +41,9 @@ pub struct FracRegion {
 pub struct CutTree {
     pub lights: usize,
     pub axes: std::collections::BTreeMap<(u32, u128), Axis>,
+    /// Each internal node's split position: a row for [`Axis::Y`], a column counted from
+    /// the seam for [`Axis::X`].
+    pub positions: std::collections::BTreeMap<(u32, u128), f64>,
     /// Where the cut's root begins, in columns from the frame's left edge, in [0, W).
     pub seam: f64,
     /// Per band of rows, the first [`HARMONICS`] Fourier coefficients of the frame's
@@ -169,6 +174,15 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
 /// How much longer the other side must be before a node changes axis.
 pub const HYSTERESIS: f64 = 1.2;
 
+/// How far (as a fraction of the region's energy) a kept split may drift from its target
+/// before it moves. Measured at 64 lights over 24 frames (diffuse excess flicker, against
+/// no band): sunrise with 3% noise 0.00092 → 0.00017, courtyard under a passing shadow
+/// 0.00034 → 0.00016, the turning probes unchanged; but the shipped moving-sun fixture
+/// 0.00044 → 0.00058 (splits lag a moving sun). Bands of 0.01–0.25 calm noise and shadows
+/// further and make a moving sun flicker more: 0.1 gives 0.0046 on the fixture, 4× the
+/// per-frame cut's.
+pub const DEAD_BAND: f64 = 0.005;
+
 /// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
 /// piecewise-constant energy image. x may run on past W into the frame's second turn
 /// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
@@ -298,6 +312,7 @@ pub fn coherent_regions(
         tree: CutTree {
             lights: n,
             axes: Default::default(),
+            positions: Default::default(),
             seam,
             harmonics,
             width,
@@ -321,6 +336,32 @@ struct Coherent<'a> {
 }
 
 impl Coherent<'_> {
+    /// The split position for a part holding `target` of the region's energy. The previous
+    /// frame's position is kept while the fraction it gives stays within [`DEAD_BAND`] of
+    /// the target; past that, the position moves only as far as the band's edge. So a
+    /// split stays put under noise and small changes, and moves continuously, never
+    /// jumping, when the lighting moves.
+    fn position(&self, r: FracRegion, axis: Axis, target: f64, kept: Option<f64>) -> f64 {
+        let band = DEAD_BAND;
+        let (start, end) = match axis {
+            Axis::X => (r.x0, r.x1),
+            Axis::Y => (r.y0, r.y1),
+        };
+        let total = frac_energy(self.table, r);
+        match kept {
+            Some(k) if k > start && k < end && total > 0.0 => {
+                let f = frac_energy(self.table, halves(r, axis, k).0) / total;
+                if (f - target).abs() <= band {
+                    k
+                } else {
+                    let edge = target + band * (f - target).signum();
+                    split_position(self.table, r, axis, edge.clamp(0.0, 1.0))
+                }
+            }
+            _ => split_position(self.table, r, axis, target),
+        }
+    }
+
     /// Cuts `r` for `owed` lights; returns how many it could not place.
     fn split_owed(&mut self, r: FracRegion, owed: usize, path: (u32, u128)) -> usize {
         if owed == 0 {
@@ -338,7 +379,18 @@ impl Coherent<'_> {
         );
         self.tree.axes.insert(path, axis);
         let first = owed / 2;
-        let s = split_position(self.table, r, axis, first as f64 / owed as f64);
+        let target = first as f64 / owed as f64;
+        let seam = self.tree.seam;
+        let to_abs = |v: f64| if axis == Axis::X { v + seam } else { v };
+        let kept = self
+            .previous
+            .filter(|p| p.axes.get(&path) == Some(&axis))
+            .and_then(|p| p.positions.get(&path).copied())
+            .map(to_abs);
+        let s = self.position(r, axis, target, kept);
+        self.tree
+            .positions
+            .insert(path, if axis == Axis::X { s - seam } else { s });
         let (a, b) = halves(r, axis, s);
         let depth = path.0 + 1;
         let left = self.split_owed(a, first, (depth, path.1));
