@@ -429,6 +429,8 @@ fn progress_bar(len: usize, quiet: bool) -> ProgressBar {
 }
 
 fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
+    check_count("--lights", args.lights)?;
+    check_count("--max-lights", args.max_lights)?;
     let range = args.frames.as_deref().map(FrameRange::parse).transpose()?;
     let frames = sequence::resolve(&args.inputs, range)?;
     if range.is_none() {
@@ -609,6 +611,21 @@ fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
     Ok(ExitCode::SUCCESS)
 }
 
+/// The most lights any command makes per frame: more than the pixels of a 2K frame; beyond
+/// it a count is surely a typo, and would only exhaust memory.
+const MAX_LIGHTS: usize = 1 << 22;
+
+/// Checks a light count given to option `name`: 1 ≤ n ≤ [`MAX_LIGHTS`].
+fn check_count(name: &str, n: usize) -> Result<(), probecut::Error> {
+    if (1..=MAX_LIGHTS).contains(&n) {
+        Ok(())
+    } else {
+        Err(probecut::Error::Settings(format!(
+            "{name} {n}: give a count from 1 to {MAX_LIGHTS}"
+        )))
+    }
+}
+
 /// A percentage (5%) or a fraction (0.05), finite and ≥ 0, for the option `name`.
 fn parse_fraction(name: &str, t: &str) -> Result<f64, probecut::Error> {
     let bad = || {
@@ -715,10 +732,13 @@ fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if args.lights.is_empty() || args.lights.contains(&0) {
+    if args.lights.is_empty() {
         return Err(probecut::Error::Settings(
-            "--lights: give counts of at least 1".into(),
+            "--lights: give at least one count".into(),
         ));
+    }
+    for &n in &args.lights {
+        check_count("--lights", n)?;
     }
     let range = args.frames.as_deref().map(FrameRange::parse).transpose()?;
     let frames = sequence::resolve(&args.inputs, range)?;
@@ -857,6 +877,14 @@ fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
             )));
         }
     }
+    check_count("--lights", args.lights)?;
+    if let Some(w) = args.width {
+        if !(16..=16384).contains(&w) {
+            return Err(probecut::Error::Settings(format!(
+                "--width {w}: give 16 to 16384 pixels"
+            )));
+        }
+    }
     let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
     let settings = cut_settings(args.lights, &args.source);
     let mut workspace = probecut::cut::Workspace::default();
@@ -893,10 +921,13 @@ fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
 }
 
 fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
-    if args.lights.is_empty() || args.lights.contains(&0) {
+    if args.lights.is_empty() {
         return Err(probecut::Error::Settings(
-            "--lights: give counts of at least 1".into(),
+            "--lights: give at least one count".into(),
         ));
+    }
+    for &n in &args.lights {
+        check_count("--lights", n)?;
     }
     if !(8..=2048).contains(&args.size) {
         return Err(probecut::Error::Settings(format!(

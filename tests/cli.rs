@@ -133,12 +133,51 @@ fn budget_arguments_are_checked() {
         &["--min-share", "-1"],
         &["--coherent", "--split", "variance"],
         &["--coherent", "--max-error", "1%"],
+        // Counts that could only exhaust memory are refused before any work.
+        &["--lights", "0"],
+        &["--lights", "100000000000"],
+        &["--max-error", "1%", "--max-lights", "100000000000"],
     ] {
         let mut args = vec!["extract", "sequences/sun/sun.1001.exr", "-q"];
         args.extend_from_slice(bad);
         let o = probecut(&args, repo());
         assert_eq!(o.status.code(), Some(2), "{bad:?}: {}", stderr(&o));
         assert!(stderr(&o).contains("error"), "{bad:?}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn picture_and_eval_sizes_are_checked() {
+    for args in [
+        &[
+            "preview",
+            "sequences/sun/sun.1001.exr",
+            "--width",
+            "4000000",
+        ][..],
+        &[
+            "preview",
+            "sequences/sun/sun.1001.exr",
+            "--lights",
+            "100000000000",
+        ],
+        &[
+            "render",
+            "sequences/sun/sun.1001.exr",
+            "--lights",
+            "16,100000000000",
+        ],
+        &["render", "sequences/sun/sun.1001.exr", "--size", "100000"],
+        &[
+            "eval",
+            "sequences/sun/sun.1001.exr",
+            "--lights",
+            "100000000000",
+        ],
+    ] {
+        let o = probecut(args, repo());
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("error: --"), "{args:?}: {}", stderr(&o));
     }
 }
 
@@ -591,4 +630,47 @@ fn merge_joins_disjoint_ranges_and_refuses_overlaps() {
         stderr(&settings)
     );
     assert!(!d.join("x.json").exists());
+}
+
+#[test]
+fn a_hand_edited_lights_file_with_impossible_lights_is_refused() {
+    let dir = common::tempdir::TempDir::new();
+    let good = dir.path().join("l.json");
+    let o = probecut(
+        &[
+            "extract",
+            "sequences/sun/sun.1001.exr",
+            "-n",
+            "4",
+            "-q",
+            "-o",
+            good.to_str().unwrap(),
+        ],
+        repo(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&good).unwrap();
+    let edits: [(&str, serde_json::Value, &str); 2] = [
+        ("region", serde_json::json!([10, 0, 5, 3]), "region"),
+        ("direction", serde_json::json!([0.0, 0.0, 0.0]), "direction"),
+    ];
+    for (what, value, field) in edits {
+        let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        doc["frames"][0]["lights"][1][field] = value;
+        let bad = dir.path().join(format!("bad_{what}.json"));
+        std::fs::write(&bad, doc.to_string()).unwrap();
+        for command in ["track", "report"] {
+            let o = probecut(
+                &[
+                    command,
+                    bad.to_str().unwrap(),
+                    "-o",
+                    dir.path().join("out").to_str().unwrap(),
+                ],
+                repo(),
+            );
+            assert_eq!(o.status.code(), Some(2), "{what} {command}: {}", stderr(&o));
+            assert!(stderr(&o).contains("frame 1001, light 1"), "{}", stderr(&o));
+        }
+    }
 }

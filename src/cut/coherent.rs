@@ -317,7 +317,7 @@ pub fn coherent_regions(
             harmonics,
             width,
         },
-        leaves: Vec::with_capacity(n),
+        leaves: Vec::with_capacity(n.min(t.width() * t.height())),
     };
     if n > 0 {
         let unplaced = cut.split_owed(root, n, (0, 0));

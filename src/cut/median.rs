@@ -26,7 +26,8 @@ pub fn median_cut(table: &EnergyTable, n: usize) -> Vec<Region> {
     if n == 0 || table.count(root) == 0 {
         return Vec::new();
     }
-    let mut leaves = Vec::with_capacity(n);
+    // Never more regions than pixels with energy, whatever N was asked.
+    let mut leaves = Vec::with_capacity(n.min(table.count(root) as usize));
     let mut unplaced = 0usize;
     split_owed(table, root, n, &mut leaves, &mut unplaced);
     if unplaced > 0 {

@@ -208,9 +208,34 @@ impl LightsFile {
         }
     }
 
-    /// Reads a lights file, checking its schema name.
+    /// Reads a lights file, checking its schema name and that every light is usable: a
+    /// finite, non-zero direction, finite rgb, and a region with x0 ≤ x1 and y0 ≤ y1
+    /// (a hand-edited file may hold anything).
     pub fn load(path: &Path) -> Result<Self> {
-        super::load_json(path, "lights file", FORMAT, |f: &LightsFile| &f.format)
+        let file: LightsFile =
+            super::load_json(path, "lights file", FORMAT, |f: &LightsFile| &f.format)?;
+        for f in &file.frames {
+            for (i, l) in f.lights.iter().enumerate() {
+                let d = DVec3::from_array(l.direction);
+                let r = l.region;
+                let problem = if !d.is_finite() || d.length() == 0.0 {
+                    Some("direction is not a finite non-zero vector")
+                } else if !l.rgb.iter().all(|c| c.is_finite()) {
+                    Some("rgb is not finite")
+                } else if r.x0 > r.x1 || r.y0 > r.y1 {
+                    Some("region has x0 > x1 or y0 > y1")
+                } else {
+                    None
+                };
+                if let Some(problem) = problem {
+                    return Err(Error::Input {
+                        path: path.to_path_buf(),
+                        message: format!("frame {}, light {i}: {problem}", f.frame),
+                    });
+                }
+            }
+        }
+        Ok(file)
     }
 }
 
