@@ -1,4 +1,5 @@
-//! Stability of per-frame cuts, track smoothing and the coherent cut at 64 lights over 24
+//! Stability of per-frame cuts, track smoothing and the coherent cut (with either split
+//! rule: `coherent` balances energy, `coherent-v` spread per light) at 64 lights over 24
 //! frames made from a shipped probe, against exact integration of every frame:
 //! `cargo run --release --example rotation_study -- PROBE MOTION`
 //! with PROBE `courtyard` or `sunrise` and MOTION one of
@@ -6,7 +7,7 @@
 //!   rigid ideal (frame 0's lights turned with it) is shown too;
 //! - `noise`: the probe static, each pixel scaled by 1 + 3% Gaussian-like noise per frame;
 //! - `shadow`: a soft shadow (down to 10%) passing over the brightest pixel.
-use probecut::cut::{CutSettings, Placement, Workspace};
+use probecut::cut::{CutSettings, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
 use probecut::probe::NonFinite;
@@ -32,7 +33,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut ws = Workspace::default();
     let (mut frames, mut coherent, mut rigid, mut exact, mut totals) =
         (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
-    let mut tree = None;
+    let (mut coherent_v, mut rigid_v) = (Vec::new(), Vec::new());
+    let (mut tree, mut tree_v) = (None, None);
     // The brightest pixel, for the shadow.
     let (sx, sy) = {
         let i = (0..base.rgb.len())
@@ -82,8 +84,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
         };
         let lights = ws.cut(&p, &settings).lights;
-        let (c, t) = ws.coherent_tabled(&p, 64, tree.as_ref());
+        let (c, t) = ws.coherent_tabled(&p, 64, Split::Median, tree.as_ref());
         tree = Some(t);
+        let (cv, tv) = ws.coherent_tabled(&p, 64, Split::Variance, tree_v.as_ref());
+        tree_v = Some(tv);
+        coherent_v.push(TrackedFrame {
+            frame: f,
+            lights: cv.lights,
+            tracks: Vec::new(),
+        });
         totals.push(probecut::cut::total_rgb(&lights));
         exact.push(ExactFrame::of(&p));
         frames.push(TrackedFrame {
@@ -97,28 +106,32 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             tracks: Vec::new(),
         });
     }
-    // The rigid ideal: frame 0's lights turned with the environment.
-    for f in 0..24 {
-        let lights: Vec<probecut::cut::Light> = frames[0]
-            .lights
-            .iter()
-            .map(|l| {
-                let [u, v] = l.uv();
-                let u = (u - step * f as f64 / 360.0).rem_euclid(1.0);
-                probecut::cut::Light {
-                    direction: probecut::sphere::direction_from_uv(u, v),
-                    ..*l
-                }
-            })
-            .collect();
-        let n = lights.len() as u64;
-        rigid.push(TrackedFrame {
-            frame: f,
-            lights,
-            tracks: (0..n).collect(),
-        });
-    }
-    for set in [&mut frames, &mut coherent] {
+    // The rigid ideal: frame 0's lights turned with the environment (the per-frame cut's,
+    // and the variance-split coherent cut's own).
+    let turn = |first: &[probecut::cut::Light], out: &mut Vec<TrackedFrame>| {
+        for f in 0..24 {
+            let lights: Vec<probecut::cut::Light> = first
+                .iter()
+                .map(|l| {
+                    let [u, v] = l.uv();
+                    let u = (u - step * f as f64 / 360.0).rem_euclid(1.0);
+                    probecut::cut::Light {
+                        direction: probecut::sphere::direction_from_uv(u, v),
+                        ..*l
+                    }
+                })
+                .collect();
+            let n = lights.len() as u64;
+            out.push(TrackedFrame {
+                frame: f,
+                lights,
+                tracks: (0..n).collect(),
+            });
+        }
+    };
+    turn(&frames[0].lights, &mut rigid);
+    turn(&coherent_v[0].lights, &mut rigid_v);
+    for set in [&mut frames, &mut coherent, &mut coherent_v] {
         let refs: Vec<&[probecut::cut::Light]> = set.iter().map(|f| f.lights.as_slice()).collect();
         let (ids, _) = track_ids(&refs, &MatchSettings::default());
         for (f, t) in set.iter_mut().zip(ids) {
@@ -126,7 +139,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     let row = |label: &str, s: &probecut::measure::flicker::Summary| {
-        let o = |v: Option<f64>| v.map(|v| format!("{v:.5}")).unwrap_or_default();
+        let o = |v: Option<f64>| v.map(|v| format!("{v:.7}")).unwrap_or_default();
         println!(
             "{label:<10} jitter {:.3}° churn {:.2} | diffuse tv {} excess {} err {} | glossy tv {} excess {} err {}",
             s.jitter_deg,
@@ -150,8 +163,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .summary,
     );
     row("coherent", &measure(&coherent, Some(&exact)).summary);
+    row("coherent-v", &measure(&coherent_v, Some(&exact)).summary);
     if motion == "rotate" {
         row("rigid", &measure(&rigid, Some(&exact)).summary);
+        row("rigid-v", &measure(&rigid_v, Some(&exact)).summary);
     }
     if std::env::var("PER_FRAME").is_ok() {
         let a = measure(&frames, Some(&exact));

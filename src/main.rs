@@ -40,7 +40,7 @@ enum Command {
         probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  \
         probecut extract probe.hdr --lights 16            # one frame is a sequence of one\n  \
         probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n  \
-        probecut extract 'shot/probe.####.exr' --coherent --track -o tracks.json   # stable over time\n  \
+        probecut extract 'shot/probe.####.exr' --coherent --split variance --track -o tracks.json   # stable over time\n  \
         probecut extract probe.exr --split variance --max-error 1% --max-lights 256 -o lights.json\n  \
         probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n\n\
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
@@ -367,9 +367,11 @@ struct ExtractArgs {
     /// No progress bar
     #[arg(short, long)]
     quiet: bool,
-    /// Temporally coherent cut: the same split tree from frame to frame (axes kept with
-    /// hysteresis) and sub-pixel split positions, so lights move continuously; frames are
-    /// cut in order
+    /// Temporally coherent cut: the same split tree from frame to frame (axes and positions
+    /// kept with hysteresis, the seam turning with the lighting) and sub-pixel split
+    /// positions, so lights move continuously; frames are cut in order. With
+    /// `--split variance` splits balance spread per light: the most stable and accurate
+    /// choice on the shipped probes
     #[arg(long)]
     coherent: bool,
     /// Also give every light a track id (as `probecut track`)

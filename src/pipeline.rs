@@ -4,7 +4,7 @@
 use crate::cut::adaptive::Budget;
 use crate::cut::coherent::CutTree;
 use crate::cut::sat::SanitizingSink;
-use crate::cut::{self, CutSettings, FrameCut, Split, Workspace};
+use crate::cut::{self, CutSettings, FrameCut, Workspace};
 use crate::error::{Error, Result};
 use crate::io::frame::{read_frame, read_frame_into, ReadOptions};
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
@@ -129,13 +129,11 @@ pub fn extract(
     progress: &ProgressBar,
 ) -> Result<LightsFile> {
     if options.coherent
-        && (options.cut.split != Split::Median
-            || options.budget.max_error.is_some()
-            || options.budget.min_share.is_some())
+        && (options.budget.max_error.is_some() || options.budget.min_share.is_some())
     {
         return Err(Error::Settings(
-            "the coherent cut is a median cut with a fixed count: it cannot be combined with \
-             --split variance, --max-error or --min-share"
+            "the coherent cut keeps one tree of a fixed count from frame to frame: it cannot \
+             be combined with --max-error or --min-share"
                 .into(),
         ));
     }
@@ -208,8 +206,12 @@ fn extract_coherent(
                 Err(e) => Err(FailedFrame::new(source, &e)),
                 Ok(loaded) => {
                     workspace.table_mut().rebuild(&loaded.probe);
-                    let (cut, next) =
-                        workspace.coherent_tabled(&loaded.probe, options.cut.lights, tree.as_ref());
+                    let (cut, next) = workspace.coherent_tabled(
+                        &loaded.probe,
+                        options.cut.lights,
+                        options.cut.split,
+                        tree.as_ref(),
+                    );
                     if !cut.lights.is_empty() {
                         tree = Some(next);
                     }

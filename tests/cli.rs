@@ -131,7 +131,6 @@ fn budget_arguments_are_checked() {
         &["--max-error", "0%"][..],
         &["--max-error", "lots"],
         &["--min-share", "-1"],
-        &["--coherent", "--split", "variance"],
         &["--coherent", "--max-error", "1%"],
         // Counts that could only exhaust memory are refused before any work.
         &["--lights", "0"],

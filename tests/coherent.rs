@@ -15,7 +15,7 @@ fn coherent(
 ) -> (Vec<Light>, probecut::cut::coherent::CutTree) {
     let mut ws = Workspace::default();
     ws.table_mut().rebuild(p);
-    let (cut, tree) = ws.coherent_tabled(p, n, prev);
+    let (cut, tree) = ws.coherent_tabled(p, n, probecut::cut::Split::Median, prev);
     (cut.lights, tree)
 }
 
@@ -171,7 +171,7 @@ fn zero_energy_gives_no_lights() {
 fn regions_cover_the_frame() {
     let p = common::load("probes/sunrise.exr");
     let t = EnergyTable::new(&p);
-    let (regions, _) = coherent_regions(&t, 64, None);
+    let (regions, _) = coherent_regions(&t, None, 64, None);
     let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
     assert!((area / (1024.0 * 512.0) - 1.0).abs() < 1e-12);
 }
@@ -277,11 +277,13 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
     assert_eq!(tree_of(&dim, Some(&t0)).seam, 0.0);
 }
 
-/// Per-frame cuts, coherent cuts and (for a turn) the rigid ideal over 24 frames of a
-/// shipped probe at 64 lights, as `examples/rotation_study.rs` makes them: their summaries
-/// against exact integration of every frame.
+/// Per-frame cuts, coherent cuts with `split` and (for a turn) the rigid ideal (the
+/// coherent cut's first frame turned 0.25° per frame) over 24 frames of a shipped probe at
+/// 64 lights, as `examples/rotation_study.rs` makes them: their summaries against exact
+/// integration of every frame.
 fn study(
     probe: &str,
+    split: probecut::cut::Split,
     frame: impl Fn(&Probe, i64) -> Probe,
 ) -> [probecut::measure::flicker::Summary; 3] {
     use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
@@ -298,12 +300,11 @@ fn study(
     for f in 0..24i64 {
         let p = frame(&base, f);
         per_frame.push(ws.cut(&p, &settings).lights);
-        let (c, t) = ws.coherent_tabled(&p, 64, tree.as_ref());
+        let (c, t) = ws.coherent_tabled(&p, 64, split, tree.as_ref());
         tree = Some(t);
         coherent.push(c.lights);
         exact.push(ExactFrame::of(&p));
-        // Frame 0's lights turned by 0.25° per frame (meaningful for the turn only).
-        let turned: Vec<Light> = per_frame[0]
+        let turned: Vec<Light> = coherent[0]
             .iter()
             .map(|l| {
                 let [u, v] = l.uv();
@@ -336,81 +337,115 @@ fn study(
     [summary(&per_frame), summary(&coherent), summary(&rigid)]
 }
 
-/// The rotation targets on the courtyard probe turning 0.25°/frame: measured
-/// diffuse excess flicker 0.00024 against the per-frame cuts' 0.00107 (4.5× lower; target
-/// 3×), glossy total-variation ratio 1.087 against the rigid ideal's 1.080 (target ≤ 1.1×),
-/// diffuse error 2.11% against 2.30%.
-#[test]
-fn a_turning_probe_meets_the_rotation_targets() {
-    let [p, c, r] = study("probes/courtyard.exr", |b, f| b.turned(0.25 * f as f64));
-    let excess = |s: &probecut::measure::flicker::Summary| s.diffuse_excess_flicker.unwrap();
-    let glossy_tv = |s: &probecut::measure::flicker::Summary| s.glossy_tv_ratio.unwrap();
-    assert!(
-        excess(&c) * 3.0 <= excess(&p),
-        "{} {}",
-        excess(&c),
-        excess(&p)
-    );
-    assert!(
-        glossy_tv(&c) <= 1.1 * glossy_tv(&r),
-        "{} {}",
-        glossy_tv(&c),
-        glossy_tv(&r)
-    );
-    assert!(c.diffuse_tv_ratio.unwrap() >= 0.9);
-    assert!(c.diffuse_error.unwrap() <= 1.1 * p.diffuse_error.unwrap());
+fn turn(b: &Probe, f: i64) -> Probe {
+    b.turned(0.25 * f as f64)
 }
 
-/// Noise (each pixel × 1 ± 3% per frame) and a soft shadow passing over the brightest
-/// spot, on the courtyard: measured excess flicker 25× and 5.5× below the per-frame cuts'
-/// (target 3×), diffuse TV ratio 1.02 and 1.04, error within 1% of the per-frame cuts'.
-#[test]
-fn noise_and_a_shadow_meet_the_flicker_target_on_the_courtyard() {
-    let noise = |b: &Probe, f: i64| {
-        let mut p = b.clone();
-        let mut seed = 0x9E37_79B9_7F4A_7C15u64 ^ (f as u64).wrapping_mul(0x1000_0000_01b3);
-        for px in &mut p.rgb {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
-            *px = px.map(|c| c * (1.0 + 0.03 * 3f64.sqrt() * (2.0 * u - 1.0)) as f32);
+/// Each pixel × (1 ± 3%), a different draw per frame.
+fn noise(b: &Probe, f: i64) -> Probe {
+    let mut p = b.clone();
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64 ^ (f as u64).wrapping_mul(0x1000_0000_01b3);
+    for px in &mut p.rgb {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+        *px = px.map(|c| c * (1.0 + 0.03 * 3f64.sqrt() * (2.0 * u - 1.0)) as f32);
+    }
+    p
+}
+
+/// A soft shadow (down to 10%) of radius 12 px passing over the brightest pixel.
+fn shadow(b: &Probe, f: i64) -> Probe {
+    let i = (0..b.rgb.len())
+        .max_by(|&x, &y| {
+            probecut::probe::luminance(b.rgb[x]).total_cmp(&probecut::probe::luminance(b.rgb[y]))
+        })
+        .unwrap();
+    let (sx, sy) = ((i % b.width) as f64, (i / b.width) as f64);
+    let mut p = b.clone();
+    let cx = sx - 36.0 + 3.0 * f as f64;
+    for y in 0..p.height {
+        for x in 0..p.width {
+            let d = ((x as f64 - cx).powi(2) + (y as f64 - sy).powi(2)).sqrt();
+            let shade = (0.1 + 0.9 * ((d - 12.0) / 6.0).clamp(0.0, 1.0)) as f32;
+            *p.at_mut(x, y) = p.at(x, y).map(|c| c * shade);
         }
-        p
-    };
-    let shadow = |b: &Probe, f: i64| {
-        let i = (0..b.rgb.len())
-            .max_by(|&x, &y| {
-                probecut::probe::luminance(b.rgb[x])
-                    .total_cmp(&probecut::probe::luminance(b.rgb[y]))
-            })
-            .unwrap();
-        let (sx, sy) = ((i % b.width) as f64, (i / b.width) as f64);
-        let mut p = b.clone();
-        let cx = sx - 36.0 + 3.0 * f as f64;
-        for y in 0..p.height {
-            for x in 0..p.width {
-                let d = ((x as f64 - cx).powi(2) + (y as f64 - sy).powi(2)).sqrt();
-                let shade = (0.1 + 0.9 * ((d - 12.0) / 6.0).clamp(0.0, 1.0)) as f32;
-                *p.at_mut(x, y) = p.at(x, y).map(|c| c * shade);
-            }
-        }
-        p
-    };
-    for (name, [p, c, _]) in [
-        ("noise", study("probes/courtyard.exr", noise)),
-        ("shadow", study("probes/courtyard.exr", shadow)),
-    ] {
-        let (a, b) = (
-            p.diffuse_excess_flicker.unwrap(),
-            c.diffuse_excess_flicker.unwrap(),
-        );
-        eprintln!("{name}: per-frame {a} coherent {b}");
-        assert!(b * 3.0 <= a, "{name}: coherent {b} per-frame {a}");
-        assert!(c.diffuse_tv_ratio.unwrap() >= 0.9, "{name}");
+    }
+    p
+}
+
+/// The targets, for the coherent cut against the per-frame cuts: diffuse excess
+/// flicker at least 3× lower, diffuse total-variation ratio not below 0.9, per-frame error
+/// at most 10% above; on a turn, glossy TV ratio at most 1.1× the rigid ideal's.
+fn meets_targets(name: &str, [p, c, r]: &[probecut::measure::flicker::Summary; 3], turning: bool) {
+    let (a, b) = (
+        p.diffuse_excess_flicker.unwrap(),
+        c.diffuse_excess_flicker.unwrap(),
+    );
+    eprintln!(
+        "{name}: excess per-frame {a:.5} coherent {b:.5}; error {:.4} vs {:.4}; glossy tv {:.3} rigid {:.3}",
+        c.diffuse_error.unwrap(),
+        p.diffuse_error.unwrap(),
+        c.glossy_tv_ratio.unwrap(),
+        r.glossy_tv_ratio.unwrap()
+    );
+    assert!(b * 3.0 <= a, "{name}: excess {b} against per-frame {a}");
+    assert!(c.diffuse_tv_ratio.unwrap() >= 0.9, "{name}");
+    assert!(
+        c.diffuse_error.unwrap() <= 1.1 * p.diffuse_error.unwrap(),
+        "{name}: error"
+    );
+    if turning {
         assert!(
-            c.diffuse_error.unwrap() <= 1.1 * p.diffuse_error.unwrap(),
-            "{name}"
+            c.glossy_tv_ratio.unwrap() <= 1.1 * r.glossy_tv_ratio.unwrap(),
+            "{name}: glossy tv"
+        );
+    }
+}
+
+/// The energy-balanced coherent cut (median split) meets every target on the courtyard:
+/// measured excess flicker 4.5× (turn), 25× (noise), 5.5× (shadow) below the per-frame
+/// cuts', glossy TV 1.087 against the rigid ideal's 1.080, error −8%, −1%, −2%.
+#[test]
+fn median_coherent_cut_meets_the_targets_on_the_courtyard() {
+    use probecut::cut::Split::Median;
+    meets_targets("turn", &study("probes/courtyard.exr", Median, turn), true);
+    meets_targets(
+        "noise",
+        &study("probes/courtyard.exr", Median, noise),
+        false,
+    );
+    meets_targets(
+        "shadow",
+        &study("probes/courtyard.exr", Median, shadow),
+        false,
+    );
+}
+
+/// The spread-balanced coherent cut (variance split) meets every target on both shipped
+/// probes. Measured diffuse excess flicker, per-frame cuts → this cut (turn, noise,
+/// shadow): courtyard 0.00107 → 0.00024, 0.00076 → 0.00001, 0.00088 → 0.00007; sunrise
+/// 0.00865 → 0.00014, 0.00503 → 0.000006, 0.00449 → 0.00046. Error 24–43% below the
+/// per-frame cuts'; glossy TV equal to its rigid ideal's to 1e-3.
+#[test]
+fn variance_coherent_cut_meets_the_targets_on_both_probes() {
+    use probecut::cut::Split::Variance;
+    for probe in ["probes/courtyard.exr", "probes/sunrise.exr"] {
+        meets_targets(
+            &format!("{probe} turn"),
+            &study(probe, Variance, turn),
+            true,
+        );
+        meets_targets(
+            &format!("{probe} noise"),
+            &study(probe, Variance, noise),
+            false,
+        );
+        meets_targets(
+            &format!("{probe} shadow"),
+            &study(probe, Variance, shadow),
+            false,
         );
     }
 }

@@ -12,12 +12,21 @@
 //! A region's light integrates its pixels weighted by how much of each the region covers;
 //! coverages of neighbouring regions sum to one, so the lights still sum to ∫ L dΩ.
 //!
+//! Two split rules share the tree. With energy balance (the median cut's rule) a node
+//! owed k lights puts ⌊k/2⌋/k of its energy in its first part. With spread balance (given
+//! moment tables: `--coherent --split variance`) it splits where the parts' spread per
+//! light owed is equal, I_a/k_a = I_b/k_b, with I the energy-weighted squared distance from
+//! the part's centroid as in [`super::variance`]: a part with a compact sun needs few
+//! lights however bright it is, and I_a grows while I_b shrinks along s, so the position
+//! is unique and moves continuously.
+//!
 //! Unlike the per-frame cut, a region may hold a fraction of a pixel, so a single bright
 //! pixel can be shared by several lights at (almost) one direction, and a region of a dark
 //! frame part may hold no energy: such lights are dropped.
 
 use super::median::Axis;
 use super::sat::EnergyTable;
+use super::variance::MomentTable;
 use super::Light;
 use crate::probe::{Probe, LUMINANCE};
 use crate::sphere::{self, PixelAngles};
@@ -202,6 +211,69 @@ fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
     top * (1.0 - ty) + bottom * ty
 }
 
+/// The moment table M(x, y) = (Σe·x, Σe·y, Σe·x², Σe·y²) over [0, x) × [0, y) at fractional
+/// (x, y), bilinear like [`sat_at`]; past x = W the second turn's pixels are counted at
+/// x + W, so a region across the seam has continuous coordinates.
+fn moment_at(m: &MomentTable, t: &EnergyTable, x: f64, y: f64) -> [f64; 4] {
+    let (w, h) = (t.width(), t.height());
+    if x > w as f64 && w > 0 {
+        let wf = w as f64;
+        let (b, full, eb) = (
+            moment_at(m, t, x - wf, y),
+            moment_at(m, t, wf, y),
+            sat_at(t, x - wf, y),
+        );
+        return [
+            full[0] + b[0] + wf * eb,
+            full[1] + b[1],
+            full[2] + b[2] + 2.0 * wf * b[0] + wf * wf * eb,
+            full[3] + b[3],
+        ];
+    }
+    let x = x.clamp(0.0, w as f64);
+    let y = y.clamp(0.0, h as f64);
+    let ix = (x.floor() as usize).min(w.saturating_sub(1));
+    let iy = (y.floor() as usize).min(h.saturating_sub(1));
+    let (tx, ty) = (x - ix as f64, y - iy as f64);
+    let (a, b, c, d) = (
+        m.corner(ix, iy),
+        m.corner(ix + 1, iy),
+        m.corner(ix, iy + 1),
+        m.corner(ix + 1, iy + 1),
+    );
+    std::array::from_fn(|k| {
+        let top = a[k] * (1.0 - tx) + b[k] * tx;
+        let bottom = c[k] * (1.0 - tx) + d[k] * tx;
+        top * (1.0 - ty) + bottom * ty
+    })
+}
+
+/// The spread Σ e·|p − p̄|² of a fractional region (pixel units, x × sin θ at its centre,
+/// as [`super::variance`]), 0 when it holds no energy.
+fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f64 {
+    let e = frac_energy(t, r);
+    if e.is_nan() || e <= 0.0 {
+        return 0.0;
+    }
+    let (a, b, c, d) = (
+        moment_at(m, t, r.x1, r.y1),
+        moment_at(m, t, r.x0, r.y1),
+        moment_at(m, t, r.x1, r.y0),
+        moment_at(m, t, r.x0, r.y0),
+    );
+    let [mx, my, mxx, myy]: [f64; 4] = std::array::from_fn(|k| (a[k] - b[k]) - (c[k] - d[k]));
+    let theta = PI * (r.y0 + r.y1) * 0.5 / t.height() as f64;
+    let s = theta.sin();
+    let vx = (mxx / e - (mx / e).powi(2)).max(0.0);
+    let vy = (myy / e - (my / e).powi(2)).max(0.0);
+    let v = e * (s * s * vx + vy);
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
 /// Energy of a fractional region.
 pub fn frac_energy(t: &EnergyTable, r: FracRegion) -> f64 {
     (sat_at(t, r.x1, r.y1) - sat_at(t, r.x0, r.y1))
@@ -286,6 +358,7 @@ fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> 
 /// flicker from 0.00012 to 0.0026 for no gain in error.)
 pub fn coherent_regions(
     t: &EnergyTable,
+    moments: Option<&MomentTable>,
     n: usize,
     previous: Option<&CutTree>,
 ) -> (Vec<FracRegion>, CutTree) {
@@ -308,6 +381,7 @@ pub fn coherent_regions(
     };
     let mut cut = Coherent {
         table: t,
+        moments,
         previous: previous.filter(|p| p.lights == n),
         tree: CutTree {
             lights: n,
@@ -330,12 +404,66 @@ pub fn coherent_regions(
 
 struct Coherent<'a> {
     table: &'a EnergyTable,
+    /// With moment tables, splits balance the parts' spread per light (see
+    /// [`Coherent::balanced`]) instead of their energy.
+    moments: Option<&'a MomentTable>,
     previous: Option<&'a CutTree>,
     tree: CutTree,
     leaves: Vec<FracRegion>,
 }
 
 impl Coherent<'_> {
+    /// The split position where the parts' spreads per light owed are equal,
+    /// I_a / k_a = I_b / k_b: I_a grows and I_b shrinks as s moves, so the position is
+    /// unique and moves continuously with the lighting. The previous position is kept while
+    /// the normalised imbalance (I_a/k_a − I_b/k_b) / (I_a/k_a + I_b/k_b) stays within
+    /// 2·[`DEAD_BAND`].
+    fn balanced(
+        &self,
+        m: &MomentTable,
+        r: FracRegion,
+        axis: Axis,
+        ka: usize,
+        kb: usize,
+        kept: Option<f64>,
+    ) -> f64 {
+        let (start, end) = match axis {
+            Axis::X => (r.x0, r.x1),
+            Axis::Y => (r.y0, r.y1),
+        };
+        let imbalance = |s: f64| {
+            let (a, b) = halves(r, axis, s);
+            let (ia, ib) = (
+                frac_spread(m, self.table, a) / ka as f64,
+                frac_spread(m, self.table, b) / kb as f64,
+            );
+            if ia + ib > 0.0 {
+                (ia - ib) / (ia + ib)
+            } else {
+                0.0
+            }
+        };
+        if let Some(k) = kept.filter(|&k| k > start && k < end) {
+            if imbalance(k).abs() <= 2.0 * DEAD_BAND {
+                return k;
+            }
+        }
+        // All spread in one point (no spread anywhere): split by energy instead.
+        if imbalance(0.5 * (start + end)) == 0.0 && frac_spread(m, self.table, r) == 0.0 {
+            return split_position(self.table, r, axis, ka as f64 / (ka + kb) as f64);
+        }
+        let (mut lo, mut hi) = (start, end);
+        for _ in 0..60 {
+            let mid = 0.5 * (lo + hi);
+            if imbalance(mid) < 0.0 {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
     /// The split position for a part holding `target` of the region's energy. The previous
     /// frame's position is kept while the fraction it gives stays within [`DEAD_BAND`] of
     /// the target; past that, the position moves only as far as the band's edge. So a
@@ -387,7 +515,10 @@ impl Coherent<'_> {
             .filter(|p| p.axes.get(&path) == Some(&axis))
             .and_then(|p| p.positions.get(&path).copied())
             .map(to_abs);
-        let s = self.position(r, axis, target, kept);
+        let s = match self.moments {
+            Some(m) => self.balanced(m, r, axis, first, owed - first, kept),
+            None => self.position(r, axis, target, kept),
+        };
         self.tree
             .positions
             .insert(path, if axis == Axis::X { s - seam } else { s });

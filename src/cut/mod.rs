@@ -163,12 +163,16 @@ impl Workspace {
 
     /// The temporally coherent cut (see [`coherent`]) of a probe whose tables this
     /// workspace holds, following the previous frame's tree; returns this frame's tree.
+    /// With [`Split::Variance`], splits balance the parts' spread per light instead of
+    /// their energy (see [`coherent`]).
     pub fn coherent_tabled(
-        &self,
+        &mut self,
         probe: &Probe,
         lights: usize,
+        split: Split,
         previous: Option<&coherent::CutTree>,
     ) -> (FrameCut, coherent::CutTree) {
+        self.prepare(probe, split);
         let energetic_pixels = self.table.as_ref().map_or(0, |t| t.count(t.full()));
         let Some(table) = self.table.as_ref().filter(|_| energetic_pixels > 0) else {
             return (
@@ -180,7 +184,11 @@ impl Workspace {
                 coherent::CutTree::default(),
             );
         };
-        let (regions, tree) = coherent::coherent_regions(table, lights, previous);
+        let moments = match split {
+            Split::Variance => self.moments.as_ref(),
+            Split::Median => None,
+        };
+        let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
         (
             FrameCut {
                 lights: coherent::place_frac(probe, &regions),

@@ -82,6 +82,12 @@ impl MomentTable {
         }
     }
 
+    /// The table entry at grid corner (x, y), 0 ≤ x ≤ W, 0 ≤ y ≤ H.
+    #[inline]
+    pub fn corner(&self, x: usize, y: usize) -> [f64; 4] {
+        self.table[y * (self.width + 1) + x]
+    }
+
     /// Σ e·x, Σ e·y, Σ e·x², Σ e·y² over the region.
     #[inline]
     pub fn moments(&self, r: Region) -> [f64; 4] {
