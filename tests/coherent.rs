@@ -449,3 +449,84 @@ fn variance_coherent_cut_meets_the_targets_on_both_probes() {
         );
     }
 }
+
+/// Why no cut reaches 3× lower excess flicker than per-frame cuts on the shipped sun
+/// fixture with one light for the sun: the perfectly stable answer — the still sky's 63
+/// median-cut lights, fixed, plus the sun as one point light following its disc exactly,
+/// energy exact in every frame — has excess flicker 0.0018, above the per-frame cuts'
+/// 0.00106. Near the terminator, a point light switches on abruptly where the 2.5°-wide
+/// disc fades in, and that difference changes as the sun moves. The per-frame median cut
+/// splits the sun into many lights, which blur that edge.
+#[test]
+fn a_stable_one_light_sun_flickers_more_than_per_frame_cuts_on_the_sun_fixture() {
+    use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
+    use probecut::temporal::track::{track_ids, MatchSettings};
+    let frames: Vec<Probe> = (1001..=1024)
+        .map(|f| common::load(&format!("sun/sun.{f}.exr")))
+        .collect();
+    let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
+    let cut = |p: &Probe, n: usize| {
+        probecut::cut::cut_probe(
+            p,
+            &CutSettings {
+                lights: n,
+                placement: Placement::Centroid,
+                split: probecut::cut::Split::Median,
+            },
+        )
+        .lights
+    };
+    let sun_pixels = |p: &Probe| -> Vec<(usize, usize)> {
+        (0..p.height)
+            .flat_map(|y| (0..p.width).map(move |x| (x, y)))
+            .filter(|&(x, y)| p.at(x, y)[0] > 100.0)
+            .collect()
+    };
+    // The still sky: frame 0 with each sun pixel replaced by the sky 4 rows above it.
+    let mut sky = frames[0].clone();
+    for (x, y) in sun_pixels(&frames[0]) {
+        *sky.at_mut(x, y) = frames[0].at(x, y - 4);
+    }
+    let sky_lights = cut(&sky, 63);
+    let ideal: Vec<TrackedFrame> = frames
+        .iter()
+        .enumerate()
+        .map(|(i, p)| {
+            // The sun alone (its pixels minus the still sky under them) as one light.
+            let mut sun = Probe::constant(p.width, p.height, [0.0; 3]);
+            for (x, y) in sun_pixels(p) {
+                let (a, b) = (p.at(x, y), sky.at(x, y));
+                *sun.at_mut(x, y) = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+            }
+            let mut lights = sky_lights.clone();
+            lights.extend(cut(&sun, 1));
+            TrackedFrame {
+                frame: i as i64,
+                tracks: (0..lights.len() as u64).collect(),
+                lights,
+            }
+        })
+        .collect();
+    let per_frame_lights: Vec<Vec<Light>> = frames.iter().map(|p| cut(p, 64)).collect();
+    let refs: Vec<&[Light]> = per_frame_lights.iter().map(|l| l.as_slice()).collect();
+    let (ids, _) = track_ids(&refs, &MatchSettings::default());
+    let per_frame: Vec<TrackedFrame> = per_frame_lights
+        .into_iter()
+        .zip(ids)
+        .enumerate()
+        .map(|(i, (lights, tracks))| TrackedFrame {
+            frame: i as i64,
+            lights,
+            tracks,
+        })
+        .collect();
+    let excess = |set: &[TrackedFrame]| {
+        measure(set, Some(&exact))
+            .summary
+            .diffuse_excess_flicker
+            .unwrap()
+    };
+    let (ideal, per_frame) = (excess(&ideal), excess(&per_frame));
+    eprintln!("stable one-light sun {ideal}, per-frame cuts {per_frame}");
+    assert!(ideal > per_frame, "{ideal} {per_frame}");
+}
