@@ -7,6 +7,10 @@
 //!   rigid ideal (frame 0's lights turned with it) is shown too;
 //! - `noise`: the probe static, each pixel scaled by 1 + 3% Gaussian-like noise per frame;
 //! - `shadow`: a soft shadow (down to 10%) passing over the brightest pixel.
+//!
+//! `rigid` turns the per-frame cut's frame 0, `rigid-v` the variance coherent cut's.
+//! With `PER_FRAME=1` it also prints each frame's diffuse error, per-frame against
+//! coherent.
 use probecut::cut::{CutSettings, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
