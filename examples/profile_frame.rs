@@ -4,28 +4,15 @@
 #[path = "../benches/common/mod.rs"]
 mod common;
 
-use probecut::cut::{CutSettings, Placement, Workspace};
-use probecut::io::frame::ReadOptions;
+use probecut::cut::Workspace;
 use probecut::io::sequence::FrameSource;
-use probecut::pipeline::{extract_frame_with, ExtractOptions};
-use probecut::probe::NonFinite;
+use probecut::pipeline::extract_frame_with;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = common::tempdir::TempDir::new();
     let path = dir.path().join("court_2048.exr");
     common::write_zip(&path, &common::courtyard(2048, 0));
-    let options = ExtractOptions {
-        cut: CutSettings {
-            lights: 64,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
-        read: ReadOptions::default(),
-        nonfinite: NonFinite::Error,
-        threads: None,
-        coherent: false,
-        budget: Default::default(),
-    };
+    let options = common::options_64(None);
     let source = FrameSource { frame: 1, path };
     let mut ws = Workspace::default();
     let mut n = 0;

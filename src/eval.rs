@@ -51,21 +51,6 @@ impl Method {
     pub fn from_name(name: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == name)
     }
-
-    /// The cut settings of a cutting method.
-    fn cut_settings(self, lights: usize) -> Option<CutSettings> {
-        let (placement, split) = match self {
-            Method::MedianCentroid => (Placement::Centroid, Split::Median),
-            Method::MedianCenter => (Placement::Center, Split::Median),
-            Method::Variance => (Placement::Centroid, Split::Variance),
-            Method::Sh9 | Method::Sampled => return None,
-        };
-        Some(CutSettings {
-            lights,
-            placement,
-            split,
-        })
-    }
 }
 
 /// What a method produced for one frame.
@@ -84,20 +69,21 @@ pub fn run(
     seed: u64,
     workspace: &mut Workspace,
 ) -> Output {
-    match method {
-        Method::Sh9 => Output::Sh9(Sh9::project(probe)),
+    let (placement, split) = match method {
+        Method::Sh9 => return Output::Sh9(Sh9::project(probe)),
         Method::Sampled => {
-            Output::Lights(sampled_lights(probe, &EnergyCdf::new(probe), lights, seed))
+            return Output::Lights(sampled_lights(probe, &EnergyCdf::new(probe), lights, seed))
         }
-        cutting => {
-            let settings = cutting.cut_settings(lights).unwrap_or(CutSettings {
-                lights,
-                placement: Placement::Centroid,
-                split: Split::Median,
-            });
-            Output::Lights(workspace.cut(probe, &settings).lights)
-        }
-    }
+        Method::MedianCentroid => (Placement::Centroid, Split::Median),
+        Method::MedianCenter => (Placement::Center, Split::Median),
+        Method::Variance => (Placement::Centroid, Split::Variance),
+    };
+    let settings = CutSettings {
+        lights,
+        placement,
+        split,
+    };
+    Output::Lights(workspace.cut(probe, &settings).lights)
 }
 
 /// What `eval` measures.

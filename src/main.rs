@@ -445,17 +445,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         }
     }
     let options = ExtractOptions {
-        cut: CutSettings {
-            lights: args.lights,
-            placement: match args.place {
-                PlaceArg::Centroid => Placement::Centroid,
-                PlaceArg::Center => Placement::Center,
-            },
-            split: match args.split {
-                SplitArg::Median => Split::Median,
-                SplitArg::Variance => Split::Variance,
-            },
-        },
+        cut: cut_settings(args.lights, args.place, args.split),
         read: ReadOptions {
             layer: args.layer,
             max_pixels: args.max_pixels,
@@ -856,14 +846,14 @@ fn pictures(
     }
 }
 
-fn cut_settings(lights: usize, source: &PictureInputs) -> CutSettings {
+fn cut_settings(lights: usize, place: PlaceArg, split: SplitArg) -> CutSettings {
     CutSettings {
         lights,
-        placement: match source.place {
+        placement: match place {
             PlaceArg::Centroid => Placement::Centroid,
             PlaceArg::Center => Placement::Center,
         },
-        split: match source.split {
+        split: match split {
             SplitArg::Median => Split::Median,
             SplitArg::Variance => Split::Variance,
         },
@@ -888,7 +878,7 @@ fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
         }
     }
     let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
-    let settings = cut_settings(args.lights, &args.source);
+    let settings = cut_settings(args.lights, args.source.place, args.source.split);
     let mut workspace = probecut::cut::Workspace::default();
     pictures(&args.source, &args.output, "preview", |f, loaded, path| {
         let (lights, ids) = match &tracks {
@@ -946,7 +936,10 @@ fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
                 (
                     n,
                     workspace
-                        .cut(&loaded.probe, &cut_settings(n, &args.source))
+                        .cut(
+                            &loaded.probe,
+                            &cut_settings(n, args.source.place, args.source.split),
+                        )
                         .lights,
                 )
             })

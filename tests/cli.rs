@@ -2,22 +2,9 @@
 
 mod common;
 
-use common::fixture;
+use common::{fixture, probecut_in as probecut, repo};
 use probecut::io::lights_file::LightsFile;
-use std::path::Path;
-use std::process::{Command, Output};
-
-fn probecut(args: &[&str], cwd: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_probecut"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
-}
-
-fn repo() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
+use std::process::Output;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()

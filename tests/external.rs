@@ -7,6 +7,7 @@
 //! test returns early, so that `cargo test` on a fresh machine still runs everything else.
 mod common;
 
+use common::probecut;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -28,14 +29,6 @@ fn have(what: &str, program: &str, args: &[&str]) -> bool {
         eprintln!("SKIPPED: {what} is not installed (`.ci/run` installs it)");
     }
     ok
-}
-
-fn probecut(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_probecut"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
 }
 
 fn ok(o: &Output) {

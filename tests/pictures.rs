@@ -2,13 +2,13 @@
 //! the lights beside the exact answer).
 mod common;
 
+use common::probecut;
 use probecut::cut::{cut_probe, CutSettings, Light, Placement, Split};
 use probecut::picture::preview::{preview, PreviewSettings, LIGHT_COLOUR};
 use probecut::picture::render::{panel_origin, render, sphere_normals};
 use probecut::picture::track_colour;
 use probecut::probe::Probe;
 use std::path::Path;
-use std::process::Command;
 
 fn lights(p: &Probe, n: usize) -> Vec<Light> {
     cut_probe(
@@ -135,14 +135,6 @@ fn more_lights_give_a_smaller_render_error() {
     assert!(errors
         .iter()
         .all(|e| e.diffuse_rms.is_finite() && e.glossy_rms.is_finite()));
-}
-
-fn probecut(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_probecut"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .output()
-        .expect("the binary runs")
 }
 
 fn png_size(path: &Path) -> (u32, u32) {

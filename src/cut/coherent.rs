@@ -195,20 +195,39 @@ pub const DEAD_BAND: f64 = 0.005;
 /// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
 /// piecewise-constant energy image. x may run on past W into the frame's second turn
 /// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
+/// The grid cell of a W×H table's corners holding fractional (x, y), clamped to the table,
+/// and the position within it: (ix, iy, tx, ty) with (x, y) = (ix + tx, iy + ty).
+fn cell(w: usize, h: usize, x: f64, y: f64) -> (usize, usize, f64, f64) {
+    let x = x.clamp(0.0, w as f64);
+    let y = y.clamp(0.0, h as f64);
+    let ix = (x.floor() as usize).min(w.saturating_sub(1));
+    let iy = (y.floor() as usize).min(h.saturating_sub(1));
+    (ix, iy, x - ix as f64, y - iy as f64)
+}
+
+/// Bilinear interpolation between a cell's corner values a (top left), b (top right),
+/// c (bottom left), d (bottom right).
+fn bilinear(a: f64, b: f64, c: f64, d: f64, tx: f64, ty: f64) -> f64 {
+    let top = a * (1.0 - tx) + b * tx;
+    let bottom = c * (1.0 - tx) + d * tx;
+    top * (1.0 - ty) + bottom * ty
+}
+
 fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
     let (w, h) = (t.width(), t.height());
     if x > w as f64 && w > 0 {
         return sat_at(t, x - w as f64, y) + sat_at(t, w as f64, y);
     }
-    let x = x.clamp(0.0, w as f64);
-    let y = y.clamp(0.0, h as f64);
-    let ix = (x.floor() as usize).min(w.saturating_sub(1));
-    let iy = (y.floor() as usize).min(h.saturating_sub(1));
-    let (tx, ty) = (x - ix as f64, y - iy as f64);
+    let (ix, iy, tx, ty) = cell(w, h, x, y);
     let s = |xx: usize, yy: usize| t.prefix(xx, yy);
-    let top = s(ix, iy) * (1.0 - tx) + s(ix + 1, iy) * tx;
-    let bottom = s(ix, iy + 1) * (1.0 - tx) + s(ix + 1, iy + 1) * tx;
-    top * (1.0 - ty) + bottom * ty
+    bilinear(
+        s(ix, iy),
+        s(ix + 1, iy),
+        s(ix, iy + 1),
+        s(ix + 1, iy + 1),
+        tx,
+        ty,
+    )
 }
 
 /// The moment table M(x, y) = (Σe·x, Σe·y, Σe·x², Σe·y²) over [0, x) × [0, y) at fractional
@@ -230,22 +249,14 @@ fn moment_at(m: &MomentTable, t: &EnergyTable, x: f64, y: f64) -> [f64; 4] {
             full[3] + b[3],
         ];
     }
-    let x = x.clamp(0.0, w as f64);
-    let y = y.clamp(0.0, h as f64);
-    let ix = (x.floor() as usize).min(w.saturating_sub(1));
-    let iy = (y.floor() as usize).min(h.saturating_sub(1));
-    let (tx, ty) = (x - ix as f64, y - iy as f64);
+    let (ix, iy, tx, ty) = cell(w, h, x, y);
     let (a, b, c, d) = (
         m.corner(ix, iy),
         m.corner(ix + 1, iy),
         m.corner(ix, iy + 1),
         m.corner(ix + 1, iy + 1),
     );
-    std::array::from_fn(|k| {
-        let top = a[k] * (1.0 - tx) + b[k] * tx;
-        let bottom = c[k] * (1.0 - tx) + d[k] * tx;
-        top * (1.0 - ty) + bottom * ty
-    })
+    std::array::from_fn(|k| bilinear(a[k], b[k], c[k], d[k], tx, ty))
 }
 
 /// The spread Σ e·|p − p̄|² of a fractional region (pixel units, x × sin θ at its centre,
@@ -470,7 +481,6 @@ impl Coherent<'_> {
     /// split stays put under noise and small changes, and moves continuously, never
     /// jumping, when the lighting moves.
     fn position(&self, r: FracRegion, axis: Axis, target: f64, kept: Option<f64>) -> f64 {
-        let band = DEAD_BAND;
         let (start, end) = match axis {
             Axis::X => (r.x0, r.x1),
             Axis::Y => (r.y0, r.y1),
@@ -479,10 +489,10 @@ impl Coherent<'_> {
         match kept {
             Some(k) if k > start && k < end && total > 0.0 => {
                 let f = frac_energy(self.table, halves(r, axis, k).0) / total;
-                if (f - target).abs() <= band {
+                if (f - target).abs() <= DEAD_BAND {
                     k
                 } else {
-                    let edge = target + band * (f - target).signum();
+                    let edge = target + DEAD_BAND * (f - target).signum();
                     split_position(self.table, r, axis, edge.clamp(0.0, 1.0))
                 }
             }

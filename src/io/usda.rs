@@ -138,30 +138,11 @@ pub fn write_usda(file: &LightsFile, out: &mut dyn Write) -> std::io::Result<()>
         }
     } else if let Some(f) = file.frames.first() {
         for (i, l) in f.lights.iter().enumerate() {
-            let s = sample(l, f);
             let name = match l.track {
                 Some(t) => format!("track_{t}"),
                 None => format!("light_{i}"),
             };
-            writeln!(out, "    def DistantLight \"{name}\"")?;
-            writeln!(out, "    {{")?;
-            writeln!(out, "        float inputs:angle = {}", s.angle as f32)?;
-            writeln!(out, "        color3f inputs:color = {}", colour(s.colour))?;
-            writeln!(
-                out,
-                "        float inputs:intensity = {}",
-                s.intensity as f32
-            )?;
-            writeln!(out, "        bool inputs:normalize = 1")?;
-            writeln!(out, "        quatf xformOp:orient = {}", quat(s.orient))?;
-            writeln!(
-                out,
-                "        uniform token[] xformOpOrder = [\"xformOp:orient\"]"
-            )?;
-            if let Some(t) = l.track {
-                writeln!(out, "        custom int64 probecut:track = {t}")?;
-            }
-            writeln!(out, "    }}")?;
+            write_light(out, &name, l.track, Values::Still(sample(l, f)))?;
         }
     }
     writeln!(out, "}}")
@@ -206,27 +187,53 @@ fn write_track(
         }
     };
     let all: Vec<(i64, Sample)> = frames.iter().map(|f| (f.frame, at(f.frame))).collect();
-    let series = |out: &mut dyn Write, decl: &str, value: &dyn Fn(&Sample) -> String| {
-        writeln!(out, "        {decl}.timeSamples = {{")?;
-        for (frame, s) in &all {
-            writeln!(out, "            {frame}: {},", value(s))?;
+    write_light(
+        out,
+        &format!("track_{id}"),
+        Some(id),
+        Values::Animated(&all),
+    )
+}
+
+/// A light's values: one set, or one per frame.
+enum Values<'a> {
+    Still(Sample),
+    Animated(&'a [(i64, Sample)]),
+}
+
+/// One DistantLight prim: each attribute a plain value or time samples.
+fn write_light(
+    out: &mut dyn Write,
+    name: &str,
+    track: Option<u64>,
+    values: Values,
+) -> std::io::Result<()> {
+    let attr = |out: &mut dyn Write, decl: &str, value: &dyn Fn(&Sample) -> String| match &values {
+        Values::Still(s) => writeln!(out, "        {decl} = {}", value(s)),
+        Values::Animated(all) => {
+            writeln!(out, "        {decl}.timeSamples = {{")?;
+            for (frame, s) in all.iter() {
+                writeln!(out, "            {frame}: {},", value(s))?;
+            }
+            writeln!(out, "        }}")
         }
-        writeln!(out, "        }}")
     };
-    writeln!(out, "    def DistantLight \"track_{id}\"")?;
+    writeln!(out, "    def DistantLight \"{name}\"")?;
     writeln!(out, "    {{")?;
-    series(out, "float inputs:angle", &|s| (s.angle as f32).to_string())?;
-    series(out, "color3f inputs:color", &|s| colour(s.colour))?;
-    series(out, "float inputs:intensity", &|s| {
+    attr(out, "float inputs:angle", &|s| (s.angle as f32).to_string())?;
+    attr(out, "color3f inputs:color", &|s| colour(s.colour))?;
+    attr(out, "float inputs:intensity", &|s| {
         (s.intensity as f32).to_string()
     })?;
     writeln!(out, "        bool inputs:normalize = 1")?;
-    series(out, "quatf xformOp:orient", &|s| quat(s.orient))?;
+    attr(out, "quatf xformOp:orient", &|s| quat(s.orient))?;
     writeln!(
         out,
         "        uniform token[] xformOpOrder = [\"xformOp:orient\"]"
     )?;
-    writeln!(out, "        custom int64 probecut:track = {id}")?;
+    if let Some(t) = track {
+        writeln!(out, "        custom int64 probecut:track = {t}")?;
+    }
     writeln!(out, "    }}")
 }
 

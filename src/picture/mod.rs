@@ -9,7 +9,7 @@ pub mod render;
 use crate::error::Result;
 use crate::probe::{luminance, Probe};
 use font8x8::UnicodeFonts;
-use image::{Rgb, RgbImage};
+use image::RgbImage;
 use std::path::Path;
 
 /// sRGB encoding of a linear value in [0, 1] (clamped), as an 8-bit code.
@@ -119,9 +119,4 @@ pub fn track_colour(id: u64) -> [u8; 3] {
         _ => (v, p, q),
     };
     [r, g, b].map(|c| (c * 255.0).round() as u8)
-}
-
-/// An 8-bit colour as an image pixel.
-pub fn rgb(c: [u8; 3]) -> Rgb<u8> {
-    Rgb(c)
 }

@@ -2,10 +2,10 @@
 //! boundary drawn, and each light as a disc at its direction whose area is its share of the
 //! frame's energy.
 
-use super::{blend, rgb, srgb8, track_colour};
+use super::{blend, srgb8, track_colour};
 use crate::cut::Light;
 use crate::probe::Probe;
-use image::RgbImage;
+use image::{Rgb, RgbImage};
 
 /// How a preview is drawn.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -72,7 +72,7 @@ pub fn preview(
                 }
             }
             let n = if n > 0.0 { n } else { 1.0 };
-            img.put_pixel(px, py, rgb(acc.map(|v| srgb8(v / n * exposure))));
+            img.put_pixel(px, py, Rgb(acc.map(|v| srgb8(v / n * exposure))));
         }
     }
     // Region boundaries: the left and top edge of every region (the right and bottom edges

@@ -8,12 +8,12 @@
 //! The view is orthographic from +Z (the probe's u = 0 direction) towards −Z, +Y up, so the
 //! visible half of the sphere faces the part of the probe at the left and right edges.
 
-use super::{rgb, srgb8, text, text_width};
+use super::{srgb8, text, text_width};
 use crate::cut::Light;
 use crate::measure::irradiance::{exact_lobe, lights_lobe, luminance3, Lobe, GLOSSY_EXPONENT};
 use crate::probe::Probe;
 use glam::DVec3;
-use image::RgbImage;
+use image::{Rgb, RgbImage};
 
 /// One panel's error against the exact panel of its row.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -108,11 +108,10 @@ pub fn render(
         (Lobe::Diffuse, &normals, "diffuse"),
         (glossy, &mirrors, "glossy"),
     ];
-    let pad = PAD;
     let cols = 1 + sets.len() as u32;
-    let width = pad + cols * (size + pad);
+    let width = PAD + cols * (size + PAD);
     let height = panel_origin(4, 0, size).1;
-    let mut img = RgbImage::from_pixel(width, height, rgb(BACKGROUND));
+    let mut img = RgbImage::from_pixel(width, height, Rgb(BACKGROUND));
     let mut errors: Vec<PanelError> = sets
         .iter()
         .map(|(n, _)| PanelError {
@@ -123,7 +122,7 @@ pub fn render(
         .collect();
     text(
         &mut img,
-        pad as i64,
+        PAD as i64,
         4,
         "diffuse and glossy (Phong 32); exact: every pixel",
         LABEL,
@@ -131,7 +130,7 @@ pub fn render(
     );
     text(
         &mut img,
-        pad as i64,
+        PAD as i64,
         16,
         "difference: (lights - exact) / mean exact",
         LABEL,
@@ -179,7 +178,7 @@ pub fn render(
         let draw = |img: &mut RgbImage, col: u32, y: u32, values: &[[u8; 3]]| {
             let x = panel_origin(0, col, size).0;
             for ((px, py, _), c) in pixels.iter().zip(values) {
-                img.put_pixel(x + px, y + py, rgb(*c));
+                img.put_pixel(x + px, y + py, Rgb(*c));
             }
         };
         let shade = |v: &[[f64; 3]]| -> Vec<[u8; 3]> {

@@ -119,12 +119,6 @@ const COLOURS: [(Method, &str); 5] = [
     (Method::Sampled, "#7f7f7f"),
 ];
 
-fn escape(s: &str) -> String {
-    s.replace('&', "&amp;")
-        .replace('<', "&lt;")
-        .replace('>', "&gt;")
-}
-
 /// eval.svg: per probe, diffuse RMS error (%) against time per frame (ms), both log scale.
 pub fn svg(rows: &[Row]) -> String {
     let probes = by_probe(rows);
@@ -161,7 +155,7 @@ pub fn svg(rows: &[Row]) -> String {
             r##"<text x="{left}" y="{t}" font-size="14" font-weight="bold">{p}: diffuse RMS error against time per frame</text>
 <rect x="{left}" y="{ry}" width="{rw}" height="{rh}" fill="none" stroke="#444"/>"##,
             t = oy + 18.0,
-            p = escape(probe),
+            p = super::html::esc(probe),
             ry = oy + top,
             rw = pw - left - 16.0,
             rh = ph - top - bottom

@@ -4,7 +4,8 @@
 use super::Report;
 use std::fmt::Write;
 
-fn esc(s: &str) -> String {
+/// Text escaped for HTML and SVG.
+pub(crate) fn esc(s: &str) -> String {
     s.replace('&', "&amp;")
         .replace('<', "&lt;")
         .replace('>', "&gt;")

@@ -7,6 +7,25 @@ use probecut::io::frame::{read_frame, ReadOptions};
 use probecut::probe::{NonFinite, Probe};
 use std::path::{Path, PathBuf};
 
+/// The repository's root (where the README's commands run).
+pub fn repo() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Runs the probecut binary with `args` in `cwd`.
+pub fn probecut_in(args: &[&str], cwd: &Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_probecut"))
+        .args(args)
+        .current_dir(cwd)
+        .output()
+        .expect("the binary runs")
+}
+
+/// Runs the probecut binary with `args` in the repository's root.
+pub fn probecut(args: &[&str]) -> std::process::Output {
+    probecut_in(args, repo())
+}
+
 /// A path under the repository's `sequences/` fixtures.
 pub fn fixture(rel: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
