@@ -8,6 +8,9 @@
 //! - `noise`: the probe static, each pixel scaled by 1 + 3% Gaussian-like noise per frame;
 //! - `shadow`: a soft shadow (down to 10%) passing over the brightest pixel.
 //!
+//! PROBE `sun` takes the shipped fixture `sequences/sun` as it is (a small sun moving one
+//! pixel per frame over a still sky; MOTION is ignored and there is no rigid ideal).
+//!
 //! `rigid` turns the per-frame cut's frame 0, `rigid-v` the variance coherent cut's.
 //! With `PER_FRAME=1` it also prints each frame's diffuse error, per-frame against
 //! coherent.
@@ -24,8 +27,11 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .unwrap_or_else(|| "courtyard".into());
     let motion = std::env::args().nth(2).unwrap_or_else(|| "rotate".into());
     let step = 0.25;
-    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join(format!("sequences/probes/{name}.exr"));
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join(if name == "sun" {
+        "sequences/sun/sun.1001.exr".to_string()
+    } else {
+        format!("sequences/probes/{name}.exr")
+    });
     let mut base = read_frame(&src, &Default::default())?;
     base.sanitize(NonFinite::Error)
         .map_err(|n| format!("{n} non-finite"))?;
@@ -52,6 +58,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut seed = 0x9E3779B97F4A7C15u64;
     for f in 0..24 {
         let p = match motion.as_str() {
+            _ if name == "sun" => {
+                let mut p = read_frame(
+                    &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                        .join(format!("sequences/sun/sun.{}.exr", 1001 + f)),
+                    &Default::default(),
+                )?;
+                p.sanitize(NonFinite::Error)
+                    .map_err(|n| format!("{n} non-finite"))?;
+                p
+            }
             "rotate" => base.turned(step * f as f64),
             "noise" => {
                 let mut p = base.clone();
@@ -168,7 +184,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     );
     row("coherent", &measure(&coherent, Some(&exact)).summary);
     row("coherent-v", &measure(&coherent_v, Some(&exact)).summary);
-    if motion == "rotate" {
+    if motion == "rotate" && name != "sun" {
         row("rigid", &measure(&rigid, Some(&exact)).summary);
         row("rigid-v", &measure(&rigid_v, Some(&exact)).summary);
     }

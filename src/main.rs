@@ -368,8 +368,10 @@ struct ExtractArgs {
     #[arg(short, long)]
     quiet: bool,
     /// Temporally coherent cut: the same split tree from frame to frame (axes and positions
-    /// kept with hysteresis, the seam turning with the lighting) and sub-pixel split
-    /// positions, so lights move continuously; frames are cut in order. With
+    /// kept with hysteresis, the seam turning with the lighting), sub-pixel split
+    /// positions, and a light of its own for every pixel holding about a light's share of
+    /// the energy (a small sun), so lights move continuously; frames are cut in order. A
+    /// few of the N lights may be held in reserve for a growing sun. With
     /// `--split variance` splits balance spread per light: the most stable and accurate
     /// choice on the shipped probes
     #[arg(long)]

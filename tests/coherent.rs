@@ -3,7 +3,7 @@
 
 mod common;
 
-use probecut::cut::coherent::{coherent_regions, frac_energy, place_frac, FracRegion};
+use probecut::cut::coherent::{coherent_regions, frac_energy, place_frac, sources, FracRegion};
 use probecut::cut::sat::EnergyTable;
 use probecut::cut::{total_rgb, CutSettings, Light, Placement, Workspace};
 use probecut::probe::Probe;
@@ -29,7 +29,10 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
         let p = common::load(rel);
         for n in [1, 3, 16, 64, 100] {
             let (lights, _) = coherent(&p, n, None);
-            assert_eq!(lights.len(), n, "{rel} N = {n}");
+            // Every light but the slots held in reserve for a growing source.
+            let s = sources(&p, n, None);
+            assert_eq!(lights.len(), n - s.slots + s.pixels.len(), "{rel} N = {n}");
+            assert!(lights.len() + 1 + n / 4 >= n, "{rel} N = {n}");
             // Fractional coverage splits pixels between neighbours; the weights sum to 1.
             let err = common::rel3(total_rgb(&lights), p.total_rgb());
             assert!(err < 1e-9, "{rel} N = {n}: {err:e}");
@@ -176,11 +179,15 @@ fn regions_cover_the_frame() {
     assert!((area / (1024.0 * 512.0) - 1.0).abs() < 1e-12);
 }
 
+/// The targets on the shipped moving-sun fixture (a 9-pixel sun moving one pixel,
+/// 1.4°, per frame over a still sky), end to end through `extract --coherent` and
+/// `track`, with either split. Measured at 64 lights over 24 frames: per-frame cuts'
+/// diffuse excess flicker 0.00106; the coherent cut's 0.0000018 (median) and 0.0000017
+/// (variance), because the sun's pixels are lights of their own that move with it
+/// exactly (see [`sources`]) while the sky's lights hold still; error 0.0027 and 0.0039
+/// against the per-frame cuts' 0.0049.
 #[test]
-fn coherent_cut_flickers_less_on_the_sun_sequence() {
-    // Measured on sequences/sun (24 frames, 64 lights): per-frame diffuse excess flicker
-    // 0.00106, coherent 0.00058; churn 0.17 → 0. The bound leaves room for small changes
-    // to either cut while catching a loss of the coherence itself.
+fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
     use probecut::io::sequence::resolve;
     use probecut::measure::flicker::{measure, ExactFrame};
     use probecut::pipeline::{self, ExtractOptions};
@@ -198,12 +205,12 @@ fn coherent_cut_flickers_less_on_the_sun_sequence() {
             )))
         })
         .collect();
-    let summary = |coherent: bool| {
+    let summary = |coherent: bool, split: probecut::cut::Split| {
         let options = ExtractOptions {
             cut: CutSettings {
                 lights: 64,
                 placement: Placement::Centroid,
-                split: probecut::cut::Split::Median,
+                split,
             },
             read: Default::default(),
             nonfinite: Default::default(),
@@ -216,16 +223,190 @@ fn coherent_cut_flickers_less_on_the_sun_sequence() {
         pipeline::track(&mut file, &Default::default());
         measure(&file.tracked_frames(), Some(&exact)).summary
     };
-    let (per_frame, coherent) = (summary(false), summary(true));
-    let (a, b) = (
-        per_frame.diffuse_excess_flicker.unwrap(),
-        coherent.diffuse_excess_flicker.unwrap(),
-    );
-    assert!(b < 0.6 * a, "coherent {b} vs per-frame {a}");
-    assert_eq!(coherent.churn, 0.0);
-    assert!(coherent.glossy_tv_ratio.unwrap() < per_frame.glossy_tv_ratio.unwrap());
-    // No over-smoothing where the lighting changes.
-    assert!(coherent.diffuse_tv_ratio.unwrap() > 0.9);
+    let per_frame = summary(false, probecut::cut::Split::Median);
+    for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
+        let coherent = summary(true, split);
+        // No rigid ideal here: the sky holds still while the sun moves.
+        meets_targets(
+            &format!("sun {split:?}"),
+            &[per_frame.clone(), coherent.clone(), coherent.clone()],
+            false,
+        );
+        // Far beyond the target (measured ~600×): a lost source isolation shows here.
+        let (a, b) = (
+            per_frame.diffuse_excess_flicker.unwrap(),
+            coherent.diffuse_excess_flicker.unwrap(),
+        );
+        assert!(b * 50.0 < a, "{split:?}: coherent {b} vs per-frame {a}");
+        assert_eq!(coherent.churn, 0.0, "{split:?}");
+        assert!(coherent.glossy_tv_ratio.unwrap() < per_frame.glossy_tv_ratio.unwrap());
+    }
+}
+
+/// A one-pixel sun is one light of the coherent cut, exactly that pixel, at either
+/// split; moved one pixel, it is one light again, one pixel on, and the sky's lights
+/// barely move.
+#[test]
+fn a_one_pixel_sun_is_one_light_that_moves_with_it() {
+    let (w, h) = (128usize, 64usize);
+    let frame = |x: usize| {
+        let mut p = Probe::constant(w, h, [0.2, 0.3, 0.5]);
+        *p.at_mut(x, 20) = [5.0e4, 4.0e4, 3.0e4];
+        p
+    };
+    let d_omega = probecut::sphere::row_solid_angles(w, h);
+    for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
+        let mut ws = Workspace::default();
+        let mut tree = None;
+        let mut sky_before: Option<Vec<Light>> = None;
+        for x in [40usize, 41] {
+            let p = frame(x);
+            ws.table_mut().rebuild(&p);
+            let (cut, next) = ws.coherent_tabled(&p, 16, split, tree.as_ref());
+            tree = Some(next);
+            let (sun, sky): (Vec<Light>, Vec<Light>) = cut
+                .lights
+                .into_iter()
+                .partition(|l| l.region.x0 as usize == x && l.region.y0 == 20);
+            assert_eq!(sun.len(), 1, "{split:?} x = {x}");
+            let l = &sun[0];
+            assert_eq!((l.region.x1, l.region.y1), (x as u32 + 1, 21));
+            let want = [5.0e4, 4.0e4, 3.0e4].map(|c: f64| c * d_omega[20]);
+            assert!(common::rel3(l.rgb, want) < 1e-12, "{split:?}: {:?}", l.rgb);
+            let centre =
+                probecut::sphere::direction_from_uv((x as f64 + 0.5) / w as f64, 20.5 / h as f64);
+            assert!(probecut::sphere::angle_between(l.direction, centre) < 1e-9);
+            // One slot is held in reserve for a growing source (see `sources`).
+            assert_eq!(sky.len(), 14);
+            if let Some(before) = &sky_before {
+                for (a, b) in before.iter().zip(&sky) {
+                    let moved = probecut::sphere::angle_between(a.direction, b.direction);
+                    assert!(
+                        moved.to_degrees() < 0.05,
+                        "{split:?}: a sky light moved {moved}"
+                    );
+                }
+            }
+            sky_before = Some(sky);
+        }
+    }
+}
+
+/// A pixel's source weight changes continuously with its energy: 0 below half a light's
+/// share, 1 from a whole share, linear between, so a pixel growing into a source moves
+/// its energy from the rest of the frame into its own light a little at a time.
+#[test]
+fn a_source_grows_continuously() {
+    let (w, h) = (64usize, 32usize);
+    let n = 8;
+    let mut last = 0.0f64;
+    let mut seen_partial = false;
+    for step in 0..=400 {
+        let mut p = Probe::constant(w, h, [1.0; 3]);
+        let v = step as f32;
+        *p.at_mut(10, 16) = [v; 3];
+        let s = sources(&p, n, None);
+        let weight = s
+            .pixels
+            .iter()
+            .find(|&&(i, _)| i == 16 * w + 10)
+            .map_or(0.0, |&(_, wt)| wt);
+        assert!(
+            (weight - last).abs() < 0.05,
+            "step {step}: weight {last} → {weight}"
+        );
+        seen_partial |= weight > 0.1 && weight < 0.9;
+        last = weight;
+        // Energy share of the pixel, for the ramp's ends.
+        let d = probecut::sphere::row_solid_angles(w, h);
+        let e = v as f64 * d[16];
+        let share = p.total_rgb()[0] / n as f64;
+        if e < 0.5 * share {
+            assert_eq!(weight, 0.0);
+        }
+        if e >= share {
+            assert_eq!(weight, 1.0);
+        }
+    }
+    assert!(seen_partial && last == 1.0);
+}
+
+/// A lamp that switches on at frame 3 is lit at full strength in that very frame by the
+/// coherent cut: from frame 3 on, its error against exact is within 10% of what the
+/// coherent cut gives the lit frame with no history (frame 8), for a broad lamp (about
+/// 15% of the frame's energy over 36 pixels, cut into the tree) and a bright one (which
+/// becomes a source), with either split. With a dead band of 0.5 instead of 0.005 the
+/// variance case fails here (0.38% against 0.34%).
+#[test]
+fn a_lamp_switching_on_is_followed_without_lag() {
+    use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
+    let base = common::load("sun/sun.1001.exr");
+    for (lamp, split) in [
+        (300.0f32, probecut::cut::Split::Median),
+        (300.0, probecut::cut::Split::Variance),
+        (3000.0, probecut::cut::Split::Median),
+        (3000.0, probecut::cut::Split::Variance),
+    ] {
+        let mut ws = Workspace::default();
+        let mut tree = None;
+        let (mut coherent, mut exact) = (vec![], vec![]);
+        for f in 0..9i64 {
+            let mut p = base.clone();
+            if f >= 3 {
+                for y in 78..84 {
+                    for x in 198..204 {
+                        *p.at_mut(x, y) = [lamp; 3];
+                    }
+                }
+            }
+            ws.table_mut().rebuild(&p);
+            let previous = if f < 8 { tree.as_ref() } else { None };
+            let (c, t) = ws.coherent_tabled(&p, 64, split, previous);
+            tree = Some(t);
+            coherent.push(c.lights);
+            exact.push(ExactFrame::of(&p));
+        }
+        let frames: Vec<TrackedFrame> = coherent
+            .iter()
+            .enumerate()
+            .map(|(f, l)| TrackedFrame {
+                frame: f as i64,
+                lights: l.clone(),
+                tracks: (0..l.len() as u64).collect(),
+            })
+            .collect();
+        let errors: Vec<f64> = measure(&frames, Some(&exact))
+            .frames
+            .iter()
+            .map(|m| m.diffuse_error.unwrap())
+            .collect();
+        let fresh = errors[8];
+        for (f, &e) in errors.iter().enumerate().take(8).skip(3) {
+            assert!(
+                e <= 1.1 * fresh,
+                "lamp {lamp} {split:?} frame {f}: {e} against a fresh cut's {fresh}"
+            );
+        }
+    }
+}
+
+/// Noise of 3% on the sunrise probe's sun pixels does not change how many slots the
+/// sources hold, so the rest of the frame keeps its tree.
+#[test]
+fn noise_keeps_the_source_slots() {
+    let base = common::load("probes/sunrise.exr");
+    let mut ws = Workspace::default();
+    let mut tree: Option<probecut::cut::coherent::CutTree> = None;
+    let mut slots = Vec::new();
+    for f in 0..6 {
+        let p = noise(&base, f);
+        ws.table_mut().rebuild(&p);
+        let (_, next) = ws.coherent_tabled(&p, 64, probecut::cut::Split::Median, tree.as_ref());
+        slots.push(next.sources);
+        tree = Some(next);
+    }
+    assert!(slots[0] > 0, "the sunrise sun is a source: {slots:?}");
+    assert!(slots.iter().all(|&s| s == slots[0]), "{slots:?}");
 }
 
 /// The seam turns with the lighting: a turn of the whole probe is found to a small
@@ -404,23 +585,27 @@ fn meets_targets(name: &str, [p, c, r]: &[probecut::measure::flicker::Summary; 3
     }
 }
 
-/// The energy-balanced coherent cut (median split) meets every target on the courtyard:
-/// measured excess flicker 4.5× (turn), 25× (noise), 5.5× (shadow) below the per-frame
-/// cuts', glossy TV 1.087 against the rigid ideal's 1.080, error −8%, −1%, −2%.
+/// The energy-balanced coherent cut (median split) meets every target on both shipped
+/// probes. Measured diffuse excess flicker, per-frame cuts → this cut (turn, noise,
+/// shadow): courtyard 0.00107 → 0.00024, 0.00074 → 0.00003, 0.00089 → 0.00016; sunrise
+/// 0.00865 → 0.00038, 0.00535 → 0.000005, 0.00449 → 0.00051. Glossy TV 1.087 against the
+/// courtyard's rigid ideal's 1.080.
 #[test]
-fn median_coherent_cut_meets_the_targets_on_the_courtyard() {
+fn median_coherent_cut_meets_the_targets_on_both_probes() {
     use probecut::cut::Split::Median;
-    meets_targets("turn", &study("probes/courtyard.exr", Median, turn), true);
-    meets_targets(
-        "noise",
-        &study("probes/courtyard.exr", Median, noise),
-        false,
-    );
-    meets_targets(
-        "shadow",
-        &study("probes/courtyard.exr", Median, shadow),
-        false,
-    );
+    for probe in ["probes/courtyard.exr", "probes/sunrise.exr"] {
+        meets_targets(&format!("{probe} turn"), &study(probe, Median, turn), true);
+        meets_targets(
+            &format!("{probe} noise"),
+            &study(probe, Median, noise),
+            false,
+        );
+        meets_targets(
+            &format!("{probe} shadow"),
+            &study(probe, Median, shadow),
+            false,
+        );
+    }
 }
 
 /// The spread-balanced coherent cut (variance split) meets every target on both shipped
@@ -450,13 +635,13 @@ fn variance_coherent_cut_meets_the_targets_on_both_probes() {
     }
 }
 
-/// Why no cut reaches 3× lower excess flicker than per-frame cuts on the shipped sun
-/// fixture with one light for the sun: the perfectly stable answer — the still sky's 63
-/// median-cut lights, fixed, plus the sun as one point light following its disc exactly,
-/// energy exact in every frame — has excess flicker 0.0018, above the per-frame cuts'
-/// 0.00106. Near the terminator, a point light switches on abruptly where the 2.5°-wide
-/// disc fades in, and that difference changes as the sun moves. The per-frame median cut
-/// splits the sun into many lights, which blur that edge.
+/// Why the coherent cut gives a compact sun one light per pixel (see [`sources`]) rather
+/// than one light: on the shipped sun fixture, the perfectly stable one-light answer —
+/// the still sky's 63 median-cut lights, fixed, plus the sun as one point light
+/// following its disc exactly, energy exact in every frame — has excess flicker 0.0018,
+/// above even the per-frame cuts' 0.00106. Near the terminator, a point light switches
+/// on abruptly where the 2.5°-wide disc fades in, and that difference changes as the sun
+/// moves; lights of the sun's own pixels are what the reference integrates.
 #[test]
 fn a_stable_one_light_sun_flickers_more_than_per_frame_cuts_on_the_sun_fixture() {
     use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};

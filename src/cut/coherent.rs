@@ -20,9 +20,16 @@
 //! lights however bright it is, and I_a grows while I_b shrinks along s, so the position
 //! is unique and moves continuously.
 //!
-//! Unlike the per-frame cut, a region may hold a fraction of a pixel, so a single bright
-//! pixel can be shared by several lights at (almost) one direction, and a region of a dark
-//! frame part may hold no energy: such lights are dropped.
+//! Before the tree, a frame's compact sources are cut out ([`sources`]): every pixel that
+//! holds about a light's share E/N of the energy or more becomes a light of its own, so a
+//! small sun moves as its pixels do while the rest of the frame, cut without it, holds
+//! still; its weight ramps with its energy and the slots it takes keep their count with
+//! hysteresis, so nothing jumps.
+//!
+//! Unlike the per-frame cut, a region may hold a fraction of a pixel, so a pixel just
+//! below the source threshold can be shared by two lights at (almost) one direction, and
+//! a region of a dark frame part may hold no energy: such lights are dropped, as are
+//! source slots held in reserve with no pixel in them.
 
 use super::median::Axis;
 use super::sat::EnergyTable;
@@ -59,6 +66,9 @@ pub struct CutTree {
     /// column energies.
     pub harmonics: Vec<Vec<(f64, f64)>>,
     pub width: usize,
+    /// How many pixels were cut out as compact sources (see [`sources`]); the tree's own
+    /// `lights` are the rest.
+    pub sources: usize,
 }
 
 /// Azimuthal harmonics compared between frames to find a turn of the lighting, in each of
@@ -358,6 +368,75 @@ fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> 
     }
 }
 
+/// A pixel's source weight rises from 0 at [`SOURCE_OFF`] times a light's share E/N of
+/// the frame's energy to 1 at [`SOURCE_ON`] times it.
+pub const SOURCE_OFF: f64 = 0.5;
+pub const SOURCE_ON: f64 = 1.0;
+
+/// The compact sources of a frame cut into `n` lights.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Sources {
+    /// Light slots held for sources; the rest of the frame is cut for n − slots lights.
+    pub slots: usize,
+    /// (pixel index y·W + x, weight in (0, 1]), brightest first (ties in pixel order):
+    /// the part of each pixel that is a light of its own.
+    pub pixels: Vec<(usize, f64)>,
+}
+
+/// The frame's compact sources: pixels holding about a light's share E/N of the energy
+/// or more. Such a pixel is given a light of its own, exactly itself: a finer split would
+/// only share it between lights at one direction, and a coarser one would blur a small
+/// sun that the reference integrates pixel by pixel. So a one-pixel sun is one light, and
+/// a sun of nine pixels moving over a still sky is nine lights moving with it while the
+/// rest of the frame, cut without it, holds still.
+///
+/// Everything here changes continuously with the frame, so that lights do not jump:
+/// a pixel's weight w ramps from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its
+/// light holds w of the pixel, the rest of the frame the other 1 − w), and the number of
+/// slots, which sets the rest's tree, is kept from `previous` while it still holds every
+/// pixel of non-zero weight and no more than twice as many plus two. When it must change
+/// it becomes c + 1 + c/4 for the c pixels of non-zero weight, so a source that grows a
+/// little finds room. Slots without a pixel give no light. At most n − 1 slots are held,
+/// so the rest of the frame keeps a light.
+pub fn sources(probe: &Probe, n: usize, previous: Option<usize>) -> Sources {
+    let (w, h) = (probe.width, probe.height);
+    if n < 2 || w == 0 || h == 0 {
+        return Sources::default();
+    }
+    let d_omega = sphere::row_solid_angles(w, h);
+    let energy = |i: usize| crate::probe::luminance(probe.rgb[i]) * d_omega[i / w];
+    let total: f64 = (0..w * h).map(energy).sum();
+    if !(total > 0.0 && total.is_finite()) {
+        return Sources::default();
+    }
+    let share = total / n as f64;
+    let mut bright: Vec<(usize, f64)> = (0..w * h)
+        .map(|i| {
+            (
+                i,
+                (energy(i) / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF),
+            )
+        })
+        .filter(|&(_, t)| t > 0.0)
+        .collect();
+    bright.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
+    let c = bright.len();
+    let slots = match previous {
+        Some(p) if c <= p && p <= 2 * c + 2 => p,
+        _ if c == 0 => 0,
+        _ => c + 1 + c / 4,
+    }
+    .min(n - 1);
+    bright.truncate(slots);
+    for p in &mut bright {
+        p.1 = p.1.min(1.0);
+    }
+    Sources {
+        slots,
+        pixels: bright,
+    }
+}
+
 /// Cuts a frame into `n` fractional regions, following `previous` (the last frame's tree)
 /// where hysteresis allows; returns the regions and this frame's tree.
 ///
@@ -401,6 +480,7 @@ pub fn coherent_regions(
             seam,
             harmonics,
             width,
+            sources: 0,
         },
         leaves: Vec::with_capacity(n.min(t.width() * t.height())),
     };

@@ -184,14 +184,64 @@ impl Workspace {
                 coherent::CutTree::default(),
             );
         };
+        let sources = coherent::sources(probe, lights, previous.map(|p| p.sources));
+        if sources.slots == 0 {
+            let moments = match split {
+                Split::Variance => self.moments.as_ref(),
+                Split::Median => None,
+            };
+            let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
+            return (
+                FrameCut {
+                    lights: coherent::place_frac(probe, &regions),
+                    energetic_pixels,
+                    error_estimate: None,
+                },
+                tree,
+            );
+        }
+        // The sources, each a light of (its weight of) its own pixel; the rest of the
+        // frame, without them, cut coherently for the lights left.
+        let w = probe.width;
+        let mut rest = probe.clone();
+        for &(i, weight) in &sources.pixels {
+            let keep = (1.0 - weight) as f32;
+            rest.rgb[i] = rest.rgb[i].map(|c| c * keep);
+        }
+        self.prepare(&rest, split);
+        let table = self.table.get_or_insert_with(Default::default);
+        table.rebuild(&rest);
+        let table = &*table;
         let moments = match split {
             Split::Variance => self.moments.as_ref(),
             Split::Median => None,
         };
-        let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
+        let (regions, mut tree) =
+            coherent::coherent_regions(table, moments, lights - sources.slots, previous);
+        let d_omega = crate::sphere::row_solid_angles(w, probe.height);
+        tree.sources = sources.slots;
+        let mut out = coherent::place_frac(&rest, &regions);
+        for &(i, _) in &sources.pixels {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            let pixel = coherent::FracRegion {
+                x0: x,
+                y0: y,
+                x1: x + 1.0,
+                y1: y + 1.0,
+            };
+            // What the rest lost of this pixel, radiance × solid angle: rest and sources
+            // sum to the frame.
+            let (a, b) = (probe.rgb[i], rest.rgb[i]);
+            let part = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) * d_omega[i / w]);
+            out.extend(
+                coherent::place_frac(probe, &[pixel])
+                    .into_iter()
+                    .map(|l| Light { rgb: part, ..l }),
+            );
+        }
         (
             FrameCut {
-                lights: coherent::place_frac(probe, &regions),
+                lights: out,
                 energetic_pixels,
                 error_estimate: None,
             },
