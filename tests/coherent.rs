@@ -30,7 +30,7 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
         for n in [1, 3, 16, 64, 100] {
             let (lights, _) = coherent(&p, n, None);
             // Every light but the slots held in reserve for a growing source.
-            let s = sources(&p, n, None);
+            let s = sources(&p, &EnergyTable::new(&p), n, None);
             assert_eq!(lights.len(), n - s.slots + s.pixels.len(), "{rel} N = {n}");
             assert!(lights.len() + 1 + n / 4 >= n, "{rel} N = {n}");
             // Fractional coverage splits pixels between neighbours; the weights sum to 1.
@@ -110,6 +110,21 @@ fn an_unchanged_frame_gives_the_same_lights_and_tree() {
     let (b, tree2) = coherent(&p, 64, Some(&tree));
     assert_eq!(a, b);
     assert_eq!(tree, tree2);
+}
+
+/// Cutting out a frame's sources leaves the workspace's table of the frame as it was: a
+/// second cut from the same workspace, without a rebuild, gives the same lights.
+#[test]
+fn the_frame_table_survives_a_cut_with_sources() {
+    let p = common::load("probes/sunrise.exr");
+    let mut ws = Workspace::default();
+    ws.table_mut().rebuild(&p);
+    for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
+        let (a, tree) = ws.coherent_tabled(&p, 64, split, None);
+        assert!(tree.sources > 0);
+        let (b, _) = ws.coherent_tabled(&p, 64, split, None);
+        assert_eq!(a.lights, b.lights, "{split:?}");
+    }
 }
 
 #[test]
@@ -305,7 +320,7 @@ fn a_source_grows_continuously() {
         let mut p = Probe::constant(w, h, [1.0; 3]);
         let v = step as f32;
         *p.at_mut(10, 16) = [v; 3];
-        let s = sources(&p, n, None);
+        let s = sources(&p, &EnergyTable::new(&p), n, None);
         let weight = s
             .pixels
             .iter()

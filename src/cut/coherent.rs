@@ -390,7 +390,7 @@ pub struct Sources {
 /// a sun of nine pixels moving over a still sky is nine lights moving with it while the
 /// rest of the frame, cut without it, holds still.
 ///
-/// Everything here changes continuously with the frame, so that lights do not jump:
+/// `t` is the frame's energy table, for E. Everything here changes continuously with the frame, so that lights do not jump:
 /// a pixel's weight w ramps from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its
 /// light holds w of the pixel, the rest of the frame the other 1 − w), and the number of
 /// slots, which sets the rest's tree, is kept from `previous` while it still holds every
@@ -398,27 +398,28 @@ pub struct Sources {
 /// it becomes c + 1 + c/4 for the c pixels of non-zero weight, so a source that grows a
 /// little finds room. Slots without a pixel give no light. At most n − 1 slots are held,
 /// so the rest of the frame keeps a light.
-pub fn sources(probe: &Probe, n: usize, previous: Option<usize>) -> Sources {
+pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>) -> Sources {
     let (w, h) = (probe.width, probe.height);
-    if n < 2 || w == 0 || h == 0 {
-        return Sources::default();
-    }
-    let d_omega = sphere::row_solid_angles(w, h);
-    let energy = |i: usize| crate::probe::luminance(probe.rgb[i]) * d_omega[i / w];
-    let total: f64 = (0..w * h).map(energy).sum();
-    if !(total > 0.0 && total.is_finite()) {
+    let total = t.energy(t.full());
+    if n < 2 || w == 0 || h == 0 || !(total > 0.0 && total.is_finite()) {
         return Sources::default();
     }
     let share = total / n as f64;
-    let mut bright: Vec<(usize, f64)> = (0..w * h)
-        .map(|i| {
-            (
-                i,
-                (energy(i) / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF),
-            )
-        })
-        .filter(|&(_, t)| t > 0.0)
-        .collect();
+    let d_omega = sphere::row_solid_angles(w, h);
+    let mut bright: Vec<(usize, f64)> = Vec::new();
+    for (y, row) in probe.rgb.chunks_exact(w).take(h).enumerate() {
+        // Only pixels above the ramp's foot: luminance ≥ SOURCE_OFF · share / dΩ.
+        let foot = SOURCE_OFF * share / d_omega[y];
+        for (x, &p) in row.iter().enumerate() {
+            let lum = crate::probe::luminance(p);
+            if lum > foot {
+                let t = (lum * d_omega[y] / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF);
+                if t > 0.0 {
+                    bright.push((y * w + x, t));
+                }
+            }
+        }
+    }
     bright.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     let c = bright.len();
     let slots = match previous {

@@ -131,6 +131,9 @@ pub struct Workspace {
     table: Option<sat::EnergyTable>,
     /// Moment tables, built only for [`Split::Variance`].
     moments: Option<variance::MomentTable>,
+    /// The coherent cut's energy table of a frame without its sources, so that the
+    /// frame's own table stays as the caller built it.
+    rest: Option<sat::EnergyTable>,
 }
 
 impl Workspace {
@@ -172,33 +175,22 @@ impl Workspace {
         split: Split,
         previous: Option<&coherent::CutTree>,
     ) -> (FrameCut, coherent::CutTree) {
-        self.prepare(probe, split);
         let energetic_pixels = self.table.as_ref().map_or(0, |t| t.count(t.full()));
-        let Some(table) = self.table.as_ref().filter(|_| energetic_pixels > 0) else {
-            return (
-                FrameCut {
-                    lights: Vec::new(),
-                    energetic_pixels,
-                    error_estimate: None,
-                },
-                coherent::CutTree::default(),
-            );
+        let frame_cut = |lights| FrameCut {
+            lights,
+            energetic_pixels,
+            error_estimate: None,
         };
-        let sources = coherent::sources(probe, lights, previous.map(|p| p.sources));
+        let sources = match self.table.as_ref().filter(|_| energetic_pixels > 0) {
+            None => return (frame_cut(Vec::new()), coherent::CutTree::default()),
+            Some(table) => coherent::sources(probe, table, lights, previous.map(|p| p.sources)),
+        };
         if sources.slots == 0 {
-            let moments = match split {
-                Split::Variance => self.moments.as_ref(),
-                Split::Median => None,
-            };
-            let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
-            return (
-                FrameCut {
-                    lights: coherent::place_frac(probe, &regions),
-                    energetic_pixels,
-                    error_estimate: None,
-                },
-                tree,
-            );
+            self.prepare(probe, split);
+            let table = self.table.take().unwrap_or_default();
+            let (out, tree) = self.coherent_lights(probe, &table, lights, split, previous);
+            self.table = Some(table);
+            return (frame_cut(out), tree);
         }
         // The sources, each a light of (its weight of) its own pixel; the rest of the
         // frame, without them, cut coherently for the lights left.
@@ -208,19 +200,14 @@ impl Workspace {
             let keep = (1.0 - weight) as f32;
             rest.rgb[i] = rest.rgb[i].map(|c| c * keep);
         }
+        let mut rest_table = self.rest.take().unwrap_or_default();
+        rest_table.rebuild(&rest);
         self.prepare(&rest, split);
-        let table = self.table.get_or_insert_with(Default::default);
-        table.rebuild(&rest);
-        let table = &*table;
-        let moments = match split {
-            Split::Variance => self.moments.as_ref(),
-            Split::Median => None,
-        };
-        let (regions, mut tree) =
-            coherent::coherent_regions(table, moments, lights - sources.slots, previous);
-        let d_omega = crate::sphere::row_solid_angles(w, probe.height);
+        let (mut out, mut tree) =
+            self.coherent_lights(&rest, &rest_table, lights - sources.slots, split, previous);
+        self.rest = Some(rest_table);
         tree.sources = sources.slots;
-        let mut out = coherent::place_frac(&rest, &regions);
+        let d_omega = crate::sphere::row_solid_angles(w, probe.height);
         for &(i, _) in &sources.pixels {
             let (x, y) = ((i % w) as f64, (i / w) as f64);
             let pixel = coherent::FracRegion {
@@ -239,14 +226,25 @@ impl Workspace {
                     .map(|l| Light { rgb: part, ..l }),
             );
         }
-        (
-            FrameCut {
-                lights: out,
-                energetic_pixels,
-                error_estimate: None,
-            },
-            tree,
-        )
+        (frame_cut(out), tree)
+    }
+
+    /// The coherent cut's lights of `probe`, from its energy table `table` and (for
+    /// [`Split::Variance`]) the moment tables this workspace holds for it.
+    fn coherent_lights(
+        &self,
+        probe: &Probe,
+        table: &sat::EnergyTable,
+        lights: usize,
+        split: Split,
+        previous: Option<&coherent::CutTree>,
+    ) -> (Vec<Light>, coherent::CutTree) {
+        let moments = match split {
+            Split::Variance => self.moments.as_ref(),
+            Split::Median => None,
+        };
+        let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
+        (coherent::place_frac(probe, &regions), tree)
     }
 
     /// The cut of a probe whose energy table this workspace holds (the moment tables a
