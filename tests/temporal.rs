@@ -125,6 +125,37 @@ fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
     }
 }
 
+/// A block of like lights moving together one column (a small sun cut into its pixels)
+/// is matched as that step, not as its trailing column jumping to the front, which costs
+/// the same total angle.
+#[test]
+fn like_lights_moving_together_are_matched_as_the_motion() {
+    let (w, h) = (256u32, 128u32);
+    let block = |x0: u32| -> Vec<Light> {
+        (0..3)
+            .flat_map(|dy| (0..3).map(move |dx| (x0 + dx, 42 + dy)))
+            .map(|(x, y)| Light {
+                direction: probecut::sphere::direction_from_uv(
+                    (x as f64 + 0.5) / w as f64,
+                    (y as f64 + 0.5) / h as f64,
+                ),
+                rgb: [1.0; 3],
+                region: probecut::cut::Region::new(x, y, x + 1, y + 1),
+            })
+            .collect()
+    };
+    let frames: Vec<Vec<Light>> = (0..4).map(|f| block(99 + f)).collect();
+    let s = measure(&tracked(frames, &MatchSettings::default()), None).summary;
+    // One column at rows 42–44: 1.41° × sin θ, 1.22°–1.26°.
+    assert!(
+        s.jitter_max_deg < 1.3 && s.jitter_deg > 1.2,
+        "mean {} max {}",
+        s.jitter_deg,
+        s.jitter_max_deg
+    );
+    assert_eq!(s.churn, 0.0);
+}
+
 #[test]
 fn different_counts_end_and_begin_tracks() {
     let a = lights_of("probes/sunrise.exr", 64);
