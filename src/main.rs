@@ -192,7 +192,7 @@ struct MatchArgs {
     /// Largest angle (degrees) a light may move and keep its track [default: √(4π/N) rad]
     #[arg(long, value_name = "DEGREES")]
     gate: Option<f64>,
-    /// Weight λ of |Δ ln E| in the matching cost (θ/gate)² + λ|Δ ln E|
+    /// Weight λ of |Δ ln E| in the matching cost x + x² + λ|Δ ln E|, x = θ/gate
     #[arg(long, default_value_t = 0.25)]
     energy_weight: f64,
 }

@@ -127,7 +127,7 @@ fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
 
 /// A block of like lights moving together one column (a small sun cut into its pixels)
 /// is matched as that step, not as its trailing column jumping to the front, which costs
-/// the same total angle.
+/// the same total angle under a cost linear in the angle.
 #[test]
 fn like_lights_moving_together_are_matched_as_the_motion() {
     let (w, h) = (256u32, 128u32);

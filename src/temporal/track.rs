@@ -2,14 +2,16 @@
 //! frames is the same light.
 //!
 //! Matching cost between a light a of one frame and b of the next:
-//!   cost(a, b) = (θ(a, b) / gate)² + λ · |ln(E_b / E_a)|
+//!   cost(a, b) = x + x² + λ · |ln(E_b / E_a)|,  x = θ(a, b) / gate
 //! with θ the angle between their directions, E their energies (Y of rgb), λ the energy
-//! weight (default 0.25: doubling the energy costs as much as moving 42% of the gate).
-//! The angle is squared so that a group of like lights moving together is matched as that
-//! motion: with θ alone, a row of n equal lights stepping one place costs the same as its
-//! last light jumping n places to the front, and the solver may pick either (measured on
-//! the sun fixture's coherent cut: jitter p95 3.74°, the jump, against the sun's true
-//! 1.25° per frame, which the squared cost finds).
+//! weight (default 0.25: doubling the energy costs as much as moving 15% of the gate).
+//! The x² term makes the cost grow faster than the angle, so that a group of like lights
+//! moving together is matched as that motion: with x alone, a row of n equal lights
+//! stepping one place costs the same as its last light jumping n places to the front, and
+//! the solver may pick either (measured on the sun fixture's coherent cut: jitter p95
+//! 3.74°, the jump, against the sun's true 1.25° per frame). For small moves x dominates,
+//! so nearby lights are still told apart by position before energy (with x² alone, 3%
+//! noise on a static frame swapped neighbouring sun pixels: jitter 0.003° → 0.038°).
 //! Pairs farther apart than the gate cannot match: a light that moves farther ends its
 //! track and a new one begins. The default gate is the mean spacing of N lights on the
 //! sphere, √(4π/N) radians (N the larger count of the two frames): 25.4° at 64 lights.
@@ -24,7 +26,7 @@ use serde::{Deserialize, Serialize};
 pub struct MatchSettings {
     /// Largest angle (degrees) a matched light may move; None = √(4π/N) radians.
     pub gate_degrees: Option<f64>,
-    /// λ, the weight of |Δ ln E| against (θ / gate)².
+    /// λ, the weight of |Δ ln E| against x + x², x = θ / gate.
     pub energy_weight: f64,
 }
 
@@ -71,7 +73,8 @@ pub fn match_cost(a: &Light, b: &Light, gate: f64, energy_weight: f64) -> f64 {
     if theta > gate || theta.is_nan() || !usable(ea) || !usable(eb) {
         return f64::INFINITY;
     }
-    (theta / gate).powi(2) + energy_weight * (eb / ea).ln().abs()
+    let x = theta / gate;
+    x + x * x + energy_weight * (eb / ea).ln().abs()
 }
 
 /// Indices of `lights` in a canonical order (by region, which is unique within a frame;
