@@ -602,9 +602,9 @@ fn meets_targets(name: &str, [p, c, r]: &[probecut::measure::flicker::Summary; 3
 
 /// The energy-balanced coherent cut (median split) meets every target on both shipped
 /// probes. Measured diffuse excess flicker, per-frame cuts → this cut (turn, noise,
-/// shadow): courtyard 0.00107 → 0.00024, 0.00074 → 0.00003, 0.00089 → 0.00016; sunrise
-/// 0.00865 → 0.00038, 0.00535 → 0.000005, 0.00449 → 0.00051. Glossy TV 1.087 against the
-/// courtyard's rigid ideal's 1.080.
+/// shadow): courtyard 0.00107 → 0.00024, 0.00076 → 0.00004, 0.00088 → 0.00016; sunrise
+/// 0.00865 → 0.00038, 0.00503 → 0.00001, 0.00449 → 0.00051. Error 1–33% below the
+/// per-frame cuts'; glossy TV 1.088 and 1.238 against its rigid ideal's 1.087 and 1.175.
 #[test]
 fn median_coherent_cut_meets_the_targets_on_both_probes() {
     use probecut::cut::Split::Median;
@@ -626,8 +626,8 @@ fn median_coherent_cut_meets_the_targets_on_both_probes() {
 /// The spread-balanced coherent cut (variance split) meets every target on both shipped
 /// probes. Measured diffuse excess flicker, per-frame cuts → this cut (turn, noise,
 /// shadow): courtyard 0.00107 → 0.00024, 0.00076 → 0.00001, 0.00088 → 0.00007; sunrise
-/// 0.00865 → 0.00014, 0.00503 → 0.000006, 0.00449 → 0.00046. Error 24–43% below the
-/// per-frame cuts'; glossy TV equal to its rigid ideal's to 1e-3.
+/// 0.00865 → 0.00009, 0.00503 → 0.000004, 0.00449 → 0.00012. Error 27–51% below the
+/// per-frame cuts'; glossy TV 1.235 and 1.049 against its rigid ideal's 1.235 and 1.132.
 #[test]
 fn variance_coherent_cut_meets_the_targets_on_both_probes() {
     use probecut::cut::Split::Variance;

@@ -196,10 +196,10 @@ pub const HYSTERESIS: f64 = 1.2;
 /// How far (as a fraction of the region's energy) a kept split may drift from its target
 /// before it moves. Measured at 64 lights over 24 frames (diffuse excess flicker, against
 /// no band): sunrise with 3% noise 0.00092 → 0.00017, courtyard under a passing shadow
-/// 0.00034 → 0.00016, the turning probes unchanged; but the shipped moving-sun fixture
-/// 0.00044 → 0.00058 (splits lag a moving sun). Bands of 0.01–0.25 calm noise and shadows
-/// further and make a moving sun flicker more: 0.1 gives 0.0046 on the fixture, 4× the
-/// per-frame cut's.
+/// 0.00034 → 0.00016, the turning probes unchanged; but the shipped moving-sun fixture,
+/// before its sun became [`sources`], 0.00044 → 0.00058 (splits lag a moving sun). Bands
+/// of 0.01–0.25 calm noise and shadows further and make moving content flicker more: 0.1
+/// gave 0.0046 on that fixture, 4× the per-frame cut's.
 pub const DEAD_BAND: f64 = 0.005;
 
 /// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
