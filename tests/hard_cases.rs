@@ -1,5 +1,6 @@
 //! Numerical stability on hard cases: every method (median cut, variance minimisation, the
-//! adaptive count with each split) on frames built to break it. Each case states what it
+//! adaptive count with each split, and the coherent cut with each split over three frames
+//! that follow one another's tree) on frames built to break it. Each case states what it
 //! expects: the light count, energy conserved to 1e-9, unit directions, no NaN in any output
 //! field, and no panic.
 mod common;
@@ -33,6 +34,31 @@ enum Count {
     PerPixel(usize),
 }
 
+/// Σ rgb of the lights equals the sanitised frame's ∫ L dΩ to 1e-9, per channel.
+fn assert_energy(what: &str, got: [f64; 3], want: [f64; 3]) {
+    for c in 0..3 {
+        let scale = want[c].abs().max(f64::MIN_POSITIVE);
+        assert!(
+            (got[c] - want[c]).abs() <= 1e-9 * scale,
+            "{what}: energy not conserved: {got:?} against {want:?}"
+        );
+    }
+}
+
+/// A light's direction is a finite unit vector and its rgb finite and non-negative.
+fn assert_sound(what: &str, l: &probecut::cut::Light) {
+    assert!(
+        l.direction.is_finite() && (l.direction.length() - 1.0).abs() < 1e-12,
+        "{what}: direction {}",
+        l.direction
+    );
+    assert!(
+        l.rgb.iter().all(|v| v.is_finite() && *v >= 0.0),
+        "{what}: rgb {:?}",
+        l.rgb
+    );
+}
+
 /// Sanitises and cuts a probe with a method, as `extract` does.
 fn run(
     p: &Probe,
@@ -51,35 +77,54 @@ fn run(
     };
     let cut = ws.cut_budgeted(&p, &settings, budget);
     // The energy the lights must carry is that of the sanitised frame.
-    let want = p.total_rgb();
-    let got = total_rgb(&cut.lights);
-    for c in 0..3 {
-        let scale = want[c].abs().max(f64::MIN_POSITIVE);
-        assert!(
-            (got[c] - want[c]).abs() <= 1e-9 * scale,
-            "energy not conserved: {got:?} against {want:?}"
-        );
-    }
+    assert_energy("cut", total_rgb(&cut.lights), p.total_rgb());
     Ok(cut)
+}
+
+/// The coherent cut of a case with each split, three times over, each cut following the
+/// tree of the one before (a still shot): what every case shares, and its count. A light
+/// per pixel with energy is exact; otherwise the coherent cut may hold a few slots in
+/// reserve for sources, so it gives at most N lights.
+fn check_coherent(name: &str, p: &Probe, n: usize, count: Count) {
+    for split in [Split::Median, Split::Variance] {
+        let what = format!("{name} / coherent {split:?}");
+        let mut p = p.clone();
+        let mut ws = Workspace::default();
+        ws.table_mut()
+            .rebuild_sanitizing(&mut p, NonFinite::Error)
+            .unwrap_or_else(|e| panic!("{what}: refused with {e} non-finite pixels"));
+        let want = p.total_rgb();
+        let mut tree = None;
+        for frame in 0..3 {
+            let (cut, next) = ws.coherent_tabled(&p, n, split, tree.as_ref());
+            tree = Some(next);
+            assert_energy(
+                &format!("{what} frame {frame}"),
+                total_rgb(&cut.lights),
+                want,
+            );
+            for l in &cut.lights {
+                assert_sound(&what, l);
+            }
+            let k = cut.lights.len();
+            match count {
+                Count::PerPixel(e) => assert_eq!(k, e, "{what}"),
+                Count::Exactly(0) => assert_eq!(k, 0, "{what}"),
+                Count::Exactly(e) => assert!((1..=e).contains(&k), "{what}: {k}"),
+            }
+        }
+    }
 }
 
 /// Runs every method on a case and checks what every case shares plus its count.
 fn check_case(name: &str, p: &Probe, n: usize, count: Count) {
+    check_coherent(name, p, n, count);
     for (method, split, budget) in methods() {
         let what = format!("{name} / {method}");
         let cut = run(p, n, split, &budget, NonFinite::Error)
             .unwrap_or_else(|e| panic!("{what}: refused with {e} non-finite pixels"));
         for l in &cut.lights {
-            assert!(
-                l.direction.is_finite() && (l.direction.length() - 1.0).abs() < 1e-12,
-                "{what}: direction {}",
-                l.direction
-            );
-            assert!(
-                l.rgb.iter().all(|v| v.is_finite() && *v >= 0.0),
-                "{what}: rgb {:?}",
-                l.rgb
-            );
+            assert_sound(&what, l);
             assert!(l.uv().iter().all(|v| v.is_finite()), "{what}: uv");
         }
         if let Some(e) = cut.error_estimate {
