@@ -217,9 +217,13 @@ impl Workspace {
                 y1: y + 1.0,
             };
             // What the rest lost of this pixel, radiance × solid angle: rest and sources
-            // sum to the frame.
+            // sum to the frame. (A weight too small to change the f32 pixel leaves
+            // nothing, and no light.)
             let (a, b) = (probe.rgb[i], rest.rgb[i]);
             let part = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) * d_omega[i / w]);
+            if !part.iter().any(|&c| c > 0.0) {
+                continue;
+            }
             out.extend(
                 coherent::place_frac(probe, &[pixel])
                     .into_iter()
