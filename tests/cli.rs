@@ -73,6 +73,18 @@ fn thread_count_does_not_change_a_byte() {
     let one = run("1", "v1.json", &extra);
     assert_eq!(one, run("2", "v2.json", &extra));
     assert_eq!(one, run("7", "v7.json", &extra));
+    // The coherent cut (frames decoded in parallel, cut in order), with its sources.
+    for (k, extra) in [
+        &["--coherent"][..],
+        &["--coherent", "--split", "variance", "--track"][..],
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let one = run("1", &format!("c{k}_1.json"), extra);
+        assert_eq!(one, run("2", &format!("c{k}_2.json"), extra));
+        assert_eq!(one, run("7", &format!("c{k}_7.json"), extra));
+    }
 }
 
 #[test]

@@ -407,15 +407,28 @@ pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>
     let share = total / n as f64;
     let d_omega = sphere::row_solid_angles(w, h);
     let mut bright: Vec<(usize, f64)> = Vec::new();
+    // Most pixels are far below a light's share: each block of a row is first tested in
+    // f32 with a margin (one vectorisable pass), and only blocks that may hold a pixel
+    // above the ramp's foot, luminance > SOURCE_OFF · share / dΩ, are looked at in f64.
+    const BLOCK: usize = 32;
+    let l32 = LUMINANCE.map(|c| c as f32);
     for (y, row) in probe.rgb.chunks_exact(w).take(h).enumerate() {
-        // Only pixels above the ramp's foot: luminance ≥ SOURCE_OFF · share / dΩ.
         let foot = SOURCE_OFF * share / d_omega[y];
-        for (x, &p) in row.iter().enumerate() {
-            let lum = crate::probe::luminance(p);
-            if lum > foot {
-                let t = (lum * d_omega[y] / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF);
-                if t > 0.0 {
-                    bright.push((y * w + x, t));
+        let foot32 = (foot * (1.0 - 1e-3)) as f32;
+        for (b, block) in row.chunks(BLOCK).enumerate() {
+            let any = block.iter().fold(false, |any, p| {
+                any | (l32[0] * p[0] + l32[1] * p[1] + l32[2] * p[2] > foot32)
+            });
+            if !any {
+                continue;
+            }
+            for (k, &p) in block.iter().enumerate() {
+                let lum = crate::probe::luminance(p);
+                if lum > foot {
+                    let t = (lum * d_omega[y] / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF);
+                    if t > 0.0 {
+                        bright.push((y * w + b * BLOCK + k, t));
+                    }
                 }
             }
         }
@@ -625,42 +638,83 @@ fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
     ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
 }
 
+/// Σ over the pixels of `row` (frame columns `x0..`, `sin φ`/`cos φ` from `angles`) of
+/// weight × (R, G, B, Y, Y sin φ, Y cos φ), added to `acc`.
+fn accumulate(row: &[[f32; 3]], x0: usize, angles: &PixelAngles, weight: f64, acc: &mut [f64; 6]) {
+    let n = row.len();
+    let (sin, cos) = (&angles.sin_phi[x0..x0 + n], &angles.cos_phi[x0..x0 + n]);
+    // Four interleaved partial sums (pixel i into sum i mod 4), added in a fixed order:
+    // shorter dependency chains, and the same result every run.
+    let mut s = [[0.0f64; 6]; 4];
+    let add = |s: &mut [f64; 6], p: &[f32; 3], sp: f64, cp: f64| {
+        let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
+        let lum = LUMINANCE[0] * r + LUMINANCE[1] * g + LUMINANCE[2] * b;
+        s[0] += r;
+        s[1] += g;
+        s[2] += b;
+        s[3] += lum;
+        s[4] += lum * sp;
+        s[5] += lum * cp;
+    };
+    let quads = n / 4 * 4;
+    for ((p, sp), cp) in row[..quads]
+        .chunks_exact(4)
+        .zip(sin[..quads].chunks_exact(4))
+        .zip(cos[..quads].chunks_exact(4))
+    {
+        for j in 0..4 {
+            add(&mut s[j], &p[j], sp[j], cp[j]);
+        }
+    }
+    for j in quads..n {
+        add(&mut s[j - quads], &row[j], sin[j], cos[j]);
+    }
+    for (k, a) in acc.iter_mut().enumerate() {
+        *a += ((s[0][k] + s[1][k]) + (s[2][k] + s[3][k])) * weight;
+    }
+}
+
 /// One light per fractional region: Σ coverage · L · dΩ per channel, and the energy
 /// centroid on the sphere (the region's centre where the energy has no direction). Lights
 /// without energy are left out.
 pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
-    let angles = PixelAngles::new(probe.width, probe.height);
-    let d_omega = sphere::row_solid_angles(probe.width, probe.height);
+    let (w, h) = (probe.width, probe.height);
+    let angles = PixelAngles::new(w, h);
+    let d_omega = sphere::row_solid_angles(w, h);
     let mut out = Vec::with_capacity(regions.len());
     for r in regions {
         let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
-        let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(probe.height);
-        // Columns in the cut's unrolled coordinates (past W after a moved seam); pixel
-        // x % W.
-        let xs = r.x0.floor() as usize..(r.x1.ceil() as usize).min(2 * probe.width);
+        let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(h);
+        // Columns in the cut's unrolled coordinates (past W after a moved seam): whole
+        // columns [full_start, full_end), and partly covered ones at either end.
+        let end = (r.x1.ceil() as usize).min(2 * w);
+        let start = (r.x0.floor() as usize).min(end);
+        let full_start = (r.x0.ceil() as usize).clamp(start, end);
+        let full_end = (r.x1.floor() as usize).clamp(full_start, end);
+        let mut partial: Vec<usize> = (start..full_start).chain(full_end..end).collect();
+        partial.dedup();
         for y in ys {
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
             if wy == 0.0 {
                 continue;
             }
-            let (mut sr, mut sg, mut sb, mut sy, mut ssin, mut scos) =
-                (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-            for x in xs.clone() {
-                let wx = coverage(x, r.x0, r.x1);
-                if wx == 0.0 {
-                    continue;
+            let row = &probe.rgb[y * w..(y + 1) * w];
+            let mut acc = [0.0f64; 6];
+            // Whole columns, as at most two runs of frame columns (before and after W).
+            for (lo, hi) in [(full_start, full_end.min(w)), (full_start.max(w), full_end)] {
+                if lo < hi {
+                    let px = if lo < w { lo } else { lo - w };
+                    accumulate(&row[px..px + (hi - lo)], px, &angles, 1.0, &mut acc);
                 }
-                let px = x % probe.width;
-                let p = probe.at(px, y);
-                let (pr, pg, pb) = (p[0] as f64 * wx, p[1] as f64 * wx, p[2] as f64 * wx);
-                let lum = LUMINANCE[0] * pr + LUMINANCE[1] * pg + LUMINANCE[2] * pb;
-                sr += pr;
-                sg += pg;
-                sb += pb;
-                sy += lum;
-                ssin += lum * angles.sin_phi[px];
-                scos += lum * angles.cos_phi[px];
             }
+            for &x in &partial {
+                let wx = coverage(x, r.x0, r.x1);
+                if wx > 0.0 {
+                    let px = if x < w { x } else { x - w };
+                    accumulate(&row[px..px + 1], px, &angles, wx, &mut acc);
+                }
+            }
+            let [sr, sg, sb, sy, ssin, scos] = acc;
             rgb[0] += sr * wy;
             rgb[1] += sg * wy;
             rgb[2] += sb * wy;
