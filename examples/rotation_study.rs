@@ -9,11 +9,15 @@
 //! - `shadow`: a soft shadow (down to 10%) passing over the brightest pixel.
 //!
 //! PROBE `sun` takes the shipped fixture `sequences/sun` as it is (a small sun moving one
-//! pixel per frame over a still sky; MOTION is ignored and there is no rigid ideal).
+//! pixel per frame over a still sky; there is no rigid ideal), or with MOTION `slow` the
+//! fixture's sky under an antialiased sun moving 0.1 px (0.14°) per frame.
 //!
 //! `rigid` turns the per-frame cut's frame 0, `rigid-v` the variance coherent cut's.
 //! With `PER_FRAME=1` it also prints each frame's diffuse error, per-frame against
 //! coherent.
+#[path = "../tests/common/motions.rs"]
+mod motions;
+
 use probecut::cut::{CutSettings, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
@@ -58,6 +62,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut seed = 0x9E3779B97F4A7C15u64;
     for f in 0..24 {
         let p = match motion.as_str() {
+            "slow" if name == "sun" => motions::slow_sun(&base, f),
             _ if name == "sun" => {
                 let mut p = read_frame(
                     &std::path::Path::new(env!("CARGO_MANIFEST_DIR"))

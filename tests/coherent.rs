@@ -668,6 +668,31 @@ fn variance_coherent_cut_meets_the_targets_on_both_probes() {
     }
 }
 
+/// The slow sun (`common::motions::slow_sun`: an antialiased sun moving 0.1 px,
+/// 0.14°, per frame over the sun fixture's sky). The flicker and no-over-smoothing targets
+/// are met with either split; **the error target is not**. Measured: diffuse excess
+/// flicker 0.0035 (per-frame) → 0.00091 (median, 3.8×) and 0.00027 (variance, 13×); error
+/// 0.455% (the per-frame cuts' mean; they range 0.36–0.64% frame to frame) → 0.514% and
+/// 0.531%, 13% and 17% above, where the target allows 10%. The error bound here only
+/// guards against it getting worse.
+#[test]
+fn slow_sun_meets_the_flicker_targets_but_not_the_error_target() {
+    for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
+        let [p, c, ..] = study("sun/sun.1001.exr", split, common::motions::slow_sun);
+        let (a, b) = (
+            p.diffuse_excess_flicker.unwrap(),
+            c.diffuse_excess_flicker.unwrap(),
+        );
+        assert!(b * 3.0 <= a, "{split:?}: excess {b} against per-frame {a}");
+        assert!(c.diffuse_tv_ratio.unwrap() >= 0.9, "{split:?}");
+        let ratio = c.diffuse_error.unwrap() / p.diffuse_error.unwrap();
+        assert!(
+            ratio <= 1.25,
+            "{split:?}: error {ratio}× the per-frame cuts'"
+        );
+    }
+}
+
 /// Why the coherent cut gives a compact sun one light per pixel (see [`sources`]) rather
 /// than one light: on the shipped sun fixture, the perfectly stable one-light answer —
 /// the still sky's 63 median-cut lights, fixed, plus the sun as one point light

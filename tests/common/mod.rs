@@ -1,6 +1,7 @@
 //! Shared helpers for the integration tests.
 #![allow(dead_code)]
 
+pub mod motions;
 pub mod tempdir;
 
 use probecut::io::frame::{read_frame, ReadOptions};
