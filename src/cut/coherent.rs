@@ -390,9 +390,10 @@ pub struct Sources {
 /// a sun of nine pixels moving over a still sky is nine lights moving with it while the
 /// rest of the frame, cut without it, holds still.
 ///
-/// `t` is the frame's energy table, for E. Everything here changes continuously with the frame, so that lights do not jump:
-/// a pixel's weight w ramps from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its
-/// light holds w of the pixel, the rest of the frame the other 1 − w), and the number of
+/// `t` is the frame's energy table, for E. Everything here changes continuously with the
+/// frame, so that lights do not jump: a pixel's weight w ramps from 0 at
+/// [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its light holds w of the pixel, the rest
+/// of the frame the other 1 − w), and the number of
 /// slots, which sets the rest's tree, is kept from `previous` while it still holds every
 /// pixel of non-zero weight and no more than twice as many plus two. When it must change
 /// it becomes c + 1 + c/4 for the c pixels of non-zero weight, so a source that grows a
@@ -425,9 +426,9 @@ pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>
             for (k, &p) in block.iter().enumerate() {
                 let lum = crate::probe::luminance(p);
                 if lum > foot {
-                    let t = (lum * d_omega[y] / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF);
-                    if t > 0.0 {
-                        bright.push((y * w + b * BLOCK + k, t));
+                    let ramp = (lum * d_omega[y] / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF);
+                    if ramp > 0.0 {
+                        bright.push((y * w + b * BLOCK + k, ramp));
                     }
                 }
             }
