@@ -393,12 +393,12 @@ pub struct Sources {
 /// `t` is the frame's energy table, for E. Everything here changes continuously with the
 /// frame, so that lights do not jump: a pixel's weight w ramps from 0 at
 /// [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its light holds w of the pixel, the rest
-/// of the frame the other 1 − w), and the number of
-/// slots, which sets the rest's tree, is kept from `previous` while it still holds every
-/// pixel of non-zero weight and no more than twice as many plus two. When it must change
-/// it becomes c + 1 + c/4 for the c pixels of non-zero weight, so a source that grows a
-/// little finds room. Slots without a pixel give no light. At most n − 1 slots are held,
-/// so the rest of the frame keeps a light.
+/// of the frame the other 1 − w), and the number of slots, which sets the rest's tree, is
+/// kept from `previous` while it still holds every pixel of non-zero weight and no more
+/// than twice as many plus two. When it must change it becomes c + 1 + ⌊c/4⌋ for the c
+/// pixels of non-zero weight, so a source that grows a little finds room. Slots without a
+/// pixel give no light. At most n − 1 slots are held, so the rest of the frame keeps a
+/// light.
 pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>) -> Sources {
     let (w, h) = (probe.width, probe.height);
     let total = t.energy(t.full());
