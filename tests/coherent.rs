@@ -483,8 +483,8 @@ fn study(
     split: probecut::cut::Split,
     frame: impl Fn(&Probe, i64) -> Probe,
 ) -> [probecut::measure::flicker::Summary; 4] {
-    use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
-    use probecut::temporal::track::{track_ids, MatchSettings};
+    use probecut::measure::flicker::{measure, ExactFrame};
+    use probecut::temporal::track::MatchSettings;
     let base = common::load(probe);
     let settings = CutSettings {
         lights: 64,
@@ -521,19 +521,11 @@ fn study(
         rigid_issue.push(turned(&per_frame[0]));
     }
     let summary = |sets: &[Vec<Light>]| {
-        let refs: Vec<&[Light]> = sets.iter().map(|l| l.as_slice()).collect();
-        let (ids, _) = track_ids(&refs, &MatchSettings::default());
-        let frames: Vec<TrackedFrame> = sets
-            .iter()
-            .zip(ids)
-            .enumerate()
-            .map(|(f, (l, tracks))| TrackedFrame {
-                frame: f as i64,
-                lights: l.clone(),
-                tracks,
-            })
-            .collect();
-        measure(&frames, Some(&exact)).summary
+        measure(
+            &common::tracked(sets.to_vec(), &MatchSettings::default()),
+            Some(&exact),
+        )
+        .summary
     };
     [
         summary(&per_frame),
@@ -703,7 +695,7 @@ fn slow_sun_meets_the_flicker_targets_but_not_the_error_target() {
 #[test]
 fn a_stable_one_light_sun_flickers_more_than_per_frame_cuts_on_the_sun_fixture() {
     use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
-    use probecut::temporal::track::{track_ids, MatchSettings};
+    use probecut::temporal::track::MatchSettings;
     let frames: Vec<Probe> = (1001..=1024)
         .map(|f| common::load(&format!("sun/sun.{f}.exr")))
         .collect();
@@ -751,18 +743,7 @@ fn a_stable_one_light_sun_flickers_more_than_per_frame_cuts_on_the_sun_fixture()
         })
         .collect();
     let per_frame_lights: Vec<Vec<Light>> = frames.iter().map(|p| cut(p, 64)).collect();
-    let refs: Vec<&[Light]> = per_frame_lights.iter().map(|l| l.as_slice()).collect();
-    let (ids, _) = track_ids(&refs, &MatchSettings::default());
-    let per_frame: Vec<TrackedFrame> = per_frame_lights
-        .into_iter()
-        .zip(ids)
-        .enumerate()
-        .map(|(i, (lights, tracks))| TrackedFrame {
-            frame: i as i64,
-            lights,
-            tracks,
-        })
-        .collect();
+    let per_frame = common::tracked(per_frame_lights, &MatchSettings::default());
     let excess = |set: &[TrackedFrame]| {
         measure(set, Some(&exact))
             .summary

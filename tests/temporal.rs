@@ -4,9 +4,9 @@ mod common;
 
 use glam::{DQuat, DVec3};
 use probecut::cut::{cut_probe, total_rgb, CutSettings, Light, Placement};
-use probecut::measure::flicker::{measure, TrackedFrame};
+use probecut::measure::flicker::measure;
 use probecut::temporal::smooth::{smooth, SmoothSettings};
-use probecut::temporal::track::{match_frames, track_ids, MatchSettings};
+use probecut::temporal::track::{match_frames, MatchSettings};
 
 fn lights_of(rel: &str, n: usize) -> Vec<Light> {
     cut_probe(
@@ -20,25 +20,10 @@ fn lights_of(rel: &str, n: usize) -> Vec<Light> {
     .lights
 }
 
-fn tracked(frames: Vec<Vec<Light>>, settings: &MatchSettings) -> Vec<TrackedFrame> {
-    let refs: Vec<&[Light]> = frames.iter().map(|f| f.as_slice()).collect();
-    let (ids, _) = track_ids(&refs, settings);
-    frames
-        .into_iter()
-        .zip(ids)
-        .enumerate()
-        .map(|(f, (lights, tracks))| TrackedFrame {
-            frame: 1001 + f as i64,
-            lights,
-            tracks,
-        })
-        .collect()
-}
-
 #[test]
 fn an_unchanged_sequence_has_no_jitter_and_no_churn() {
     let l = lights_of("probes/courtyard.exr", 64);
-    let frames = tracked(vec![l.clone(), l.clone(), l], &MatchSettings::default());
+    let frames = common::tracked(vec![l.clone(), l.clone(), l], &MatchSettings::default());
     assert_eq!(frames[0].tracks, frames[2].tracks);
     let s = measure(&frames, None).summary;
     assert_eq!(
@@ -53,7 +38,7 @@ fn shuffling_lights_inside_frames_changes_no_track() {
     let b = lights_of("sun/sun.1002.exr", 64);
     let c = lights_of("sun/sun.1003.exr", 64);
     let s = MatchSettings::default();
-    let base = tracked(vec![a.clone(), b.clone(), c.clone()], &s);
+    let base = common::tracked(vec![a.clone(), b.clone(), c.clone()], &s);
     // A fixed permutation of each frame (reversal, and a rotation by 17).
     let mut b2 = b.clone();
     b2.reverse();
@@ -61,7 +46,7 @@ fn shuffling_lights_inside_frames_changes_no_track() {
     c2.rotate_left(17);
     let mut a2 = a.clone();
     a2.rotate_right(5);
-    let shuffled = tracked(vec![a2, b2, c2], &s);
+    let shuffled = common::tracked(vec![a2, b2, c2], &s);
     for (x, y) in base.iter().zip(&shuffled) {
         for (l, t) in x.lights.iter().zip(&x.tracks) {
             let j = y
@@ -94,7 +79,7 @@ fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
             })
             .collect();
         let s = measure(
-            &tracked(vec![a.clone(), b], &MatchSettings::default()),
+            &common::tracked(vec![a.clone(), b], &MatchSettings::default()),
             None,
         )
         .summary;
@@ -114,7 +99,7 @@ fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
             })
             .collect();
         let s = measure(
-            &tracked(vec![a.clone(), c], &MatchSettings::default()),
+            &common::tracked(vec![a.clone(), c], &MatchSettings::default()),
             None,
         )
         .summary;
@@ -145,7 +130,7 @@ fn like_lights_moving_together_are_matched_as_the_motion() {
             .collect()
     };
     let frames: Vec<Vec<Light>> = (0..4).map(|f| block(99 + f)).collect();
-    let s = measure(&tracked(frames, &MatchSettings::default()), None).summary;
+    let s = measure(&common::tracked(frames, &MatchSettings::default()), None).summary;
     // One column at rows 42–44: 1.41° × sin θ, 1.22°–1.26°.
     assert!(
         s.jitter_max_deg < 1.3 && s.jitter_deg > 1.2,
@@ -161,7 +146,7 @@ fn different_counts_end_and_begin_tracks() {
     let a = lights_of("probes/sunrise.exr", 64);
     let b = lights_of("probes/sunrise.exr", 16);
     let black: Vec<Light> = Vec::new();
-    let frames = tracked(
+    let frames = common::tracked(
         vec![a.clone(), b, black.clone(), a, black],
         &MatchSettings::default(),
     );
@@ -217,7 +202,7 @@ fn smoothing_keeps_every_frames_total_energy() {
         .map(|f| lights_of(&format!("sun/sun.{f}.exr"), 32))
         .collect();
     let totals: Vec<[f64; 3]> = frames.iter().map(|f| total_rgb(f)).collect();
-    let t = tracked(frames, &MatchSettings::default());
+    let t = common::tracked(frames, &MatchSettings::default());
     let s = smooth(&t, &totals, &SmoothSettings::default());
     for (f, total) in s.iter().zip(&totals) {
         assert!(
@@ -248,7 +233,7 @@ fn a_step_is_followed_without_lag() {
         .collect();
     let totals: Vec<[f64; 3]> = frames.iter().map(|f| total_rgb(f)).collect();
     let s = smooth(
-        &tracked(
+        &common::tracked(
             frames,
             &MatchSettings {
                 gate_degrees: Some(10.0),

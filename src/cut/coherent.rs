@@ -202,9 +202,6 @@ pub const HYSTERESIS: f64 = 1.2;
 /// gave 0.0046 on that fixture, 4× the per-frame cut's.
 pub const DEAD_BAND: f64 = 0.005;
 
-/// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
-/// piecewise-constant energy image. x may run on past W into the frame's second turn
-/// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
 /// The grid cell of a W×H table's corners holding fractional (x, y), clamped to the table,
 /// and the position within it: (ix, iy, tx, ty) with (x, y) = (ix + tx, iy + ty).
 fn cell(w: usize, h: usize, x: f64, y: f64) -> (usize, usize, f64, f64) {
@@ -223,6 +220,9 @@ fn bilinear(a: f64, b: f64, c: f64, d: f64, tx: f64, ty: f64) -> f64 {
     top * (1.0 - ty) + bottom * ty
 }
 
+/// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
+/// piecewise-constant energy image. x may run on past W into the frame's second turn
+/// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
 fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
     let (w, h) = (t.width(), t.height());
     if x > w as f64 && w > 0 {
@@ -687,13 +687,13 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
         let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
         let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(h);
         // Columns in the cut's unrolled coordinates (past W after a moved seam): whole
-        // columns [full_start, full_end), and partly covered ones at either end.
+        // columns [full_start, full_end), and at most one partly covered column at either
+        // end (distinct: start < full_start ≤ full_end < end when both exist).
         let end = (r.x1.ceil() as usize).min(2 * w);
         let start = (r.x0.floor() as usize).min(end);
         let full_start = (r.x0.ceil() as usize).clamp(start, end);
         let full_end = (r.x1.floor() as usize).clamp(full_start, end);
-        let mut partial: Vec<usize> = (start..full_start).chain(full_end..end).collect();
-        partial.dedup();
+        let partial = (start..full_start).chain(full_end..end);
         for y in ys {
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
             if wy == 0.0 {
@@ -708,7 +708,7 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
                     accumulate(&row[px..px + (hi - lo)], px, &angles, 1.0, &mut acc);
                 }
             }
-            for &x in &partial {
+            for x in partial.clone() {
                 let wx = coverage(x, r.x0, r.x1);
                 if wx > 0.0 {
                     let px = if x < w { x } else { x - w };

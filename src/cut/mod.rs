@@ -187,9 +187,10 @@ impl Workspace {
         };
         if sources.slots == 0 {
             self.prepare(probe, split);
-            let table = self.table.take().unwrap_or_default();
-            let (out, tree) = self.coherent_lights(probe, &table, lights, split, previous);
-            self.table = Some(table);
+            let (out, tree) = match self.table.as_ref() {
+                Some(t) => coherent_lights(probe, t, self.moments_for(split), lights, previous),
+                None => (Vec::new(), coherent::CutTree::default()),
+            };
             return (frame_cut(out), tree);
         }
         // The sources, each a light of (its weight of) its own pixel; the rest of the
@@ -203,52 +204,53 @@ impl Workspace {
         let mut rest_table = self.rest.take().unwrap_or_default();
         rest_table.rebuild(&rest);
         self.prepare(&rest, split);
-        let (mut out, mut tree) =
-            self.coherent_lights(&rest, &rest_table, lights - sources.slots, split, previous);
+        let (mut out, mut tree) = coherent_lights(
+            &rest,
+            &rest_table,
+            self.moments_for(split),
+            lights - sources.slots,
+            previous,
+        );
         self.rest = Some(rest_table);
         tree.sources = sources.slots;
+        // What the rest lost of each source pixel, radiance × solid angle: rest and
+        // sources sum to the frame. (A weight too small to change the f32 pixel leaves
+        // nothing, and no light.)
         let d_omega = crate::sphere::row_solid_angles(w, probe.height);
-        for &(i, _) in &sources.pixels {
-            let (x, y) = ((i % w) as f64, (i / w) as f64);
-            let pixel = coherent::FracRegion {
-                x0: x,
-                y0: y,
-                x1: x + 1.0,
-                y1: y + 1.0,
-            };
-            // What the rest lost of this pixel, radiance × solid angle: rest and sources
-            // sum to the frame. (A weight too small to change the f32 pixel leaves
-            // nothing, and no light.)
-            let (a, b) = (probe.rgb[i], rest.rgb[i]);
-            let part = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) * d_omega[i / w]);
-            if !part.iter().any(|&c| c > 0.0) {
-                continue;
-            }
-            out.extend(
-                coherent::place_frac(probe, &[pixel])
-                    .into_iter()
-                    .map(|l| Light { rgb: part, ..l }),
-            );
-        }
+        let (pixels, parts): (Vec<coherent::FracRegion>, Vec<[f64; 3]>) = sources
+            .pixels
+            .iter()
+            .filter_map(|&(i, _)| {
+                let (a, b) = (probe.rgb[i], rest.rgb[i]);
+                let part = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) * d_omega[i / w]);
+                let (x, y) = ((i % w) as f64, (i / w) as f64);
+                let pixel = coherent::FracRegion {
+                    x0: x,
+                    y0: y,
+                    x1: x + 1.0,
+                    y1: y + 1.0,
+                };
+                part.iter().any(|&c| c > 0.0).then_some((pixel, part))
+            })
+            .unzip();
+        // Each pixel holds energy (it is above the source threshold), so place_frac keeps
+        // every one, in order: its direction and region, with the part as its rgb.
+        let placed = coherent::place_frac(probe, &pixels);
+        out.extend(
+            placed
+                .into_iter()
+                .zip(parts)
+                .map(|(l, rgb)| Light { rgb, ..l }),
+        );
         (frame_cut(out), tree)
     }
 
-    /// The coherent cut's lights of `probe`, from its energy table `table` and (for
-    /// [`Split::Variance`]) the moment tables this workspace holds for it.
-    fn coherent_lights(
-        &self,
-        probe: &Probe,
-        table: &sat::EnergyTable,
-        lights: usize,
-        split: Split,
-        previous: Option<&coherent::CutTree>,
-    ) -> (Vec<Light>, coherent::CutTree) {
-        let moments = match split {
+    /// The moment tables a coherent cut with `split` balances spread by, if any.
+    fn moments_for(&self, split: Split) -> Option<&variance::MomentTable> {
+        match split {
             Split::Variance => self.moments.as_ref(),
             Split::Median => None,
-        };
-        let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
-        (coherent::place_frac(probe, &regions), tree)
+        }
     }
 
     /// The cut of a probe whose energy table this workspace holds (the moment tables a
@@ -351,4 +353,17 @@ pub fn total_rgb(lights: &[Light]) -> [f64; 3] {
         }
         t
     })
+}
+
+/// The coherent cut's lights of `probe`, from its energy table `table` and, for
+/// [`Split::Variance`], its moment tables `moments`.
+fn coherent_lights(
+    probe: &Probe,
+    table: &sat::EnergyTable,
+    moments: Option<&variance::MomentTable>,
+    lights: usize,
+    previous: Option<&coherent::CutTree>,
+) -> (Vec<Light>, coherent::CutTree) {
+    let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
+    (coherent::place_frac(probe, &regions), tree)
 }

@@ -68,3 +68,25 @@ pub fn rel3(a: [f64; 3], b: [f64; 3]) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+/// Frames 1001, 1002, … of light sets, with track ids from
+/// [`probecut::temporal::track::track_ids`] under `settings`.
+pub fn tracked(
+    frames: Vec<Vec<probecut::cut::Light>>,
+    settings: &probecut::temporal::track::MatchSettings,
+) -> Vec<probecut::measure::flicker::TrackedFrame> {
+    let refs: Vec<&[probecut::cut::Light]> = frames.iter().map(|f| f.as_slice()).collect();
+    let (ids, _) = probecut::temporal::track::track_ids(&refs, settings);
+    frames
+        .into_iter()
+        .zip(ids)
+        .enumerate()
+        .map(
+            |(f, (lights, tracks))| probecut::measure::flicker::TrackedFrame {
+                frame: 1001 + f as i64,
+                lights,
+                tracks,
+            },
+        )
+        .collect()
+}
