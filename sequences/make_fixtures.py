@@ -7,7 +7,8 @@ Radiance writer), so the Rust reader is tested against files it did not write it
 
 The outputs are committed; `cargo test` does not need Python. Re-running the script gives the
 same files (no randomness without a fixed seed). Every image is lat-long, width = 2 x height,
-row 0 at the top (+Y), column 0 at u = 0 (azimuth -pi, direction +Z).
+row 0 at the top (+Y), in OpenEXR's lat-long convention: longitude = pi (1 - 2u), the image
+centre looks along +Z, u = 0.25 along +X, column 0 (u = 0) along -Z.
 """
 import os
 import numpy as np

@@ -1,21 +1,52 @@
 //! The lat-long (equirectangular) parameterisation of the sphere of directions.
 //!
-//! Convention (shared by every part of probecut):
+//! Convention (shared by every part of probecut), OpenEXR's lat-long environment map, which
+//! UsdLux's DomeLight follows too:
 //! u = (x + 0.5) / W rightwards, v = (y + 0.5) / H downwards;
-//! polar angle θ = π·v measured from +Y (up), azimuth φ = 2π·(u − 0.5);
-//! direction = (sin θ sin φ, cos θ, −sin θ cos φ).
-//! The image centre (u = 0.5) looks along −Z and u = 0.75 looks along +X.
+//! longitude λ = π(1 − 2u), latitude φ = π(½ − v);
+//! direction = (cos φ sin λ, sin φ, cos φ cos λ).
+//! The image centre (u = 0.5) looks along +Z, u = 0.25 along +X, the top row along +Y.
+//!
+//! The cut works with the polar angle θ = π·v from +Y, so that cos φ = sin θ and
+//! sin φ = cos θ: direction = (sin θ sin λ, cos θ, sin θ cos λ).
 
 use glam::DVec3;
 use std::f64::consts::PI;
 
+/// Longitude λ = π(1 − 2u) of the lat-long position u.
+#[inline]
+pub fn longitude(u: f64) -> f64 {
+    PI * (1.0 - 2.0 * u)
+}
+
+/// Direction of polar angle θ (from +Y) and longitude λ, given as their sines and cosines.
+#[inline]
+pub fn from_angles(sin_theta: f64, cos_theta: f64, sin_lon: f64, cos_lon: f64) -> DVec3 {
+    DVec3::new(sin_theta * sin_lon, cos_theta, sin_theta * cos_lon)
+}
+
+/// Σ e·d over pixels of one row (polar angle θ), from the row's sums Σ e, Σ e sin λ and
+/// Σ e cos λ: (sin θ Σ e sin λ, cos θ Σ e, sin θ Σ e cos λ).
+#[inline]
+pub fn row_weighted_direction(
+    sin_theta: f64,
+    cos_theta: f64,
+    sum: f64,
+    sum_sin_lon: f64,
+    sum_cos_lon: f64,
+) -> DVec3 {
+    DVec3::new(
+        sin_theta * sum_sin_lon,
+        cos_theta * sum,
+        sin_theta * sum_cos_lon,
+    )
+}
+
 /// Unit direction of the lat-long position (u, v), both in [0, 1].
 pub fn direction_from_uv(u: f64, v: f64) -> DVec3 {
-    let theta = PI * v;
-    let phi = 2.0 * PI * (u - 0.5);
-    let (sin_t, cos_t) = theta.sin_cos();
-    let (sin_p, cos_p) = phi.sin_cos();
-    DVec3::new(sin_t * sin_p, cos_t, -sin_t * cos_p)
+    let (sin_t, cos_t) = (PI * v).sin_cos();
+    let (sin_l, cos_l) = longitude(u).sin_cos();
+    from_angles(sin_t, cos_t, sin_l, cos_l)
 }
 
 /// Lat-long position (u, v) of a direction; the inverse of [`direction_from_uv`].
@@ -27,9 +58,9 @@ pub fn uv_from_direction(d: DVec3) -> [f64; 2] {
     }
     let cos_t = (d.y / len).clamp(-1.0, 1.0);
     let v = cos_t.acos() / PI;
-    // φ = atan2(sin φ, cos φ) with sin θ sin φ = x and sin θ cos φ = −z.
-    let phi = d.x.atan2(-d.z);
-    let mut u = phi / (2.0 * PI) + 0.5;
+    // λ = atan2(x, z), and u = (1 − λ/π) / 2.
+    let lon = d.x.atan2(d.z);
+    let mut u = 0.5 * (1.0 - lon / PI);
     if u >= 1.0 {
         u -= 1.0;
     }
@@ -65,12 +96,12 @@ pub fn row_solid_angles(width: usize, height: usize) -> Vec<f64> {
 }
 
 /// Per-column and per-row trigonometry of pixel centres, so that the direction of pixel
-/// (x, y) is (sin θ_y · sin φ_x, cos θ_y, −sin θ_y · cos φ_x) without a call to sin/cos.
+/// (x, y) is (sin θ_y · sin λ_x, cos θ_y, sin θ_y · cos λ_x) without a call to sin/cos.
 #[derive(Debug, Clone)]
 pub struct PixelAngles {
-    /// sin φ and cos φ of each column's centre.
-    pub sin_phi: Vec<f64>,
-    pub cos_phi: Vec<f64>,
+    /// sin λ and cos λ of each column's centre (λ the longitude).
+    pub sin_lon: Vec<f64>,
+    pub cos_lon: Vec<f64>,
     /// sin θ and cos θ of each row's centre.
     pub sin_theta: Vec<f64>,
     pub cos_theta: Vec<f64>,
@@ -79,13 +110,13 @@ pub struct PixelAngles {
 impl PixelAngles {
     /// The angles of a W×H lat-long image's pixel centres.
     pub fn new(width: usize, height: usize) -> Self {
-        let (sin_phi, cos_phi) = (0..width)
-            .map(|x| (2.0 * PI * ((x as f64 + 0.5) / width as f64 - 0.5)).sin_cos())
+        let (sin_lon, cos_lon) = (0..width)
+            .map(|x| longitude((x as f64 + 0.5) / width as f64).sin_cos())
             .unzip();
         let (sin_theta, cos_theta) = (0..height).map(|y| row_theta(y, height).sin_cos()).unzip();
         PixelAngles {
-            sin_phi,
-            cos_phi,
+            sin_lon,
+            cos_lon,
             sin_theta,
             cos_theta,
         }
@@ -93,8 +124,12 @@ impl PixelAngles {
 
     /// Direction through the centre of pixel (x, y).
     pub fn direction(&self, x: usize, y: usize) -> DVec3 {
-        let s = self.sin_theta[y];
-        DVec3::new(s * self.sin_phi[x], self.cos_theta[y], -s * self.cos_phi[x])
+        from_angles(
+            self.sin_theta[y],
+            self.cos_theta[y],
+            self.sin_lon[x],
+            self.cos_lon[x],
+        )
     }
 }
 
@@ -123,13 +158,24 @@ mod tests {
 
     #[test]
     fn convention_axes() {
-        // Image centre looks along −Z, u = 0.75 along +X, u = 0.25 along −X, top is +Y.
-        assert!((direction_from_uv(0.5, 0.5) - DVec3::NEG_Z).length() < 1e-15);
-        assert!((direction_from_uv(0.75, 0.5) - DVec3::X).length() < 1e-15);
-        assert!((direction_from_uv(0.25, 0.5) - DVec3::NEG_X).length() < 1e-15);
-        assert!((direction_from_uv(0.0, 0.5) - DVec3::Z).length() < 1e-15);
+        // OpenEXR's lat-long map: the image centre looks along +Z, u = 0.25 along +X,
+        // u = 0.75 along −X, the seam (u = 0) along −Z, the top row along +Y.
+        assert!((direction_from_uv(0.5, 0.5) - DVec3::Z).length() < 1e-15);
+        assert!((direction_from_uv(0.25, 0.5) - DVec3::X).length() < 1e-15);
+        assert!((direction_from_uv(0.75, 0.5) - DVec3::NEG_X).length() < 1e-15);
+        assert!((direction_from_uv(0.0, 0.5) - DVec3::NEG_Z).length() < 1e-15);
         assert!((direction_from_uv(0.3, 0.0) - DVec3::Y).length() < 1e-15);
         assert!((direction_from_uv(0.3, 1.0) - DVec3::NEG_Y).length() < 1e-15);
+    }
+
+    #[test]
+    fn matches_the_openexr_formula() {
+        // λ = π(1 − 2u), φ = π(½ − v), d = (cos φ sin λ, sin φ, cos φ cos λ), written out.
+        for &(u, v) in &[(0.1, 0.2), (0.37, 0.81), (0.5, 0.5), (0.93, 0.04)] {
+            let (lon, lat) = (PI * (1.0 - 2.0 * u), PI * (0.5 - v));
+            let want = DVec3::new(lat.cos() * lon.sin(), lat.sin(), lat.cos() * lon.cos());
+            assert!((direction_from_uv(u, v) - want).length() < 1e-15, "{u},{v}");
+        }
     }
 
     #[test]

@@ -205,7 +205,7 @@ fn one_pixel_sun_gets_one_light_and_the_sky_the_rest() {
 
 #[test]
 fn a_pixel_pair_across_the_seam_gives_a_light_on_the_seam() {
-    // Pixels at x = 0 and x = W−1 of row 16: the sphere centroid is on the seam (+Z side),
+    // Pixels at x = 0 and x = W−1 of row 16: the sphere centroid is on the seam (−Z side),
     // where an image-space centroid would put it at the opposite side of the sphere.
     let p = load("hard/hot_seam.exr");
     let lights = cut(&p, 1);
@@ -213,7 +213,7 @@ fn a_pixel_pair_across_the_seam_gives_a_light_on_the_seam() {
     let d = lights[0].direction;
     let want = (pixel_direction(0, 16, 64, 32) + pixel_direction(63, 16, 64, 32)).normalize();
     assert!((d - want).length() < 1e-12, "{d} vs {want}");
-    assert!(d.z > 0.99, "{d}");
+    assert!(d.z < -0.99, "{d}");
     assert_eq!(cut(&p, 2).len(), 2);
     assert_eq!(
         cut(&p, 5).len(),

@@ -639,11 +639,11 @@ fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
     ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
 }
 
-/// Σ over the pixels of `row` (frame columns `x0..`, `sin φ`/`cos φ` from `angles`) of
-/// weight × (R, G, B, Y, Y sin φ, Y cos φ), added to `acc`.
+/// Σ over the pixels of `row` (frame columns `x0..`, `sin λ`/`cos λ` from `angles`) of
+/// weight × (R, G, B, Y, Y sin λ, Y cos λ), added to `acc`.
 fn accumulate(row: &[[f32; 3]], x0: usize, angles: &PixelAngles, weight: f64, acc: &mut [f64; 6]) {
     let n = row.len();
-    let (sin, cos) = (&angles.sin_phi[x0..x0 + n], &angles.cos_phi[x0..x0 + n]);
+    let (sin, cos) = (&angles.sin_lon[x0..x0 + n], &angles.cos_lon[x0..x0 + n]);
     // Four interleaved partial sums (pixel i into sum i mod 4), added in a fixed order:
     // shorter dependency chains, and the same result every run.
     let mut s = [[0.0f64; 6]; 4];
@@ -721,7 +721,7 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
             rgb[2] += sb * wy;
             energy += sy * wy;
             let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
-            dir += DVec3::new(st * ssin, ct * sy, -st * scos) * wy;
+            dir += sphere::row_weighted_direction(st, ct, sy, ssin, scos) * wy;
         }
         if energy.is_nan() || energy <= 0.0 {
             continue;

@@ -17,12 +17,12 @@ struct RegionSums {
     energy: f64,
 }
 
-/// Row sums over [x0, x1): radiance per channel, Y, Y·sin φ, Y·cos φ.
+/// Row sums over [x0, x1): radiance per channel, Y, Y·sin λ, Y·cos λ.
 /// Pixels go round-robin into four lanes of accumulators (independent addition chains the
 /// compiler can vectorise); the lanes are added in a fixed order at the end of the row, so
 /// the result is the same on every run and thread count.
 #[inline]
-fn row_sums(row: &[[f32; 3]], sin_phi: &[f64], cos_phi: &[f64]) -> [f64; 6] {
+fn row_sums(row: &[[f32; 3]], sin_lon: &[f64], cos_lon: &[f64]) -> [f64; 6] {
     const LANES: usize = 4;
     let mut acc = [[0.0f64; LANES]; 6];
     let mut add = |j: usize, p: &[f32; 3], sp: f64, cp: f64| {
@@ -38,15 +38,15 @@ fn row_sums(row: &[[f32; 3]], sin_phi: &[f64], cos_phi: &[f64]) -> [f64; 6] {
     let full = row.len() / LANES * LANES;
     for ((p, s), c) in row[..full]
         .chunks_exact(LANES)
-        .zip(sin_phi[..full].chunks_exact(LANES))
-        .zip(cos_phi[..full].chunks_exact(LANES))
+        .zip(sin_lon[..full].chunks_exact(LANES))
+        .zip(cos_lon[..full].chunks_exact(LANES))
     {
         for j in 0..LANES {
             add(j, &p[j], s[j], c[j]);
         }
     }
     for i in full..row.len() {
-        add(0, &row[i], sin_phi[i], cos_phi[i]);
+        add(0, &row[i], sin_lon[i], cos_lon[i]);
     }
     acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]))
 }
@@ -58,14 +58,14 @@ fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) 
     for y in r.y0 as usize..r.y1 as usize {
         let row = &probe.rgb[y * probe.width + x0..y * probe.width + x1];
         let [rr, gg, bb, ys, ysin, ycos] =
-            row_sums(row, &angles.sin_phi[x0..x1], &angles.cos_phi[x0..x1]);
+            row_sums(row, &angles.sin_lon[x0..x1], &angles.cos_lon[x0..x1]);
         let w = d_omega[y];
         let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
         sums.rgb[0] += rr * w;
         sums.rgb[1] += gg * w;
         sums.rgb[2] += bb * w;
         sums.energy += ys * w;
-        sums.weighted_direction += DVec3::new(st * ysin, ct * ys, -st * ycos) * w;
+        sums.weighted_direction += sphere::row_weighted_direction(st, ct, ys, ysin, ycos) * w;
     }
     sums
 }

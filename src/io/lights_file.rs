@@ -1,5 +1,10 @@
-//! The lights file: JSON schema `probecut.lights/1` (the source of truth) and a CSV view
+//! The lights file: JSON schema `probecut.lights/2` (the source of truth) and a CSV view
 //! with one row per light.
+//!
+//! Version 2 writes directions in OpenEXR's lat-long convention ([`crate::sphere`]).
+//! Version 1 files used the same layout with directions turned 180° about +Y; they are
+//! converted on load (x and z negated; uv and regions, which are pixel positions, are the
+//! same in both).
 
 use crate::cut::{Light, Placement, Region, Split};
 use crate::error::{Error, Result};
@@ -14,7 +19,10 @@ use std::path::Path;
 use std::path::PathBuf;
 
 /// The schema name written into every lights file.
-pub const FORMAT: &str = "probecut.lights/1";
+pub const FORMAT: &str = "probecut.lights/2";
+
+/// The schema of files written before the OpenEXR lat-long convention; read by converting.
+pub const FORMAT_V1: &str = "probecut.lights/1";
 
 /// How the lights were made (what `merge` requires to agree).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -211,9 +219,22 @@ impl LightsFile {
     /// Reads a lights file, checking its schema name and that every light is usable: a
     /// finite, non-zero direction, finite rgb, and a region with x0 ≤ x1 and y0 ≤ y1
     /// (a hand-edited file may hold anything).
+    ///
+    /// A version 1 file is converted to version 2: its directions are turned 180° about +Y
+    /// into OpenEXR's lat-long convention.
     pub fn load(path: &Path) -> Result<Self> {
-        let file: LightsFile =
-            super::load_json(path, "lights file", FORMAT, |f: &LightsFile| &f.format)?;
+        let mut file: LightsFile = super::load_json(
+            path,
+            "lights file",
+            &[FORMAT, FORMAT_V1],
+            |f: &LightsFile| &f.format,
+        )?;
+        if file.format == FORMAT_V1 {
+            for l in file.frames.iter_mut().flat_map(|f| f.lights.iter_mut()) {
+                l.direction = [-l.direction[0], l.direction[1], -l.direction[2]];
+            }
+            file.format = FORMAT.to_string();
+        }
         for f in &file.frames {
             for (i, l) in f.lights.iter().enumerate() {
                 let d = DVec3::from_array(l.direction);

@@ -49,12 +49,12 @@ pub fn write_atomic(
     result.map_err(err)
 }
 
-/// Reads a JSON file of type `T` whose `format` field (given by `format_of`) must be
+/// Reads a JSON file of type `T` whose `format` field (given by `format_of`) must be one of
 /// `expected`; `what` names the kind of file in the error ("lights file", "report").
 pub fn load_json<T: serde::de::DeserializeOwned>(
     path: &Path,
     what: &str,
-    expected: &str,
+    expected: &[&str],
     format_of: impl Fn(&T) -> &str,
 ) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
@@ -66,10 +66,10 @@ pub fn load_json<T: serde::de::DeserializeOwned>(
         message: format!("not a probecut {what}: {e}"),
     })?;
     let found = format_of(&value);
-    if found != expected {
+    if !expected.contains(&found) {
         return Err(Error::Input {
             path: path.to_path_buf(),
-            message: format!("format is {found:?}, expected {expected:?}"),
+            message: format!("format is {found:?}, expected {:?}", expected[0]),
         });
     }
     Ok(value)

@@ -3,7 +3,9 @@
 //!
 //! Conventions:
 //! - Axes: probecut's directions are used as USD world coordinates unchanged: +Y up
-//!   (`upAxis = "Y"`), the probe's centre along −Z, u = 0.75 along +X.
+//!   (`upAxis = "Y"`), the probe's centre along +Z, u = 0.25 along +X: OpenEXR's lat-long
+//!   convention, which a UsdLux DomeLight textured with the same image follows, so the
+//!   lights land on the dome's bright spots.
 //! - A DistantLight shines along its local −Z. Its `xformOp:orient` is the shortest rotation
 //!   taking local +Z to the light's direction (towards the light), so the light travels
 //!   along −direction, from the light towards the scene.

@@ -5,8 +5,8 @@
 //! mirror direction), since that is where point lights show. Noise-free by construction: it
 //! evaluates irradiance at each pixel's normal, it does not trace paths.
 //!
-//! The view is orthographic from +Z (the probe's u = 0 direction) towards −Z, +Y up, so the
-//! visible half of the sphere faces the part of the probe at the left and right edges.
+//! The view is orthographic from +Z (the probe's centre, u = 0.5) towards −Z, +Y up, so the
+//! visible half of the sphere faces the middle half of the probe.
 
 use super::{srgb8, text, text_width};
 use crate::cut::Light;

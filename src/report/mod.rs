@@ -80,6 +80,6 @@ impl Report {
 
     /// Reads a report.json, checking its schema name.
     pub fn load(path: &Path) -> Result<Self> {
-        crate::io::load_json(path, "report", FORMAT, |r: &Report| &r.format)
+        crate::io::load_json(path, "report", &[FORMAT], |r: &Report| &r.format)
     }
 }
