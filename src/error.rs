@@ -61,6 +61,9 @@ pub enum Error {
         source: std::io::Error,
     },
 
+    #[error("{path}: {message}", path = path.display())]
+    Output { path: PathBuf, message: String },
+
     #[error("{0}")]
     Settings(String),
 }

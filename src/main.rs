@@ -10,6 +10,7 @@ use probecut::eval::{EvalSettings, Method};
 use probecut::io::frame::ReadOptions;
 use probecut::io::lights_file::{self, LightsFile, OutputFormat};
 use probecut::io::sequence::{self, FrameRange};
+use probecut::io::usda::UsdOptions;
 use probecut::measure::flicker::{self, ExactFrame};
 use probecut::pipeline::{self, ExtractOptions};
 use probecut::probe::NonFinite;
@@ -225,9 +226,8 @@ struct TrackArgs {
     lights: PathBuf,
     #[command(flatten)]
     matching: MatchArgs,
-    /// Output file (written atomically); stdout when absent
-    #[arg(short = 'o', long)]
-    output: Option<PathBuf>,
+    #[command(flatten)]
+    out: OutputArgs,
 }
 
 #[derive(clap::Args)]
@@ -252,7 +252,8 @@ struct ReportArgs {
     tracks: PathBuf,
     #[command(flatten)]
     sources: SourceArgs,
-    /// Output directory for report.json and report.html
+    /// Output: a directory for report.html and report.json, or a page `NAME.html` (its
+    /// JSON is written beside it as `NAME.json`)
     #[arg(short = 'o', long, default_value = "report")]
     output: PathBuf,
 }
@@ -266,12 +267,8 @@ struct SmoothArgs {
     /// Window radius in frames (the window is 2r + 1 frames)
     #[arg(long, default_value_t = 2)]
     radius: usize,
-    /// Output format
-    #[arg(long, value_enum, default_value_t = FormatArg::Json)]
-    format: FormatArg,
-    /// Output file (written atomically); stdout when absent
-    #[arg(short = 'o', long)]
-    output: Option<PathBuf>,
+    #[command(flatten)]
+    out: OutputArgs,
 }
 
 #[derive(clap::Args)]
@@ -312,9 +309,8 @@ struct MergeArgs {
     /// Lights files of disjoint frame ranges, made with the same settings
     #[arg(required = true)]
     parts: Vec<PathBuf>,
-    /// Output file (written atomically); stdout when absent
-    #[arg(short = 'o', long)]
-    output: Option<PathBuf>,
+    #[command(flatten)]
+    out: OutputArgs,
 }
 
 #[derive(clap::Args)]
@@ -346,12 +342,8 @@ struct ExtractArgs {
     /// into their nearest neighbour
     #[arg(long, value_name = "SHARE")]
     min_share: Option<String>,
-    /// Output format
-    #[arg(long, value_enum, default_value_t = FormatArg::Json)]
-    format: FormatArg,
-    /// Output file (written atomically); stdout when absent
-    #[arg(short = 'o', long)]
-    output: Option<PathBuf>,
+    #[command(flatten)]
+    out: OutputArgs,
     /// EXR layer to read (channels NAME.R/G/B, or the part named NAME)
     #[arg(long, value_name = "NAME")]
     layer: Option<String>,
@@ -405,6 +397,43 @@ enum SplitArg {
     Variance,
 }
 
+/// Where and how a lights file is written.
+#[derive(clap::Args)]
+struct OutputArgs {
+    /// Output file (written atomically); its extension picks the format (.json, .csv,
+    /// .usda). Stdout (JSON) when absent
+    #[arg(short = 'o', long)]
+    output: Option<PathBuf>,
+    /// Output format, overriding the extension of -o
+    #[arg(long, value_enum)]
+    format: Option<FormatArg>,
+    /// Frames per second of a USD layer (timeCodesPerSecond and framesPerSecond)
+    #[arg(long, default_value_t = 24.0)]
+    fps: f64,
+}
+
+impl OutputArgs {
+    /// The format: --format, else the extension of -o, else JSON.
+    fn format(&self) -> Result<OutputFormat, probecut::Error> {
+        if !(self.fps > 0.0 && self.fps.is_finite()) {
+            return Err(probecut::Error::Settings(format!(
+                "--fps {}: give a positive number of frames per second",
+                self.fps
+            )));
+        }
+        let usd = UsdOptions { fps: self.fps };
+        Ok(match self.format {
+            Some(FormatArg::Json) => OutputFormat::Json,
+            Some(FormatArg::Csv) => OutputFormat::Csv,
+            Some(FormatArg::Usda) => OutputFormat::Usda(usd),
+            None => match &self.output {
+                Some(p) => OutputFormat::from_extension(p, usd)?.unwrap_or(OutputFormat::Json),
+                None => OutputFormat::Json,
+            },
+        })
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, ValueEnum)]
 enum FormatArg {
     Json,
@@ -435,6 +464,7 @@ fn progress_bar(len: usize, quiet: bool) -> ProgressBar {
 fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     check_count("--lights", args.lights)?;
     check_count("--max-lights", args.max_lights)?;
+    let format = args.out.format()?;
     let range = args.frames.as_deref().map(FrameRange::parse).transpose()?;
     let frames = sequence::resolve(&args.inputs, range)?;
     if range.is_none() {
@@ -477,7 +507,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);
     let mut file = pipeline::extract(&frames, &options, &pb)?;
-    let usda_needs_tracks = args.format == FormatArg::Usda && file.frames.len() > 1;
+    let usda_needs_tracks = matches!(format, OutputFormat::Usda(_)) && file.frames.len() > 1;
     if usda_needs_tracks && !(args.track || args.smooth) {
         eprintln!("probecut: --format usda on a sequence: tracking the lights (one DistantLight per track)");
     }
@@ -495,7 +525,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     for f in &file.failed {
         eprintln!("probecut: frame {} failed: {}", f.frame, f.error);
     }
-    file.save(args.output.as_deref(), output_format(args.format))?;
+    file.save(args.out.output.as_deref(), format)?;
     if file.failed.is_empty() {
         Ok(ExitCode::SUCCESS)
     } else {
@@ -509,14 +539,6 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     }
 }
 
-fn output_format(f: FormatArg) -> OutputFormat {
-    match f {
-        FormatArg::Json => OutputFormat::Json,
-        FormatArg::Csv => OutputFormat::Csv,
-        FormatArg::Usda => OutputFormat::Usda,
-    }
-}
-
 fn nonfinite(n: NonFiniteArg) -> NonFinite {
     match n {
         NonFiniteArg::Error => NonFinite::Error,
@@ -527,8 +549,9 @@ fn nonfinite(n: NonFiniteArg) -> NonFinite {
 fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
     let settings = args.matching.settings()?;
     let mut file = LightsFile::load(&args.lights)?;
+    let format = args.out.format()?;
     pipeline::track(&mut file, &settings);
-    file.save(args.output.as_deref(), OutputFormat::Json)?;
+    file.save(args.out.output.as_deref(), format)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -565,15 +588,13 @@ fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         exact.is_some(),
         measures,
     );
-    report.save(&args.output)?;
-    eprintln!(
-        "probecut: wrote {}",
-        args.output.join("report.html").display()
-    );
+    let page = report.save(&args.output)?;
+    eprintln!("probecut: wrote {}", page.display());
     Ok(ExitCode::SUCCESS)
 }
 
 fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
+    let format = args.out.format()?;
     let mut file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
         eprintln!(
@@ -601,7 +622,7 @@ fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
             eprintln!("{name:<24} {:>12} {:>12}", f(b), f(a));
         }
     }
-    file.save(args.output.as_deref(), output_format(args.format))?;
+    file.save(args.out.output.as_deref(), format)?;
     Ok(ExitCode::SUCCESS)
 }
 
@@ -695,6 +716,7 @@ fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
 }
 
 fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
+    let format = args.out.format()?;
     let files = args
         .parts
         .iter()
@@ -706,7 +728,7 @@ fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
         );
     }
     let merged = lights_file::merge(&files)?;
-    merged.save(args.output.as_deref(), OutputFormat::Json)?;
+    merged.save(args.out.output.as_deref(), format)?;
     Ok(if merged.failed.is_empty() {
         ExitCode::SUCCESS
     } else {

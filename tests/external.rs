@@ -40,24 +40,103 @@ fn ok(o: &Output) {
     );
 }
 
-fn usd_check(usda: &Path, json: &Path) {
+fn python(script: &str, args: &[&Path]) {
     let o = Command::new("python3")
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/usd_check.py"))
-        .arg(usda)
-        .arg(json)
+        .arg(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("tests")
+                .join(script),
+        )
+        .args(args)
         .output()
         .expect("python3 runs");
     ok(&o);
     eprintln!("{}", String::from_utf8_lossy(&o.stdout));
 }
 
-#[test]
-fn usd_library_reads_the_export() {
-    if !have(
+fn usd_check(usda: &Path, json: &Path) {
+    python("usd_check.py", &[usda, json]);
+}
+
+fn have_usd() -> bool {
+    have(
         "Pixar's USD (pip install usd-core)",
         "python3",
         &["-c", "import pxr.UsdLux"],
-    ) {
+    )
+}
+
+/// The brightest DistantLight of a probe with a sun points at the sun pixel, as OpenEXR's
+/// lat-long map gives its direction (computed in the script from the formula, with the
+/// pixel found by OpenImageIO), within one pixel's angle; at 16 and 64 lights.
+#[test]
+fn usd_sun_light_points_at_the_sun_pixel_as_openexr_maps_it() {
+    if !have_usd()
+        || !have(
+            "OpenImageIO for Python (pip install openimageio)",
+            "python3",
+            &["-c", "import OpenImageIO"],
+        )
+    {
+        return;
+    }
+    let dir = common::tempdir::TempDir::new();
+    let probe = Path::new(env!("CARGO_MANIFEST_DIR")).join("sequences/probes/sunrise.exr");
+    for n in ["16", "64"] {
+        let usda = dir.path().join(format!("sun{n}.usda"));
+        ok(&probecut(&[
+            "extract",
+            probe.to_str().unwrap(),
+            "-n",
+            n,
+            "-q",
+            "-o",
+            usda.to_str().unwrap(),
+        ]));
+        python("usd_sun_check.py", &[&probe, &usda]);
+    }
+}
+
+/// `--fps` sets the layer's rates; the extension of -o picks USD.
+#[test]
+fn usd_fps_and_format_from_the_extension() {
+    if !have_usd() {
+        return;
+    }
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let json = s("t.json");
+    ok(&probecut(&[
+        "extract",
+        "sequences/sun/sun.####.exr",
+        "--frames",
+        "1001-1008",
+        "-n",
+        "16",
+        "--track",
+        "-q",
+        "-o",
+        &json,
+    ]));
+    ok(&probecut(&[
+        "track",
+        &s("t.json"),
+        "--fps",
+        "25",
+        "-o",
+        &s("t.usda"),
+    ]));
+    let o = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/usd_check.py"))
+        .args([s("t.usda"), s("t.json"), "25".into()])
+        .output()
+        .expect("python3 runs");
+    ok(&o);
+}
+
+#[test]
+fn usd_library_reads_the_export() {
+    if !have_usd() {
         return;
     }
     let dir = common::tempdir::TempDir::new();

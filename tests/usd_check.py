@@ -3,7 +3,10 @@
 against the lights JSON it was written beside: light count, orientation, colour x intensity,
 angle, time samples. Exit 0 when everything matches; otherwise prints what differs, exit 1.
 
-    python3 tests/usd_check.py lights.usda lights.json
+    python3 tests/usd_check.py lights.usda lights.json [FPS]
+
+Also: the layer's defaultPrim composes the lights when another stage references the file
+with no prim path, and an animated layer runs at FPS (default 24) frames per second.
 """
 import json
 import math
@@ -31,11 +34,23 @@ def angle_of(region, w, h):
     return min(math.degrees(2 * math.acos(c)), 359.9)
 
 
-def main(usda, lights_json):
+def check_reference(usda, want):
+    """A plain reference (no prim path) to the file composes its defaultPrim's lights."""
+    stage = Usd.Stage.CreateInMemory()
+    prim = stage.DefinePrim("/Shot/Lights")
+    prim.GetReferences().AddReference(usda)
+    got = [p for p in Usd.PrimRange(prim) if p.IsA(UsdLux.DistantLight)]
+    if len(got) != want:
+        fail(f"a reference to {usda} composes {len(got)} DistantLights, want {want}")
+
+
+def main(usda, lights_json, fps=24.0):
     data = json.load(open(lights_json))
     stage = Usd.Stage.Open(usda)
     if stage is None:
         fail(f"USD cannot open {usda}")
+    if not stage.HasDefaultPrim() or stage.GetDefaultPrim().GetName() != "ProbeLights":
+        fail("the layer has no defaultPrim ProbeLights")
     if UsdGeom.GetStageUpAxis(stage) != UsdGeom.Tokens.y:
         fail("upAxis is not Y")
     lights = [p for p in stage.Traverse() if p.IsA(UsdLux.DistantLight)]
@@ -86,11 +101,14 @@ def main(usda, lights_json):
             if abs(a - angle_of(l["region"], f["width"], f["height"])) > 1e-3:
                 fail(f"{prim.GetPath()}: angle {a}")
             checked += 1
+    check_reference(usda, len(lights))
     if animated:
         if stage.GetStartTimeCode() != frames[0]["frame"] or stage.GetEndTimeCode() != frames[-1]["frame"]:
             fail("start/end time codes are not the first and last frames")
+        if stage.GetTimeCodesPerSecond() != fps or stage.GetFramesPerSecond() != fps:
+            fail(f"{stage.GetTimeCodesPerSecond()} time codes and {stage.GetFramesPerSecond()} frames per second, want {fps}")
     print(f"usd_check: {len(lights)} DistantLights, {checked} light samples match the JSON")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1], sys.argv[2])
+    main(sys.argv[1], sys.argv[2], *(float(a) for a in sys.argv[3:4]))

@@ -156,13 +156,40 @@ pub struct LightsFile {
     pub failed: Vec<FailedFrame>,
 }
 
-/// Output formats of `extract`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// Output formats of a lights file.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub enum OutputFormat {
     Json,
     Csv,
     /// A USD text layer (see [`super::usda`]).
-    Usda,
+    Usda(super::usda::UsdOptions),
+}
+
+impl OutputFormat {
+    /// The format an output file's extension names: `.json`, `.csv` or `.usda` (any case).
+    /// None for no extension; Err for another one, naming the extensions known (binary
+    /// `.usd`/`.usdc` get a message of their own: only the text layer is written).
+    pub fn from_extension(path: &Path, usd: super::usda::UsdOptions) -> Result<Option<Self>> {
+        let Some(ext) = path.extension().and_then(|e| e.to_str()) else {
+            return Ok(None);
+        };
+        let bad = |message: String| Error::Output {
+            path: path.to_path_buf(),
+            message,
+        };
+        match ext.to_ascii_lowercase().as_str() {
+            "json" => Ok(Some(OutputFormat::Json)),
+            "csv" => Ok(Some(OutputFormat::Csv)),
+            "usda" => Ok(Some(OutputFormat::Usda(usd))),
+            "usd" | "usdc" | "usdz" => Err(bad(format!(
+                "probecut writes USD as a text layer only: name the file .usda (binary .{ext} \
+                 can be made from it with `usdcat in.usda -o out.{ext}`)"
+            ))),
+            _ => Err(bad(format!(
+                "unknown extension .{ext}: use .json, .csv or .usda, or name the format"
+            ))),
+        }
+    }
 }
 
 impl LightsFile {
@@ -201,7 +228,7 @@ impl LightsFile {
         let write = |out: &mut dyn Write| match format {
             OutputFormat::Json => self.write_json(out),
             OutputFormat::Csv => self.write_csv(out),
-            OutputFormat::Usda => super::usda::write_usda(self, out),
+            OutputFormat::Usda(options) => super::usda::write_usda(self, &options, out),
         };
         match path {
             Some(p) => super::write_atomic(p, write),

@@ -16,9 +16,14 @@
 //!   intensity 0 and colour white.
 //! - `inputs:angle`: the angular diameter (degrees) of the disc with the region's solid
 //!   angle Ω = Δφ·(cos θ₀ − cos θ₁): 2·acos(1 − Ω/2π), capped just below 360.
-//! - Time: time codes are frame numbers (`timeCodesPerSecond = 24`). In a frame where a
-//!   track has no light, its intensity is 0 and its orientation, colour and angle hold the
-//!   nearest frame's values, so nothing swings while it is off.
+//! - Time: time codes are frame numbers; `timeCodesPerSecond` and `framesPerSecond` are
+//!   [`UsdOptions::fps`] (24 by default). A track has time samples only at the frames where
+//!   it has a light, plus an intensity of 0 at the file's frame just before it appears and
+//!   just after it goes (also around a gap), so a light is born and dies at zero intensity.
+//!   Orientation, colour and angle are sampled where the track has a light only: USD holds
+//!   the first and last values outside them, so nothing swings while a light is off.
+//! - The layer's `defaultPrim` is the `ProbeLights` Xform, so a plain reference to the file
+//!   composes the lights.
 //! - `probecut:track` (custom int) holds the track id.
 
 use crate::cut::Region;
@@ -93,9 +98,26 @@ fn colour(c: [f64; 3]) -> String {
     format!("({}, {}, {})", c[0] as f32, c[1] as f32, c[2] as f32)
 }
 
+/// How the USD layer is timed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct UsdOptions {
+    /// Frames per second: the layer's `timeCodesPerSecond` and `framesPerSecond`.
+    pub fps: f64,
+}
+
+impl Default for UsdOptions {
+    fn default() -> Self {
+        UsdOptions { fps: 24.0 }
+    }
+}
+
 /// Writes `file` as a USD text layer. A file with more than one frame must be tracked
 /// (every light has a track id); Err names what is missing.
-pub fn write_usda(file: &LightsFile, out: &mut dyn Write) -> std::io::Result<()> {
+pub fn write_usda(
+    file: &LightsFile,
+    options: &UsdOptions,
+    out: &mut dyn Write,
+) -> std::io::Result<()> {
     let animated = file.frames.len() > 1;
     if animated && !file.is_tracked() {
         return Err(std::io::Error::other(
@@ -114,12 +136,14 @@ pub fn write_usda(file: &LightsFile, out: &mut dyn Write) -> std::io::Result<()>
         file.frames.len(),
         file.settings.lights
     )?;
+    writeln!(out, "    defaultPrim = \"ProbeLights\"")?;
     writeln!(out, "    upAxis = \"Y\"")?;
     writeln!(out, "    metersPerUnit = 1")?;
     if animated {
         writeln!(out, "    startTimeCode = {first}")?;
         writeln!(out, "    endTimeCode = {last}")?;
-        writeln!(out, "    timeCodesPerSecond = 24")?;
+        writeln!(out, "    timeCodesPerSecond = {}", options.fps)?;
+        writeln!(out, "    framesPerSecond = {}", options.fps)?;
     }
     writeln!(out, ")")?;
     writeln!(out)?;
@@ -150,57 +174,52 @@ pub fn write_usda(file: &LightsFile, out: &mut dyn Write) -> std::io::Result<()>
     writeln!(out, "}}")
 }
 
-/// One track's prim with a sample at every frame of the file.
+/// One track's prim: its samples where it has a light, and intensity 0 at the file's
+/// frames next to those where it has none.
 fn write_track(
     out: &mut dyn Write,
     id: u64,
     samples: &BTreeMap<i64, Sample>,
     frames: &[FrameRecord],
 ) -> std::io::Result<()> {
-    // At a frame without the track: the nearest frame's sample (the earlier on ties), off.
-    let at = |frame: i64| -> Sample {
-        if let Some(s) = samples.get(&frame) {
-            return *s;
-        }
-        let before = samples.range(..frame).next_back();
-        let after = samples.range(frame..).next();
-        let nearest = match (before, after) {
-            (Some(b), Some(a)) => {
-                if frame - b.0 <= a.0 - frame {
-                    b.1
-                } else {
-                    a.1
+    let lit: Vec<(i64, Sample)> = samples.iter().map(|(&f, &s)| (f, s)).collect();
+    // Intensity: the lit frames, and a zero at every unlit frame of the file that is next
+    // to a lit one (the frame before a birth, the frame after a death).
+    let mut intensity: Vec<(i64, f64)> = Vec::with_capacity(lit.len() + 2);
+    for (i, f) in frames.iter().enumerate() {
+        match samples.get(&f.frame) {
+            Some(s) => intensity.push((f.frame, s.intensity)),
+            None => {
+                let lit_at = |j: Option<usize>| {
+                    j.and_then(|j| frames.get(j))
+                        .is_some_and(|g| samples.contains_key(&g.frame))
+                };
+                if lit_at(i.checked_sub(1)) || lit_at(Some(i + 1)) {
+                    intensity.push((f.frame, 0.0));
                 }
             }
-            (Some(b), None) => b.1,
-            (None, Some(a)) => a.1,
-            (None, None) => {
-                return Sample {
-                    orient: DQuat::IDENTITY,
-                    intensity: 0.0,
-                    colour: [1.0; 3],
-                    angle: 0.0,
-                }
-            }
-        };
-        Sample {
-            intensity: 0.0,
-            ..*nearest
         }
-    };
-    let all: Vec<(i64, Sample)> = frames.iter().map(|f| (f.frame, at(f.frame))).collect();
+    }
     write_light(
         out,
         &format!("track_{id}"),
         Some(id),
-        Values::Animated(&all),
+        Values::Animated {
+            lit: &lit,
+            intensity: &intensity,
+        },
     )
 }
 
-/// A light's values: one set, or one per frame.
+/// A light's values: one set, or time samples.
 enum Values<'a> {
     Still(Sample),
-    Animated(&'a [(i64, Sample)]),
+    Animated {
+        /// Every value at the frames where the track has a light.
+        lit: &'a [(i64, Sample)],
+        /// Intensity at those frames and the zeros around them.
+        intensity: &'a [(i64, f64)],
+    },
 }
 
 /// One DistantLight prim: each attribute a plain value or time samples.
@@ -212,9 +231,9 @@ fn write_light(
 ) -> std::io::Result<()> {
     let attr = |out: &mut dyn Write, decl: &str, value: &dyn Fn(&Sample) -> String| match &values {
         Values::Still(s) => writeln!(out, "        {decl} = {}", value(s)),
-        Values::Animated(all) => {
+        Values::Animated { lit, .. } => {
             writeln!(out, "        {decl}.timeSamples = {{")?;
-            for (frame, s) in all.iter() {
+            for (frame, s) in lit.iter() {
                 writeln!(out, "            {frame}: {},", value(s))?;
             }
             writeln!(out, "        }}")
@@ -224,9 +243,20 @@ fn write_light(
     writeln!(out, "    {{")?;
     attr(out, "float inputs:angle", &|s| (s.angle as f32).to_string())?;
     attr(out, "color3f inputs:color", &|s| colour(s.colour))?;
-    attr(out, "float inputs:intensity", &|s| {
-        (s.intensity as f32).to_string()
-    })?;
+    match &values {
+        Values::Still(s) => writeln!(
+            out,
+            "        float inputs:intensity = {}",
+            s.intensity as f32
+        )?,
+        Values::Animated { intensity, .. } => {
+            writeln!(out, "        float inputs:intensity.timeSamples = {{")?;
+            for (frame, i) in intensity.iter() {
+                writeln!(out, "            {frame}: {},", *i as f32)?;
+            }
+            writeln!(out, "        }}")?;
+        }
+    }
     writeln!(out, "        bool inputs:normalize = 1")?;
     attr(out, "quatf xformOp:orient", &|s| quat(s.orient))?;
     writeln!(

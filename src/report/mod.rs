@@ -12,7 +12,7 @@ use crate::measure::flicker::{
 use crate::measure::irradiance::GLOSSY_EXPONENT;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// The schema name of report.json.
 pub const FORMAT: &str = "probecut.report/1";
@@ -62,20 +62,37 @@ impl Report {
         }
     }
 
-    /// Writes report.json and report.html into `dir` (created if needed), atomically.
-    pub fn save(&self, dir: &Path) -> Result<()> {
-        std::fs::create_dir_all(dir).map_err(|source| Error::Write {
-            path: dir.to_path_buf(),
-            source,
-        })?;
-        crate::io::write_atomic(&dir.join("report.json"), |out| {
+    /// Where [`Report::save`] writes for `-o out`: `out` ending in `.html` is the page
+    /// itself, with its JSON beside it under the same stem (`r.html`, `r.json`); anything
+    /// else is a directory that gets report.html and report.json. Returns (html, json).
+    pub fn paths(out: &Path) -> (PathBuf, PathBuf) {
+        let is_html = out
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("html") || e.eq_ignore_ascii_case("htm"));
+        if is_html {
+            (out.to_path_buf(), out.with_extension("json"))
+        } else {
+            (out.join("report.html"), out.join("report.json"))
+        }
+    }
+
+    /// Writes the page and the JSON where [`Report::paths`] says (a directory is created if
+    /// needed), each atomically. Returns the page's path.
+    pub fn save(&self, out: &Path) -> Result<PathBuf> {
+        let (html_path, json_path) = Self::paths(out);
+        if let Some(dir) = html_path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|source| Error::Write {
+                path: dir.to_path_buf(),
+                source,
+            })?;
+        }
+        crate::io::write_atomic(&json_path, |out| {
             serde_json::to_writer_pretty(&mut *out, self)?;
             out.write_all(b"\n")
         })?;
         let page = html::render(self);
-        crate::io::write_atomic(&dir.join("report.html"), |out| {
-            out.write_all(page.as_bytes())
-        })
+        crate::io::write_atomic(&html_path, |out| out.write_all(page.as_bytes()))?;
+        Ok(html_path)
     }
 
     /// Reads a report.json, checking its schema name.
