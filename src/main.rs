@@ -9,7 +9,7 @@ use probecut::cut::{CutSettings, Placement, Split};
 use probecut::eval::{EvalSettings, Method};
 use probecut::io::frame::ReadOptions;
 use probecut::io::lights_file::{self, LightsFile, OutputFormat};
-use probecut::io::sequence::{self, FrameRange};
+use probecut::io::sequence::{self, FrameSet};
 use probecut::io::usda::UsdOptions;
 use probecut::measure::flicker::{self, ExactFrame};
 use probecut::pipeline::{self, ExtractOptions};
@@ -99,8 +99,8 @@ struct PictureInputs {
     /// A probe, a pattern ('probe.####.exr'), a directory, or files
     #[arg(required = true)]
     inputs: Vec<String>,
-    /// Frames of a sequence: A-B or A-B:step
-    #[arg(long, value_name = "A-B[:STEP]")]
+    /// Frames of a sequence: A-B, A-B:step or A-Bxstep, comma-separated (1-10,20)
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     frames: Option<String>,
     /// How regions are cut
     #[arg(long, value_enum, default_value_t = SplitArg::Median)]
@@ -158,8 +158,8 @@ struct EvalArgs {
     /// Probes: files, a pattern, or a directory (every frame is evaluated)
     #[arg(required = true)]
     inputs: Vec<String>,
-    /// Frames of a sequence to evaluate: A-B or A-B:step
-    #[arg(long, value_name = "A-B[:STEP]")]
+    /// Frames of a sequence to evaluate: A-B, A-B:step or A-Bxstep, comma-separated
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     frames: Option<String>,
     /// Light counts, comma separated
     #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [4usize, 16, 64, 256, 1024])]
@@ -318,8 +318,9 @@ struct ExtractArgs {
     /// A pattern ('probe.####.exr', 'probe.%04d.exr'), a directory, or one or more files
     #[arg(required = true)]
     inputs: Vec<String>,
-    /// Frames to cut: A-B or A-B:step (frames missing from the range are reported)
-    #[arg(long, value_name = "A-B[:STEP]")]
+    /// Frames to cut: A-B, A-B:step or A-Bxstep, comma-separated (1001-1048x2,1100); frames
+    /// missing from the list are reported
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     frames: Option<String>,
     /// Lights per frame (any count, not only powers of two)
     #[arg(short = 'n', long, default_value_t = 64)]
@@ -465,8 +466,8 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     check_count("--lights", args.lights)?;
     check_count("--max-lights", args.max_lights)?;
     let format = args.out.format()?;
-    let range = args.frames.as_deref().map(FrameRange::parse).transpose()?;
-    let frames = sequence::resolve(&args.inputs, range)?;
+    let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
+    let frames = sequence::resolve(&args.inputs, range.as_ref())?;
     if range.is_none() {
         let gaps = sequence::gaps(&frames);
         if !gaps.is_empty() {
@@ -756,8 +757,8 @@ fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
     for &n in &args.lights {
         check_count("--lights", n)?;
     }
-    let range = args.frames.as_deref().map(FrameRange::parse).transpose()?;
-    let frames = sequence::resolve(&args.inputs, range)?;
+    let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
+    let frames = sequence::resolve(&args.inputs, range.as_ref())?;
     let settings = EvalSettings {
         methods,
         counts: args.lights,
@@ -833,12 +834,8 @@ fn pictures(
         &std::path::Path,
     ) -> Result<(), probecut::Error>,
 ) -> Result<ExitCode, probecut::Error> {
-    let range = source
-        .frames
-        .as_deref()
-        .map(FrameRange::parse)
-        .transpose()?;
-    let frames = sequence::resolve(&source.inputs, range)?;
+    let range = source.frames.as_deref().map(FrameSet::parse).transpose()?;
+    let frames = sequence::resolve(&source.inputs, range.as_ref())?;
     let paths = picture_paths(output, name, &frames)?;
     let read = ReadOptions {
         layer: source.layer.clone(),

@@ -170,3 +170,96 @@ fn a_version_1_file_is_converted_on_load() {
     let e = LightsFile::load(&v1).unwrap_err().to_string();
     assert!(e.contains("probecut.lights/2"), "{e}");
 }
+
+fn frames_of(out: &Path) -> Vec<i64> {
+    LightsFile::load(out)
+        .unwrap()
+        .frames
+        .iter()
+        .map(|f| f.frame)
+        .collect()
+}
+
+#[test]
+fn frame_lists_steps_and_every_pattern_kind() {
+    let dir = common::tempdir::TempDir::new();
+    let out = dir.path().join("l.json");
+    let cut = |input: &str, frames: Option<&str>| {
+        let mut args = vec!["extract", input, "-n", "4", "-q", "-o", path(&out)];
+        if let Some(f) = frames {
+            args.extend_from_slice(&["--frames", f]);
+        }
+        probecut(&args)
+    };
+    ok(&cut(
+        "sequences/sun/sun.####.exr",
+        Some("1001-1011x2,1020,1022-1024:2"),
+    ));
+    assert_eq!(
+        frames_of(&out),
+        vec![1001, 1003, 1005, 1007, 1009, 1011, 1020, 1022, 1024]
+    );
+    for pattern in [
+        "sequences/sun/sun.$F4.exr",
+        "sequences/sun/sun.@@@@.exr",
+        "sequences/sun/sun.%04d.exr",
+    ] {
+        ok(&cut(pattern, Some("1001-1003")));
+        assert_eq!(frames_of(&out), vec![1001, 1002, 1003], "{pattern}");
+        ok(&cut(pattern, None));
+        assert_eq!(frames_of(&out).len(), 24, "{pattern}");
+    }
+    // A:B is never silently one frame.
+    let o = cut("sequences/sun/sun.####.exr", Some("1001:1048"));
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("A-B"), "{}", stderr(&o));
+    assert!(!out.exists() || frames_of(&out).len() == 24);
+}
+
+#[test]
+fn negative_frames_follow_printf() {
+    let dir = common::tempdir::TempDir::new();
+    let src = common::fixture("sun/sun.1001.exr");
+    for name in ["p.-002.exr", "p.-001.exr", "p.0000.exr", "p.0001.exr"] {
+        std::fs::copy(&src, dir.path().join(name)).unwrap();
+    }
+    let out = dir.path().join("l.json");
+    let pattern = dir.path().join("p.%04d.exr");
+    ok(&probecut(&[
+        "extract",
+        path(&pattern),
+        "-n",
+        "4",
+        "-q",
+        "-o",
+        path(&out),
+    ]));
+    assert_eq!(frames_of(&out), vec![-2, -1, 0, 1]);
+    let pattern = dir.path().join("p.####.exr");
+    ok(&probecut(&[
+        "extract",
+        path(&pattern),
+        "--frames",
+        "-2--1",
+        "-n",
+        "4",
+        "-q",
+        "-o",
+        path(&out),
+    ]));
+    assert_eq!(frames_of(&out), vec![-2, -1]);
+}
+
+#[test]
+fn a_mistyped_pattern_says_where_it_looked_and_what_is_there() {
+    let o = probecut(&["extract", "sequences/sun/sum.####.exr", "-q"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(
+        e.contains("sequences/sun") && e.contains("sun.####.exr (24 files)"),
+        "{e}"
+    );
+    let o = probecut(&["extract", "sequences/nowhere/sun.####.exr", "-q"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("does not exist"), "{}", stderr(&o));
+}

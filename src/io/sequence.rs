@@ -1,5 +1,5 @@
-//! Frame sequences: a pattern with `####` or `%04d`, a directory, or explicit files, and an
-//! optional frame range `A-B` or `A-B:step`.
+//! Frame sequences: a pattern (`####`, `@@@@`, `%04d`, `$F4`), a directory, or explicit
+//! files, and an optional `--frames` list (`A-B`, `A-B:S`, `A-BxS`, comma-separated).
 
 use crate::error::{Error, Result};
 use std::path::{Path, PathBuf};
@@ -14,61 +14,133 @@ pub struct FrameSource {
 
 /// Frames `first..=last`, every `step`-th.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct FrameRange {
+pub struct Span {
     pub first: i64,
     pub last: i64,
     pub step: i64,
 }
 
-impl FrameRange {
-    /// Parses `A`, `A-B` or `A-B:step` (A ≤ B, step ≥ 1).
-    pub fn parse(text: &str) -> Result<Self> {
-        let bad = |why: &str| {
-            Error::Sequence(format!(
-                "--frames {text:?}: {why}; expected A-B or A-B:step, e.g. 1001-1100 or 1001-1100:2"
-            ))
-        };
-        let (span, step) = match text.split_once(':') {
-            Some((span, step)) => (
-                span,
-                step.trim()
-                    .parse::<i64>()
-                    .map_err(|_| bad("the step is not a whole number"))?,
-            ),
-            None => (text, 1),
-        };
-        let num = |s: &str| {
-            s.trim()
-                .parse::<i64>()
-                .map_err(|_| bad("a frame number is not a whole number"))
-        };
-        // A leading '-' belongs to a negative first frame, not to the range.
-        let (first, last) = match span.get(1..).and_then(|rest| rest.find('-')) {
-            Some(i) => (num(&span[..i + 1])?, num(&span[i + 2..])?),
-            None => {
-                let n = num(span)?;
-                (n, n)
-            }
-        };
-        if step < 1 {
-            return Err(bad("the step must be at least 1"));
-        }
-        if first > last {
-            return Err(bad("the first frame is after the last"));
-        }
-        Ok(FrameRange { first, last, step })
+impl Span {
+    fn contains(&self, frame: i64) -> bool {
+        frame >= self.first
+            && frame <= self.last
+            && (frame as i128 - self.first as i128) % self.step as i128 == 0
     }
 
-    pub fn contains(&self, frame: i64) -> bool {
-        frame >= self.first && frame <= self.last && (frame - self.first) % self.step == 0
-    }
-
-    pub fn frames(&self) -> impl Iterator<Item = i64> {
-        (self.first..=self.last).step_by(self.step as usize)
+    /// How many frames the span holds.
+    fn len(&self) -> u128 {
+        ((self.last as i128 - self.first as i128) / self.step as i128 + 1) as u128
     }
 }
 
-/// A file-name pattern: `prefix` + frame number padded to `padding` digits + `suffix`.
+/// The frames a `--frames` list names: comma-separated spans `A`, `A-B`, `A-B:S` or
+/// `A-BxS` (every S-th frame from A to B), any of them negative (`-10--1`).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct FrameSet {
+    pub spans: Vec<Span>,
+}
+
+/// The most frames `--frames` may name: more than a day of footage at 100 fps; beyond it a
+/// list is surely a typo, and expanding it would only exhaust memory.
+pub const MAX_FRAMES: u128 = 10_000_000;
+
+impl FrameSet {
+    /// Parses a comma-separated list of `A`, `A-B`, `A-B:S` and `A-BxS` (A ≤ B, S ≥ 1).
+    /// `A:B` is refused (':' introduces a step), never read as the single frame A.
+    pub fn parse(text: &str) -> Result<Self> {
+        let bad = |part: &str, why: &str| {
+            Error::Sequence(format!(
+                "--frames {text:?}: {part:?} {why}; expected A-B, A-B:step or A-Bxstep, \
+                 comma-separated, e.g. 1001-1100, 1001-1100x2 or 1-10,20,30-40:5"
+            ))
+        };
+        let mut spans = Vec::new();
+        for part in text.split(',') {
+            let part = part.trim();
+            let (span, step) = match part.split_once([':', 'x']) {
+                Some((span, step)) => {
+                    let step: i64 = step
+                        .trim()
+                        .parse()
+                        .map_err(|_| bad(part, "has a step that is not a whole number"))?;
+                    (span, Some(step))
+                }
+                None => (part, None),
+            };
+            let num = |s: &str| {
+                s.trim()
+                    .parse::<i64>()
+                    .map_err(|_| bad(part, "holds something that is not a frame number"))
+            };
+            // A leading '-' belongs to a negative first frame, not to the range.
+            let (first, last) = match span.get(1..).and_then(|rest| rest.find('-')) {
+                Some(i) => (num(&span[..i + 1])?, num(&span[i + 2..])?),
+                None => {
+                    if step.is_some() && part.contains(':') {
+                        return Err(bad(
+                            part,
+                            "is not a range: write the frames from A to B as A-B (':' gives \
+                             a step, as in A-B:2)",
+                        ));
+                    }
+                    let n = num(span)?;
+                    (n, n)
+                }
+            };
+            let step = step.unwrap_or(1);
+            if step < 1 {
+                return Err(bad(part, "has a step below 1"));
+            }
+            if first > last {
+                return Err(bad(part, "starts after it ends"));
+            }
+            spans.push(Span { first, last, step });
+        }
+        let set = FrameSet { spans };
+        let count: u128 = set.spans.iter().map(Span::len).sum();
+        if count > MAX_FRAMES {
+            return Err(Error::Sequence(format!(
+                "--frames {text:?} names {count} frames, more than the {MAX_FRAMES} probecut \
+                 reads in one run; cut a long shot in chunks"
+            )));
+        }
+        Ok(set)
+    }
+
+    pub fn contains(&self, frame: i64) -> bool {
+        self.spans.iter().any(|s| s.contains(frame))
+    }
+
+    /// Every frame named, in increasing order, each once.
+    pub fn frames(&self) -> Vec<i64> {
+        let mut all: Vec<i64> = self
+            .spans
+            .iter()
+            .flat_map(|s| (s.first..=s.last).step_by(s.step as usize))
+            .collect();
+        all.sort_unstable();
+        all.dedup();
+        all
+    }
+}
+
+impl std::fmt::Display for FrameSet {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        for (i, s) in self.spans.iter().enumerate() {
+            let sep = if i == 0 { "" } else { "," };
+            match (s.first == s.last, s.step) {
+                (true, _) => write!(f, "{sep}{}", s.first)?,
+                (false, 1) => write!(f, "{sep}{}-{}", s.first, s.last)?,
+                (false, k) => write!(f, "{sep}{}-{}x{k}", s.first, s.last)?,
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A file-name pattern: `prefix` + frame number padded to `padding` characters + `suffix`.
+/// Padding follows printf's `%0Nd`: the width counts a minus sign, so frame −2 under a
+/// padding of 4 is `-002`.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Pattern {
     pub dir: PathBuf,
@@ -77,9 +149,58 @@ pub struct Pattern {
     pub suffix: String,
 }
 
+/// The placeholder of a file name: (start, length in bytes, padding), if any.
+fn placeholder(name: &str) -> std::result::Result<Option<(usize, usize, usize)>, &'static str> {
+    let run = |c: char| {
+        let start = name.find(c)?;
+        let len = name[start..].chars().take_while(|&d| d == c).count();
+        Some((start, len, len))
+    };
+    // `####` (Nuke, Houdini's output names) and `@@@@` (Katana, Clarisse): one per digit.
+    for c in ['#', '@'] {
+        if let Some(found @ (start, len, _)) = run(c) {
+            if name[start + len..].contains(c) {
+                return Err("it holds two runs of the placeholder; use one, e.g. probe.####.exr");
+            }
+            return Ok(Some(found));
+        }
+    }
+    // `$F4` / `$F` (Houdini): padded to the digit after F, or not at all.
+    if let Some(start) = name.find("$F") {
+        let digits = name[start + 2..]
+            .bytes()
+            .take_while(u8::is_ascii_digit)
+            .count();
+        let padding = match digits {
+            0 => 0,
+            _ => name[start + 2..start + 2 + digits]
+                .parse()
+                .map_err(|_| "$F must be followed by a padding such as $F4")?,
+        };
+        return Ok(Some((start, 2 + digits, padding)));
+    }
+    // `%04d` / `%d` (printf).
+    if let Some(start) = name.find('%') {
+        const BAD: &str = "a % placeholder must look like %04d or %d";
+        let rest = &name[start + 1..];
+        let d = rest.find('d').ok_or(BAD)?;
+        let spec = &rest[..d];
+        let padding = if spec.is_empty() {
+            0
+        } else if spec.starts_with('0') && spec.len() > 1 {
+            spec[1..].parse::<usize>().map_err(|_| BAD)?
+        } else {
+            return Err(BAD);
+        };
+        return Ok(Some((start, d + 2, padding)));
+    }
+    Ok(None)
+}
+
 impl Pattern {
-    /// Parses `dir/name.####.exr` (padding = count of #) or `dir/name.%04d.exr`
-    /// (`%d` = no padding). None if the file name holds no placeholder.
+    /// Parses `dir/name.####.exr`, `name.@@@@.exr` (padding = count of # or @),
+    /// `name.%04d.exr`, `name.$F4.exr` (`%d`, `$F` = no padding). None if the file name
+    /// holds no placeholder.
     pub fn parse(text: &str) -> Result<Option<Self>> {
         let path = Path::new(text);
         let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
@@ -89,58 +210,30 @@ impl Pattern {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         };
-        let bad = |why: &str| Error::Sequence(format!("pattern {text:?}: {why}"));
-        if let Some(start) = name.find('#') {
-            let padding = name[start..].chars().take_while(|&c| c == '#').count();
-            let suffix = &name[start + padding..];
-            if suffix.contains('#') {
-                return Err(bad("it holds two runs of #; use one, e.g. probe.####.exr"));
-            }
-            return Ok(Some(Pattern {
-                dir,
-                prefix: name[..start].to_string(),
-                padding,
-                suffix: suffix.to_string(),
-            }));
-        }
-        if let Some(start) = name.find('%') {
-            let rest = &name[start + 1..];
-            let Some(d) = rest.find('d') else {
-                return Err(bad("a % placeholder must look like %04d or %d"));
-            };
-            let spec = &rest[..d];
-            let padding = if spec.is_empty() {
-                0
-            } else if spec.starts_with('0') && spec.len() > 1 {
-                spec[1..]
-                    .parse::<usize>()
-                    .map_err(|_| bad("a % placeholder must look like %04d or %d"))?
-            } else {
-                return Err(bad("a % placeholder must look like %04d or %d"));
-            };
-            return Ok(Some(Pattern {
-                dir,
-                prefix: name[..start].to_string(),
-                padding,
-                suffix: rest[d + 1..].to_string(),
-            }));
-        }
-        Ok(None)
+        let found =
+            placeholder(name).map_err(|why| Error::Sequence(format!("pattern {text:?}: {why}")))?;
+        Ok(found.map(|(start, len, padding)| Pattern {
+            dir,
+            prefix: name[..start].to_string(),
+            padding,
+            suffix: name[start + len..].to_string(),
+        }))
     }
 
     /// The file that holds `frame`.
     pub fn path(&self, frame: i64) -> PathBuf {
-        let digits = if frame < 0 {
-            format!("-{:0width$}", -frame, width = self.padding)
-        } else {
-            format!("{:0width$}", frame, width = self.padding)
-        };
-        self.dir
-            .join(format!("{}{}{}", self.prefix, digits, self.suffix))
+        self.dir.join(format!(
+            "{}{:0width$}{}",
+            self.prefix,
+            frame,
+            self.suffix,
+            width = self.padding
+        ))
     }
 
     /// The frame number a file name stands for under this pattern, if it matches: the
-    /// digits must be exactly `padding` long, or longer without a leading zero.
+    /// number (with its sign) must be exactly `padding` long, or longer without a leading
+    /// zero; so it is the name [`Pattern::path`] gives that frame.
     pub fn frame_of(&self, name: &str) -> Option<i64> {
         let middle = name
             .strip_prefix(&self.prefix)?
@@ -149,12 +242,8 @@ impl Pattern {
         if digits.is_empty() || !digits.bytes().all(|b| b.is_ascii_digit()) {
             return None;
         }
-        let exact = digits.len() == self.padding;
-        let longer = digits.len() > self.padding && (!digits.starts_with('0') || digits == "0");
-        if !(exact || longer) {
-            return None;
-        }
-        middle.parse().ok()
+        let frame: i64 = middle.parse().ok()?;
+        (self.path(frame).file_name()?.to_str()? == name).then_some(frame)
     }
 
     /// The frames of this pattern present on disk, in frame order.
@@ -198,7 +287,7 @@ impl Pattern {
 /// - One directory: its .exr and .hdr files, which must form one numbered sequence.
 /// - Files: numbered by the last run of digits in their names when every name has one and
 ///   the numbers differ (sorted by number), otherwise 0, 1, 2 … in the order given.
-pub fn resolve(inputs: &[String], range: Option<FrameRange>) -> Result<Vec<FrameSource>> {
+pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSource>> {
     let frames = match inputs {
         [] => {
             return Err(Error::Sequence(
@@ -226,27 +315,89 @@ pub fn resolve(inputs: &[String], range: Option<FrameRange>) -> Result<Vec<Frame
     if frames.is_empty() {
         let what = inputs.join(" ");
         return Err(Error::Sequence(match range {
-            Some(r) => format!(
-                "{what}: no frame in range {}-{}:{}",
-                r.first, r.last, r.step
-            ),
+            Some(r) => format!("{what}: no frame in --frames {r}"),
             None => format!("{what}: no frames found"),
         }));
     }
     Ok(frames)
 }
 
-fn from_pattern(p: &Pattern, range: Option<FrameRange>) -> Result<Vec<FrameSource>> {
+fn from_pattern(p: &Pattern, range: Option<&FrameSet>) -> Result<Vec<FrameSource>> {
+    if !p.dir.is_dir() {
+        return Err(Error::Sequence(format!(
+            "pattern {}: the directory {} does not exist",
+            p.display(),
+            p.dir.display()
+        )));
+    }
+    let on_disk = p.scan()?;
+    if on_disk.is_empty() {
+        return Err(Error::Sequence(format!(
+            "pattern {} matches no file in {}; it holds {}",
+            p.display(),
+            p.dir.display(),
+            summary(&p.dir)
+        )));
+    }
     Ok(match range {
         Some(r) => r
             .frames()
+            .into_iter()
             .map(|frame| FrameSource {
                 frame,
                 path: p.path(frame),
             })
             .collect(),
-        None => p.scan()?,
+        None => on_disk,
     })
+}
+
+/// What a directory holds, for an error message: its numbered sequences as patterns with
+/// their frame counts, then other files, at most eight entries.
+fn summary(dir: &Path) -> String {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return "nothing readable".into();
+    };
+    let mut names: Vec<String> = entries
+        .flatten()
+        .filter_map(|e| e.file_name().to_str().map(str::to_string))
+        .filter(|n| !n.starts_with('.'))
+        .collect();
+    names.sort();
+    let mut groups: Vec<(String, usize)> = Vec::new();
+    for name in &names {
+        let key = match last_digit_run(name) {
+            Some((start, end)) => format!(
+                "{}{}{}",
+                &name[..start],
+                "#".repeat(end - start),
+                &name[end..]
+            ),
+            None => name.clone(),
+        };
+        match groups.iter_mut().find(|(k, _)| *k == key) {
+            Some((_, n)) => *n += 1,
+            None => groups.push((key, 1)),
+        }
+    }
+    if groups.is_empty() {
+        return "no files".into();
+    }
+    let shown: Vec<String> = groups
+        .iter()
+        .take(8)
+        .map(|(k, n)| match n {
+            1 => k.clone(),
+            _ => format!("{k} ({n} files)"),
+        })
+        .collect();
+    let more = groups.len().saturating_sub(8);
+    let tail = if more > 0 {
+        format!(" and {more} more")
+    } else {
+        String::new()
+    };
+    format!("{}{tail}", shown.join(", "))
 }
 
 /// The one numbered sequence of .exr/.hdr files in a directory, as a pattern.
@@ -316,7 +467,7 @@ fn last_digit_run(name: &str) -> Option<(usize, usize)> {
     Some((start, end))
 }
 
-fn from_files(files: &[String], range: Option<FrameRange>) -> Result<Vec<FrameSource>> {
+fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSource>> {
     let numbers: Option<Vec<i64>> = files
         .iter()
         .map(|f| {
@@ -372,34 +523,41 @@ pub fn gaps(frames: &[FrameSource]) -> Vec<i64> {
 mod tests {
     use super::*;
 
+    fn frames(text: &str) -> Vec<i64> {
+        FrameSet::parse(text).unwrap().frames()
+    }
+
     #[test]
     fn ranges() {
+        assert_eq!(frames("1001-1004"), vec![1001, 1002, 1003, 1004]);
+        assert_eq!(frames("1-9:2"), vec![1, 3, 5, 7, 9]);
+        assert_eq!(frames("1-9x2"), vec![1, 3, 5, 7, 9]);
+        assert_eq!(frames("7"), vec![7]);
+        assert_eq!(frames("-5-5:5"), vec![-5, 0, 5]);
+        assert_eq!(frames("-10--8"), vec![-10, -9, -8]);
+        assert_eq!(frames("-3"), vec![-3]);
+        // Comma lists are unions, in order, each frame once.
         assert_eq!(
-            FrameRange::parse("1001-1100").unwrap(),
-            FrameRange {
-                first: 1001,
-                last: 1100,
-                step: 1
-            }
+            frames("20, 1-3,2-4x2,30-34:4"),
+            vec![1, 2, 3, 4, 20, 30, 34]
         );
-        assert_eq!(
-            FrameRange::parse("1-9:2")
-                .unwrap()
-                .frames()
-                .collect::<Vec<_>>(),
-            vec![1, 3, 5, 7, 9]
-        );
-        assert_eq!(FrameRange::parse("7").unwrap().frames().count(), 1);
-        assert_eq!(
-            FrameRange::parse("-5-5").unwrap(),
-            FrameRange {
-                first: -5,
-                last: 5,
-                step: 1
-            }
-        );
-        for bad in ["", "a-b", "10-1", "1-5:0", "1-5:x"] {
-            assert!(FrameRange::parse(bad).is_err(), "{bad}");
+        assert_eq!(FrameSet::parse("1-9x2,12").unwrap().to_string(), "1-9x2,12");
+        assert!(FrameSet::parse("1-5").unwrap().contains(3));
+        assert!(!FrameSet::parse("1-5:2").unwrap().contains(4));
+        for bad in ["", "a-b", "10-1", "1-5:0", "1-5:x", "1-5x-1", "1,,2", "1-"] {
+            assert!(FrameSet::parse(bad).is_err(), "{bad}");
+        }
+        // A:B is refused with a message that says how to write a range.
+        let e = FrameSet::parse("1001:1048").unwrap_err().to_string();
+        assert!(e.contains("1001-1048") || e.contains("A-B"), "{e}");
+        // Absurd lists are refused before anything is expanded.
+        for huge in [
+            "0-9223372036854775807",
+            "1-1000000000",
+            "-9223372036854775808-0",
+        ] {
+            let e = FrameSet::parse(huge).unwrap_err().to_string();
+            assert!(e.contains("more than"), "{huge}: {e}");
         }
     }
 
@@ -418,6 +576,23 @@ mod tests {
         let r = Pattern::parse("a_%d.hdr").unwrap().unwrap();
         assert_eq!(r.path(12), PathBuf::from("./a_12.hdr"));
         assert!(Pattern::parse("a.##.#.exr").is_err());
+        assert!(Pattern::parse("a.@@.@.exr").is_err());
+        // Houdini's $F4 and $F, Katana's @@@@.
+        let h = Pattern::parse("shot/probe.$F4.exr").unwrap().unwrap();
+        assert_eq!(h.path(12), PathBuf::from("shot/probe.0012.exr"));
+        assert_eq!(h.frame_of("probe.0012.exr"), Some(12));
+        let h0 = Pattern::parse("probe_$F.exr").unwrap().unwrap();
+        assert_eq!(h0.path(12), PathBuf::from("./probe_12.exr"));
+        let k = Pattern::parse("probe.@@@@.exr").unwrap().unwrap();
+        assert_eq!(k.path(7), PathBuf::from("./probe.0007.exr"));
+        // Negative frames follow printf: %04d of −2 is -002, under every placeholder.
+        for text in ["p.%04d.exr", "p.####.exr", "p.$F4.exr", "p.@@@@.exr"] {
+            let n = Pattern::parse(text).unwrap().unwrap();
+            assert_eq!(n.path(-2), PathBuf::from("./p.-002.exr"), "{text}");
+            assert_eq!(n.frame_of("p.-002.exr"), Some(-2), "{text}");
+            assert_eq!(n.frame_of("p.-0002.exr"), None, "{text}");
+            assert_eq!(n.frame_of("p.-12345.exr"), Some(-12345), "{text}");
+        }
         assert!(Pattern::parse("a%x.exr").is_err());
         assert_eq!(Pattern::parse("plain.exr").unwrap(), None);
     }
