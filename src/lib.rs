@@ -8,10 +8,12 @@
 // formulas they implement (Σ_c, Σ_y); clippy's iterator rewrite would hide that.
 #![allow(clippy::needless_range_loop)]
 
+pub mod colour;
 pub mod cut;
 pub mod error;
 pub mod eval;
 pub mod io;
+pub mod mapping;
 pub mod measure;
 pub mod picture;
 pub mod pipeline;

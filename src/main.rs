@@ -4,6 +4,7 @@
 
 use clap::{Parser, Subcommand, ValueEnum};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use probecut::colour::{self, Weights};
 use probecut::cut::adaptive::Budget;
 use probecut::cut::{CutSettings, Placement, Split};
 use probecut::eval::{EvalSettings, Method};
@@ -11,6 +12,7 @@ use probecut::io::frame::ReadOptions;
 use probecut::io::lights_file::{self, LightsFile, OutputFormat};
 use probecut::io::sequence::{self, FrameSet};
 use probecut::io::usda::UsdOptions;
+use probecut::mapping::Mapping;
 use probecut::measure::flicker::{self, ExactFrame};
 use probecut::pipeline::{self, ExtractOptions};
 use probecut::probe::NonFinite;
@@ -108,9 +110,8 @@ struct PictureInputs {
     /// Where each light sits in its region
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
     place: PlaceArg,
-    /// EXR layer to read
-    #[arg(long, value_name = "NAME")]
-    layer: Option<String>,
+    #[command(flatten)]
+    read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
     nonfinite: NonFiniteArg,
@@ -180,9 +181,8 @@ struct EvalArgs {
     /// Output directory for eval.md, eval.csv, eval.svg
     #[arg(short = 'o', long, default_value = "eval")]
     output: PathBuf,
-    /// EXR layer to read
-    #[arg(long, value_name = "NAME")]
-    layer: Option<String>,
+    #[command(flatten)]
+    read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
     nonfinite: NonFiniteArg,
@@ -235,9 +235,8 @@ struct SourceArgs {
     /// The source frames (pattern, directory or files), for the exact comparisons
     #[arg(long, value_name = "INPUT", num_args = 1..)]
     frames: Vec<String>,
-    /// EXR layer of the source frames
-    #[arg(long, value_name = "NAME")]
-    layer: Option<String>,
+    #[command(flatten)]
+    read: ReadArgs,
     /// NaN and infinite pixels of the source frames
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
     nonfinite: NonFiniteArg,
@@ -345,9 +344,8 @@ struct ExtractArgs {
     min_share: Option<String>,
     #[command(flatten)]
     out: OutputArgs,
-    /// EXR layer to read (channels NAME.R/G/B, or the part named NAME)
-    #[arg(long, value_name = "NAME")]
-    layer: Option<String>,
+    #[command(flatten)]
+    read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
     nonfinite: NonFiniteArg,
@@ -396,6 +394,97 @@ enum SplitArg {
     Median,
     /// The cut that minimises the larger part's energy-weighted spatial variance
     Variance,
+}
+
+/// How frames are read: layer, mapping, orientation and colour.
+#[derive(clap::Args, Clone)]
+struct ReadArgs {
+    /// EXR layer to read (channels NAME.R/G/B, or the part named NAME)
+    #[arg(long, value_name = "NAME")]
+    layer: Option<String>,
+    /// How pixels map to directions [default: the EXR envmap attribute, else latlong].
+    /// Angular and mirror-ball probes are square and are resampled to lat-long
+    #[arg(long, value_enum)]
+    mapping: Option<MappingArg>,
+    /// Turn the input by this many degrees about +Y (positive turns +Z towards +X)
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    yaw: f64,
+    /// RGB primaries of the input, overriding an EXR chromaticities attribute: the
+    /// luminance weights are the Y row of their RGB→XYZ matrix
+    #[arg(long, value_enum, conflicts_with = "luminance_weights")]
+    primaries: Option<PrimariesArg>,
+    /// Luminance weights R,G,B, overriding the primaries [default: from the EXR
+    /// chromaticities, else the paper's 0.2125,0.7154,0.0721]
+    #[arg(long, value_name = "R,G,B")]
+    luminance_weights: Option<String>,
+}
+
+impl ReadArgs {
+    fn options(&self) -> Result<ReadOptions, probecut::Error> {
+        if !self.yaw.is_finite() {
+            return Err(probecut::Error::Settings(format!(
+                "--yaw {}: give a finite angle in degrees",
+                self.yaw
+            )));
+        }
+        let weights = match (&self.luminance_weights, self.primaries) {
+            (Some(w), _) => Weights::Fixed(
+                colour::parse_weights(w)
+                    .map_err(|e| probecut::Error::Settings(format!("--luminance-weights: {e}")))?,
+            ),
+            (None, Some(p)) => Weights::Primaries(p.primaries()),
+            (None, None) => Weights::FromFile,
+        };
+        Ok(ReadOptions {
+            layer: self.layer.clone(),
+            mapping: self.mapping.map(MappingArg::mapping),
+            yaw_degrees: self.yaw,
+            weights,
+            ..ReadOptions::default()
+        })
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum MappingArg {
+    Latlong,
+    Angular,
+    Mirrorball,
+}
+
+impl MappingArg {
+    fn mapping(self) -> Mapping {
+        match self {
+            MappingArg::Latlong => Mapping::Latlong,
+            MappingArg::Angular => Mapping::Angular,
+            MappingArg::Mirrorball => Mapping::Mirrorball,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum PrimariesArg {
+    Rec709,
+    Srgb,
+    Rec2020,
+    Acescg,
+    Aces2065,
+}
+
+impl PrimariesArg {
+    fn primaries(self) -> colour::Primaries {
+        match self {
+            PrimariesArg::Rec709 | PrimariesArg::Srgb => colour::REC709,
+            PrimariesArg::Rec2020 => colour::REC2020,
+            PrimariesArg::Acescg => colour::ACESCG,
+            PrimariesArg::Aces2065 => colour::ACES2065,
+        }
+    }
 }
 
 /// Where and how a lights file is written.
@@ -480,8 +569,8 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let options = ExtractOptions {
         cut: cut_settings(args.lights, args.place, args.split),
         read: ReadOptions {
-            layer: args.layer,
             max_pixels: args.max_pixels,
+            ..args.read.options()?
         },
         nonfinite: nonfinite(args.nonfinite),
         threads: args.threads,
@@ -565,10 +654,7 @@ fn exact_for(
         return Ok(None);
     }
     let found = sequence::resolve(&sources.frames, None)?;
-    let read = ReadOptions {
-        layer: sources.layer.clone(),
-        ..ReadOptions::default()
-    };
+    let read = sources.read.options()?;
     let pb = progress_bar(file.frames.len(), sources.quiet);
     pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &pb).map(Some)
 }
@@ -766,10 +852,7 @@ fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         seeds: args.seeds.max(1),
         ..EvalSettings::default()
     };
-    let read = ReadOptions {
-        layer: args.layer,
-        ..ReadOptions::default()
-    };
+    let read = args.read.options()?;
     let mut rows = Vec::new();
     for source in &frames {
         let name = source
@@ -837,10 +920,7 @@ fn pictures(
     let range = source.frames.as_deref().map(FrameSet::parse).transpose()?;
     let frames = sequence::resolve(&source.inputs, range.as_ref())?;
     let paths = picture_paths(output, name, &frames)?;
-    let read = ReadOptions {
-        layer: source.layer.clone(),
-        ..ReadOptions::default()
-    };
+    let read = source.read.options()?;
     let mut failed = Vec::new();
     for (f, path) in frames.iter().zip(&paths) {
         let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))

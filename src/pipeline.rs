@@ -88,6 +88,7 @@ fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> F
         energetic_pixels: cut.energetic_pixels,
         zero_energy: cut.energetic_pixels == 0,
         error_estimate: cut.error_estimate,
+        luminance: loaded.probe.luminance,
         lights: cut.lights.iter().map(LightRecord::from).collect(),
     }
 }
@@ -172,6 +173,8 @@ pub fn extract(
             place: options.cut.placement,
             nonfinite: Settings::nonfinite_name(options.nonfinite),
             layer: options.read.layer.clone(),
+            mapping: options.read.mapping,
+            yaw_degrees: options.read.yaw_degrees,
             coherent: options.coherent,
             split: options.cut.split,
             max_error: options.budget.max_error,

@@ -12,12 +12,23 @@ pub fn luminance(rgb: [f32; 3]) -> f64 {
     LUMINANCE[0] * rgb[0] as f64 + LUMINANCE[1] * rgb[1] as f64 + LUMINANCE[2] * rgb[2] as f64
 }
 
+/// Y = w · rgb for luminance weights `w`.
+#[inline]
+pub fn luminance_with(w: &[f64; 3], rgb: [f32; 3]) -> f64 {
+    // Clamped at 0: a space with an imaginary primary (ACES2065's blue has a negative
+    // weight) can give a real, non-negative pixel a negative Y, which is no energy.
+    (w[0] * rgb[0] as f64 + w[1] * rgb[1] as f64 + w[2] * rgb[2] as f64).max(0.0)
+}
+
 /// A lat-long frame: `width × height` pixels of linear RGB radiance, row-major from the top.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Probe {
     pub width: usize,
     pub height: usize,
     pub rgb: Vec<[f32; 3]>,
+    /// The weights of monochrome energy Y = w · rgb in the frame's RGB: the paper's
+    /// [`LUMINANCE`] unless the file's primaries say otherwise ([`crate::colour`]).
+    pub luminance: [f64; 3],
 }
 
 /// What to do with NaN and infinite samples.
@@ -43,8 +54,8 @@ pub struct PixelCounts {
 /// done while the row is still in cache (readers call it as they decode, where the file's
 /// layout allows, and otherwise after the whole frame is decoded).
 pub trait RowSink {
-    /// The frame's size, before any row.
-    fn begin(&mut self, width: usize, height: usize);
+    /// The frame's size and luminance weights, before any row.
+    fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]);
     /// The next row; the sink may change it in place (sanitising does).
     fn row(&mut self, row: &mut [[f32; 3]]);
 }
@@ -53,7 +64,7 @@ pub trait RowSink {
 pub struct NoSink;
 
 impl RowSink for NoSink {
-    fn begin(&mut self, _: usize, _: usize) {}
+    fn begin(&mut self, _: usize, _: usize, _: [f64; 3]) {}
     fn row(&mut self, _: &mut [[f32; 3]]) {}
 }
 
@@ -93,13 +104,25 @@ pub fn sanitize_pixels(pixels: &mut [[f32; 3]]) -> PixelCounts {
 }
 
 impl Probe {
-    /// A probe of one radiance everywhere.
-    pub fn constant(width: usize, height: usize, rgb: [f32; 3]) -> Self {
+    /// A probe of the given pixels, with the paper's luminance weights.
+    pub fn new(width: usize, height: usize, rgb: Vec<[f32; 3]>) -> Self {
         Probe {
             width,
             height,
-            rgb: vec![rgb; width * height],
+            rgb,
+            luminance: LUMINANCE,
         }
+    }
+
+    /// A probe of one radiance everywhere.
+    pub fn constant(width: usize, height: usize, rgb: [f32; 3]) -> Self {
+        Probe::new(width, height, vec![rgb; width * height])
+    }
+
+    /// Monochrome energy Y of a radiance in this frame's RGB.
+    #[inline]
+    pub fn y(&self, rgb: [f32; 3]) -> f64 {
+        luminance_with(&self.luminance, rgb)
     }
 
     /// Radiance of pixel (x, y).
@@ -148,7 +171,10 @@ impl Probe {
     /// exactly. Used to make turning sequences for tests and studies.
     pub fn turned(&self, degrees: f64) -> Probe {
         let w = self.width;
-        let mut out = Probe::constant(w, self.height, [0.0; 3]);
+        let mut out = Probe {
+            luminance: self.luminance,
+            ..Probe::constant(w, self.height, [0.0; 3])
+        };
         if w == 0 {
             return out;
         }
@@ -169,6 +195,7 @@ impl Probe {
         Probe {
             width: self.width,
             height: self.height,
+            luminance: self.luminance,
             rgb: self
                 .rgb
                 .iter()

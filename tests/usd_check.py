@@ -94,7 +94,7 @@ def main(usda, lights_json, fps=24.0):
             rgb = [c * intensity for c in colour]
             if not close(rgb, l["rgb"], 1e-5):
                 fail(f"{prim.GetPath()} frame {f['frame']}: colour x intensity {rgb}, rgb {l['rgb']}")
-            y = sum(w * c for w, c in zip(LUM, l["rgb"]))
+            y = sum(w * c for w, c in zip(f.get("luminance", LUM), l["rgb"]))
             if abs(intensity - y) > 1e-5 * max(1.0, y):
                 fail(f"{prim.GetPath()}: intensity {intensity}, luminance {y}")
             a = light.GetAngleAttr().Get(t)

@@ -137,9 +137,11 @@ pub fn smallest_count(
 
 /// Merges every light holding less than `share` of the lights' total energy into its
 /// nearest remaining neighbour, the weakest first (ties: the earlier light), until every
-/// light holds at least that share or one light is left. Σ rgb is unchanged.
-pub fn merge_small(mut lights: Vec<Light>, share: f64) -> Vec<Light> {
-    let total: f64 = lights.iter().map(Light::energy).sum();
+/// light holds at least that share or one light is left. Energy is Y = `luminance` · rgb.
+/// Σ rgb is unchanged.
+pub fn merge_small(mut lights: Vec<Light>, share: f64, luminance: [f64; 3]) -> Vec<Light> {
+    let energy = |l: &Light| l.energy_with(luminance);
+    let total: f64 = lights.iter().map(energy).sum();
     if share.is_nan() || share <= 0.0 || total.is_nan() || total <= 0.0 {
         return lights;
     }
@@ -148,12 +150,11 @@ pub fn merge_small(mut lights: Vec<Light>, share: f64) -> Vec<Light> {
             return lights;
         }
         let weakest = (0..lights.len()).min_by(|&a, &b| {
-            lights[a]
-                .energy()
-                .total_cmp(&lights[b].energy())
+            energy(&lights[a])
+                .total_cmp(&energy(&lights[b]))
                 .then(a.cmp(&b))
         });
-        let Some(i) = weakest.filter(|&i| lights[i].energy() < share * total) else {
+        let Some(i) = weakest.filter(|&i| energy(&lights[i]) < share * total) else {
             return lights;
         };
         let small = lights.remove(i);
@@ -167,7 +168,7 @@ pub fn merge_small(mut lights: Vec<Light>, share: f64) -> Vec<Light> {
             return vec![small];
         };
         let receiver = &mut lights[j];
-        let (ea, eb) = (receiver.energy(), small.energy());
+        let (ea, eb) = (energy(receiver), energy(&small));
         let d = receiver.direction * ea + small.direction * eb;
         if d.length() > 1e-12 * (ea + eb) && d.is_finite() {
             receiver.direction = d.normalize();

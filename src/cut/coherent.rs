@@ -35,7 +35,7 @@ use super::median::Axis;
 use super::sat::EnergyTable;
 use super::variance::MomentTable;
 use super::Light;
-use crate::probe::{Probe, LUMINANCE};
+use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
 use std::f64::consts::PI;
@@ -412,7 +412,7 @@ pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>
     // f32 with a margin (one vectorisable pass), and only blocks that may hold a pixel
     // above the ramp's foot, luminance > SOURCE_OFF · share / dΩ, are looked at in f64.
     const BLOCK: usize = 32;
-    let l32 = LUMINANCE.map(|c| c as f32);
+    let l32 = probe.luminance.map(|c| c as f32);
     for (y, row) in probe.rgb.chunks_exact(w).take(h).enumerate() {
         let foot = SOURCE_OFF * share / d_omega[y];
         let foot32 = (foot * (1.0 - 1e-3)) as f32;
@@ -424,7 +424,7 @@ pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>
                 continue;
             }
             for (k, &p) in block.iter().enumerate() {
-                let lum = crate::probe::luminance(p);
+                let lum = probe.y(p);
                 if lum > foot {
                     let ramp = (lum * d_omega[y] / share - SOURCE_OFF) / (SOURCE_ON - SOURCE_OFF);
                     if ramp > 0.0 {
@@ -641,7 +641,14 @@ fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
 
 /// Σ over the pixels of `row` (frame columns `x0..`, `sin λ`/`cos λ` from `angles`) of
 /// weight × (R, G, B, Y, Y sin λ, Y cos λ), added to `acc`.
-fn accumulate(row: &[[f32; 3]], x0: usize, angles: &PixelAngles, weight: f64, acc: &mut [f64; 6]) {
+fn accumulate(
+    row: &[[f32; 3]],
+    x0: usize,
+    angles: &PixelAngles,
+    lum_w: &[f64; 3],
+    weight: f64,
+    acc: &mut [f64; 6],
+) {
     let n = row.len();
     let (sin, cos) = (&angles.sin_lon[x0..x0 + n], &angles.cos_lon[x0..x0 + n]);
     // Four interleaved partial sums (pixel i into sum i mod 4), added in a fixed order:
@@ -649,7 +656,7 @@ fn accumulate(row: &[[f32; 3]], x0: usize, angles: &PixelAngles, weight: f64, ac
     let mut s = [[0.0f64; 6]; 4];
     let add = |s: &mut [f64; 6], p: &[f32; 3], sp: f64, cp: f64| {
         let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
-        let lum = LUMINANCE[0] * r + LUMINANCE[1] * g + LUMINANCE[2] * b;
+        let lum = (lum_w[0] * r + lum_w[1] * g + lum_w[2] * b).max(0.0);
         s[0] += r;
         s[1] += g;
         s[2] += b;
@@ -705,14 +712,28 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
             for (lo, hi) in [(full_start, full_end.min(w)), (full_start.max(w), full_end)] {
                 if lo < hi {
                     let px = if lo < w { lo } else { lo - w };
-                    accumulate(&row[px..px + (hi - lo)], px, &angles, 1.0, &mut acc);
+                    accumulate(
+                        &row[px..px + (hi - lo)],
+                        px,
+                        &angles,
+                        &probe.luminance,
+                        1.0,
+                        &mut acc,
+                    );
                 }
             }
             for x in partial.clone() {
                 let wx = coverage(x, r.x0, r.x1);
                 if wx > 0.0 {
                     let px = if x < w { x } else { x - w };
-                    accumulate(&row[px..px + 1], px, &angles, wx, &mut acc);
+                    accumulate(
+                        &row[px..px + 1],
+                        px,
+                        &angles,
+                        &probe.luminance,
+                        wx,
+                        &mut acc,
+                    );
                 }
             }
             let [sr, sg, sb, sy, ssin, scos] = acc;

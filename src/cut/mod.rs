@@ -65,9 +65,15 @@ pub struct Light {
 }
 
 impl Light {
-    /// The light's monochrome energy, Y of its rgb.
+    /// The light's monochrome energy, Y of its rgb with the paper's weights (what tracking
+    /// and the stability measures compare).
     pub fn energy(&self) -> f64 {
-        LUMINANCE[0] * self.rgb[0] + LUMINANCE[1] * self.rgb[1] + LUMINANCE[2] * self.rgb[2]
+        self.energy_with(LUMINANCE)
+    }
+
+    /// Y = w · rgb for luminance weights `w`.
+    pub fn energy_with(&self, w: [f64; 3]) -> f64 {
+        w[0] * self.rgb[0] + w[1] * self.rgb[1] + w[2] * self.rgb[2]
     }
 
     /// Lat-long position of the light's direction.
@@ -336,7 +342,8 @@ impl Workspace {
             _ => self.cut_tabled(probe, settings),
         };
         if let Some(share) = budget.min_share {
-            cut.lights = adaptive::merge_small(std::mem::take(&mut cut.lights), share);
+            cut.lights =
+                adaptive::merge_small(std::mem::take(&mut cut.lights), share, probe.luminance);
             if let Some(reference) = &reference {
                 cut.error_estimate = Some(reference.error(&cut.lights));
             }

@@ -2,7 +2,7 @@
 //! region's energy centroid on the sphere (or the region's centre).
 
 use super::{Light, Placement, Region};
-use crate::probe::{Probe, LUMINANCE};
+use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
 
@@ -22,12 +22,12 @@ struct RegionSums {
 /// compiler can vectorise); the lanes are added in a fixed order at the end of the row, so
 /// the result is the same on every run and thread count.
 #[inline]
-fn row_sums(row: &[[f32; 3]], sin_lon: &[f64], cos_lon: &[f64]) -> [f64; 6] {
+fn row_sums(row: &[[f32; 3]], sin_lon: &[f64], cos_lon: &[f64], lum_w: &[f64; 3]) -> [f64; 6] {
     const LANES: usize = 4;
     let mut acc = [[0.0f64; LANES]; 6];
     let mut add = |j: usize, p: &[f32; 3], sp: f64, cp: f64| {
         let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
-        let lum = LUMINANCE[0] * r + LUMINANCE[1] * g + LUMINANCE[2] * b;
+        let lum = (lum_w[0] * r + lum_w[1] * g + lum_w[2] * b).max(0.0);
         acc[0][j] += r;
         acc[1][j] += g;
         acc[2][j] += b;
@@ -57,8 +57,12 @@ fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) 
     let (x0, x1) = (r.x0 as usize, r.x1 as usize);
     for y in r.y0 as usize..r.y1 as usize {
         let row = &probe.rgb[y * probe.width + x0..y * probe.width + x1];
-        let [rr, gg, bb, ys, ysin, ycos] =
-            row_sums(row, &angles.sin_lon[x0..x1], &angles.cos_lon[x0..x1]);
+        let [rr, gg, bb, ys, ysin, ycos] = row_sums(
+            row,
+            &angles.sin_lon[x0..x1],
+            &angles.cos_lon[x0..x1],
+            &probe.luminance,
+        );
         let w = d_omega[y];
         let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
         sums.rgb[0] += rr * w;

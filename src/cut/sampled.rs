@@ -7,7 +7,7 @@
 //! seed gives the same lights on every machine and run.
 
 use super::{Light, Region};
-use crate::probe::{luminance, Probe};
+use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
 
 /// SplitMix64: a 64-bit generator with a one-word state; uniform in [0, 1) via the top 53
@@ -53,7 +53,7 @@ impl EnergyCdf {
             .iter()
             .enumerate()
             .map(|(i, &p)| {
-                run += luminance(p) * d_omega[i / probe.width.max(1)];
+                run += probe.y(p) * d_omega[i / probe.width.max(1)];
                 run
             })
             .collect();
@@ -93,7 +93,7 @@ pub fn sampled_lights(probe: &Probe, cdf: &EnergyCdf, n: usize, seed: u64) -> Ve
             let i = cdf.pixel(rng.next_f64());
             let (x, y) = (i % cdf.width, i / cdf.width);
             let p = probe.rgb[i];
-            let e = luminance(p) * d_omega[y];
+            let e = probe.y(p) * d_omega[y];
             // e > 0: a pixel without energy has an empty interval and is never drawn.
             let scale = d_omega[y] * total / (n as f64 * e);
             Light {

@@ -10,7 +10,9 @@
 //! exactly, by counting pixels, never by comparing a float sum with zero.
 
 use super::Region;
-use crate::probe::{feed_rows, luminance, sanitize_pixels, NonFinite, PixelCounts, Probe, RowSink};
+use crate::probe::{
+    feed_rows, luminance_with, sanitize_pixels, NonFinite, PixelCounts, Probe, RowSink,
+};
 use crate::sphere;
 
 /// A summed-area table of one quantity per pixel, accumulated in f64.
@@ -80,6 +82,8 @@ pub struct EnergyTable {
     dense: bool,
     /// Solid angle of a pixel in each row.
     d_omega: Vec<f64>,
+    /// Luminance weights of the frame's RGB.
+    weights: [f64; 3],
     /// Energies, then running row sums, of the rows pushed but not yet in the table.
     scratch: Vec<f64>,
     pending: usize,
@@ -101,7 +105,7 @@ impl EnergyTable {
     /// Rebuilds the tables for another sanitised probe, reusing their memory (a sequence's
     /// frames then cost no fresh allocation, and no page faults, per frame).
     pub fn rebuild(&mut self, probe: &Probe) {
-        self.begin(probe.width, probe.height);
+        self.begin(probe.width, probe.height, probe.luminance);
         for row in probe
             .rgb
             .chunks_exact(probe.width.max(1))
@@ -112,9 +116,11 @@ impl EnergyTable {
         self.finish();
     }
 
-    /// Starts tables for a `width × height` frame whose rows follow, top to bottom.
-    pub fn begin(&mut self, width: usize, height: usize) {
+    /// Starts tables for a `width × height` frame whose rows follow, top to bottom; energy
+    /// is Y = `luminance` · rgb times the pixel's solid angle.
+    pub fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]) {
         let stride = width + 1;
+        self.weights = luminance;
         self.width = width;
         self.height = height;
         self.rows_in = 0;
@@ -138,7 +144,7 @@ impl EnergyTable {
         let k = self.pending;
         let e = &mut self.scratch[k * w..(k + 1) * w];
         for (e, &p) in e.iter_mut().zip(row) {
-            *e = luminance(p) * dw;
+            *e = luminance_with(&self.weights, p) * dw;
         }
         let dark = e.iter().fold(false, |d, &v| d | (v == 0.0));
         if dark || !self.dense {
@@ -218,7 +224,7 @@ impl EnergyTable {
         here[0] = 0;
         let mut run = 0u32;
         for x in 0..w {
-            run += u32::from(luminance(row[x]) > 0.0);
+            run += u32::from(luminance_with(&self.weights, row[x]) > 0.0);
             here[x + 1] = above[x + 1] + run;
         }
     }
@@ -231,7 +237,7 @@ impl EnergyTable {
         policy: NonFinite,
     ) -> Result<PixelCounts, u64> {
         let mut sink = SanitizingSink::new(self);
-        sink.begin(probe.width, probe.height);
+        sink.begin(probe.width, probe.height, probe.luminance);
         feed_rows(probe, 0, &mut sink);
         sink.finish(policy)
     }
@@ -291,9 +297,9 @@ pub struct SanitizingSink<'t> {
 }
 
 impl RowSink for SanitizingSink<'_> {
-    fn begin(&mut self, width: usize, height: usize) {
+    fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]) {
         self.counts = PixelCounts::default();
-        self.table.begin(width, height);
+        self.table.begin(width, height, luminance);
     }
 
     /// Cleans the next row in place and adds it to the table.
@@ -326,6 +332,7 @@ impl<'t> SanitizingSink<'t> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::probe::luminance;
 
     #[test]
     fn region_sums_match_direct_sums() {

@@ -29,7 +29,7 @@
 use super::median::{feasible_boundaries, halves, Axis, Candidate};
 use super::sat::EnergyTable;
 use super::Region;
-use crate::probe::{luminance, Probe};
+use crate::probe::Probe;
 use crate::sphere;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
@@ -68,7 +68,7 @@ impl MomentTable {
             let above = &above[y * stride..];
             here[0] = [0.0; 4];
             for x in 0..w {
-                let e = luminance(probe.rgb[y * w + x]) * d_omega[y];
+                let e = probe.y(probe.rgb[y * w + x]) * d_omega[y];
                 let xc = x as f64 + 0.5 - cx;
                 let ex = e * xc;
                 let ey = e * yc;
@@ -214,7 +214,7 @@ mod tests {
         let mut direct = [0.0f64; 4];
         for y in 1..7 {
             for x in 2..14 {
-                let w = luminance(p.at(x, y)) * d[y];
+                let w = p.y(p.at(x, y)) * d[y];
                 let (xc, yc) = (x as f64 + 0.5 - 8.0, y as f64 + 0.5 - 4.0);
                 direct[0] += w * xc;
                 direct[1] += w * yc;

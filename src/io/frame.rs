@@ -2,18 +2,27 @@
 //! decoded in parallel) and Radiance .hdr (the `image` crate). Every reader checks the size a
 //! header declares before it allocates anything.
 
+use crate::colour::{Primaries, Weights};
 use crate::error::{Error, Result};
+use crate::mapping::{self, Mapping};
 use crate::probe::{feed_rows, NoSink, Probe, RowSink};
 use std::io::{BufReader, Read};
 use std::path::Path;
 
 /// How frames are read.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct ReadOptions {
     /// EXR layer to read; `None` reads the first layer with R, G and B channels.
     pub layer: Option<String>,
     /// A header that declares more pixels than this is refused before decoding.
     pub max_pixels: u64,
+    /// How pixels map to directions; `None` takes an EXR's `envmap` attribute, else
+    /// lat-long. Other mappings are resampled into the lat-long that is cut.
+    pub mapping: Option<Mapping>,
+    /// Degrees to turn the input about +Y (a direction d becomes R_y(yaw)·d).
+    pub yaw_degrees: f64,
+    /// How the luminance weights are chosen.
+    pub weights: Weights,
 }
 
 impl Default for ReadOptions {
@@ -21,8 +30,18 @@ impl Default for ReadOptions {
         ReadOptions {
             layer: None,
             max_pixels: 1 << 28,
+            mapping: None,
+            yaw_degrees: 0.0,
+            weights: Weights::FromFile,
         }
     }
+}
+
+/// What a file's header says about its pixels, before they are decoded.
+#[derive(Debug, Clone, Copy, Default)]
+struct Declared {
+    mapping: Option<Mapping>,
+    primaries: Option<Primaries>,
 }
 
 /// File formats recognised by their first bytes (not by their name).
@@ -53,29 +72,145 @@ pub fn read_frame(path: &Path, options: &ReadOptions) -> Result<Probe> {
 
 /// Reads a frame and hands each of its rows to `sink`, top to bottom. Scanline EXR files
 /// stored in increasing line order stream each row to the sink as soon as it is decoded
-/// (while it is in cache); other layouts hand the rows over once decoding is done.
+/// (while it is in cache); other layouts, and frames that are resampled (another mapping,
+/// or a yaw), hand the rows over once the lat-long is complete.
 pub fn read_frame_into(
     path: &Path,
     options: &ReadOptions,
     sink: &mut dyn RowSink,
 ) -> Result<Probe> {
-    let probe = match sniff(path)? {
-        Format::Exr => read_exr(path, options, sink)?,
+    let format = sniff(path)?;
+    if format == Format::Hdr && options.layer.is_some() {
+        return Err(Error::Input {
+            path: path.to_path_buf(),
+            message: "a Radiance .hdr file has no layers; --layer is for OpenEXR".into(),
+        });
+    }
+    let declared = match format {
+        Format::Exr => exr_declared(path, options)?,
+        Format::Hdr => Declared::default(),
+    };
+    let mapping = options.mapping.or(declared.mapping).unwrap_or_default();
+    let luminance = options
+        .weights
+        .resolve(declared.primaries)
+        .map_err(|message| Error::Input {
+            path: path.to_path_buf(),
+            message: format!("{message}; give --primaries or --luminance-weights"),
+        })?;
+    let direct = mapping == Mapping::Latlong && options.yaw_degrees == 0.0;
+    let mut none = NoSink;
+    let decode_sink: &mut dyn RowSink = if direct { sink } else { &mut none };
+    let mut probe = match format {
+        Format::Exr => read_exr(path, options, luminance, decode_sink)?,
         Format::Hdr => {
             let mut p = read_hdr(path, options)?;
-            sink.begin(p.width, p.height);
-            feed_rows(&mut p, 0, sink);
+            decode_sink.begin(p.width, p.height, luminance);
+            feed_rows(&mut p, 0, decode_sink);
             p
         }
     };
-    if probe.width < 2 || probe.width != 2 * probe.height {
-        return Err(Error::NotLatLong {
-            path: path.to_path_buf(),
-            width: probe.width,
-            height: probe.height,
+    probe.luminance = luminance;
+    let shape_ok = match mapping {
+        Mapping::Latlong => probe.width >= 2 && probe.width == 2 * probe.height,
+        Mapping::Angular | Mapping::Mirrorball => probe.width >= 2 && probe.width == probe.height,
+    };
+    if !shape_ok {
+        return Err(match mapping {
+            Mapping::Latlong => Error::NotLatLong {
+                path: path.to_path_buf(),
+                width: probe.width,
+                height: probe.height,
+            },
+            _ => Error::Input {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{}×{} is not a {} probe (it must be square, at least 2×2)",
+                    probe.width,
+                    probe.height,
+                    mapping.name()
+                ),
+            },
         });
     }
-    Ok(probe)
+    if direct {
+        return Ok(probe);
+    }
+    // Negative samples would deposit negative energy: clean before resampling (the sink
+    // cleans again, finding nothing).
+    probe
+        .rgb
+        .iter_mut()
+        .for_each(|p| *p = p.map(|c| if c.is_nan() || c > 0.0 { c } else { 0.0 }));
+    let mut latlong = match mapping {
+        Mapping::Latlong => probe.turned(options.yaw_degrees),
+        disc => mapping::disc_to_latlong(&probe, disc, options.yaw_degrees),
+    };
+    sink.begin(latlong.width, latlong.height, luminance);
+    feed_rows(&mut latlong, 0, sink);
+    Ok(latlong)
+}
+
+/// The mapping and primaries an EXR's header declares, after refusing what cannot be read
+/// as it says: an absurd size, a cube map, a data window other than the display window.
+fn exr_declared(path: &Path, options: &ReadOptions) -> Result<Declared> {
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
+    let mut declared = Declared::default();
+    for h in &meta.headers {
+        check_size(
+            path,
+            h.layer_size.width(),
+            h.layer_size.height(),
+            options.max_pixels,
+        )?;
+        let display = h.shared_attributes.display_window;
+        let (pos, size) = (h.own_attributes.layer_position, h.layer_size);
+        if pos != display.position || size != display.size {
+            return Err(Error::Input {
+                path: path.to_path_buf(),
+                message: format!(
+                    "its data window ({}, {})–({}, {}) is not its display window ({}, {})–({}, \
+                     {}); a probe must fill its whole image (crop or pad it to the display \
+                     window, e.g. with oiiotool --fullpixels)",
+                    pos.x(),
+                    pos.y(),
+                    pos.x() + size.width() as i32 - 1,
+                    pos.y() + size.height() as i32 - 1,
+                    display.position.x(),
+                    display.position.y(),
+                    display.position.x() + display.size.width() as i32 - 1,
+                    display.position.y() + display.size.height() as i32 - 1,
+                ),
+            });
+        }
+        if let Some(env) = h.own_attributes.environment_map {
+            match env {
+                exr::meta::attribute::EnvironmentMap::LatitudeLongitude => {
+                    declared.mapping = Some(Mapping::Latlong)
+                }
+                exr::meta::attribute::EnvironmentMap::Cube if options.mapping.is_none() => {
+                    return Err(Error::Input {
+                        path: path.to_path_buf(),
+                        message: "its envmap attribute says cube map, which probecut does not \
+                                  read; convert it to lat-long (e.g. with OpenEXR's \
+                                  exrenvmap -l), or give --mapping if the attribute is wrong"
+                            .into(),
+                    });
+                }
+                exr::meta::attribute::EnvironmentMap::Cube => {}
+            }
+        }
+        if let Some(c) = h.shared_attributes.chromaticities {
+            let xy = |v: exr::math::Vec2<f32>| [v.x() as f64, v.y() as f64];
+            declared.primaries = Some(Primaries {
+                red: xy(c.red),
+                green: xy(c.green),
+                blue: xy(c.blue),
+                white: xy(c.white),
+            });
+        }
+    }
+    Ok(declared)
 }
 
 fn open(path: &Path) -> Result<std::fs::File> {
@@ -169,21 +304,18 @@ impl Pixels<'_> {
     }
 }
 
-fn read_exr(path: &Path, options: &ReadOptions, sink: &mut dyn RowSink) -> Result<Probe> {
+/// Decodes an EXR whose header [`exr_declared`] has checked.
+fn read_exr(
+    path: &Path,
+    options: &ReadOptions,
+    luminance: [f64; 3],
+    sink: &mut dyn RowSink,
+) -> Result<Probe> {
     use exr::prelude::*;
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
-    // Refuse absurd headers before the decoder sizes its tables or our buffers.
-    for h in &meta.headers {
-        check_size(
-            path,
-            h.layer_size.width(),
-            h.layer_size.height(),
-            options.max_pixels,
-        )?;
-    }
     if let Some(layer) = &options.layer {
         let mut p = read_exr_layer(path, &meta, layer)?;
-        sink.begin(p.width, p.height);
+        sink.begin(p.width, p.height, luminance);
         feed_rows(&mut p, 0, sink);
         return Ok(p);
     }
@@ -199,7 +331,7 @@ fn read_exr(path: &Path, options: &ReadOptions, sink: &mut dyn RowSink) -> Resul
             |size: Vec2<usize>, _| {
                 let mut sink = sink_slot.borrow_mut().take();
                 if let Some(s) = sink.as_mut() {
-                    s.begin(size.width(), size.height());
+                    s.begin(size.width(), size.height(), luminance);
                 }
                 Pixels {
                     width: size.width(),
@@ -229,11 +361,7 @@ fn read_exr(path: &Path, options: &ReadOptions, sink: &mut dyn RowSink) -> Resul
         })?;
     let pixels = image.layer_data.channel_data.pixels;
     let size = image.layer_data.size;
-    let mut probe = Probe {
-        width: size.width(),
-        height: size.height(),
-        rgb: pixels.rgb,
-    };
+    let mut probe = Probe::new(size.width(), size.height(), pixels.rgb);
     if let Some(sink) = pixels.sink {
         feed_rows(&mut probe, pixels.rows_out, sink);
     }
@@ -324,11 +452,7 @@ fn read_exr_layer(path: &Path, meta: &exr::meta::MetaData, name: &str) -> Result
             ]
         })
         .collect();
-    Ok(Probe {
-        width: w,
-        height: h,
-        rgb,
-    })
+    Ok(Probe::new(w, h, rgb))
 }
 
 fn read_hdr(path: &Path, options: &ReadOptions) -> Result<Probe> {
@@ -350,9 +474,5 @@ fn read_hdr(path: &Path, options: &ReadOptions) -> Result<Probe> {
         .map_err(decode_err)?
         .into_rgb32f();
     let rgb = img.pixels().map(|p| p.0).collect();
-    Ok(Probe {
-        width: w as usize,
-        height: h as usize,
-        rgb,
-    })
+    Ok(Probe::new(w as usize, h as usize, rgb))
 }

@@ -34,6 +34,13 @@ pub struct Settings {
     pub nonfinite: String,
     /// EXR layer read, if not the first with R, G, B.
     pub layer: Option<String>,
+    /// The mapping given on the command line (None: each file's envmap attribute, else
+    /// lat-long). Regions and `width`/`height` always refer to the lat-long that was cut.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mapping: Option<crate::mapping::Mapping>,
+    /// Degrees the input was turned about +Y before the cut.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub yaw_degrees: f64,
     /// The temporally coherent cut (sub-pixel splits, tree kept from frame to frame).
     #[serde(default)]
     pub coherent: bool,
@@ -49,6 +56,14 @@ pub struct Settings {
     /// Lights below this share of their frame's energy were merged into a neighbour.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_share: Option<f64>,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
+}
+
+fn paper_luminance() -> [f64; 3] {
+    crate::probe::LUMINANCE
 }
 
 impl Settings {
@@ -119,6 +134,10 @@ pub struct FrameRecord {
     /// fraction), whose count is the length of `lights`.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub error_estimate: Option<f64>,
+    /// The luminance weights of the frame's RGB that the cut's decisions used (Y = w·rgb):
+    /// from the file's chromaticities, an override, or the paper's.
+    #[serde(default = "paper_luminance")]
+    pub luminance: [f64; 3],
     pub lights: Vec<LightRecord>,
 }
 

@@ -12,7 +12,8 @@
 //! - Brightness: `inputs:normalize = true`, under which a DistantLight's
 //!   `inputs:intensity × inputs:color` is the irradiance it delivers at normal incidence.
 //!   That is exactly a probecut light's `rgb` (Σ L·dΩ over its region): intensity is the
-//!   luminance Y of rgb, and color is rgb / Y (luminance 1). A light of zero energy has
+//!   luminance Y of rgb (with the frame's luminance weights), and color is rgb / Y
+//!   (luminance 1). A light of zero energy has
 //!   intensity 0 and colour white.
 //! - `inputs:angle`: the angular diameter (degrees) of the disc with the region's solid
 //!   angle Ω = Δφ·(cos θ₀ − cos θ₁): 2·acos(1 − Ω/2π), capped just below 360.
@@ -28,7 +29,6 @@
 
 use crate::cut::Region;
 use crate::io::lights_file::{FrameRecord, LightRecord, LightsFile};
-use crate::probe::LUMINANCE;
 use glam::{DQuat, DVec3};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
@@ -58,9 +58,9 @@ pub fn orientation(direction: DVec3) -> DQuat {
     DQuat::from_rotation_arc(DVec3::Z, d)
 }
 
-/// Intensity (luminance) and colour (rgb / luminance) of a light's rgb.
-pub fn intensity_and_colour(rgb: [f64; 3]) -> (f64, [f64; 3]) {
-    let y = LUMINANCE[0] * rgb[0] + LUMINANCE[1] * rgb[1] + LUMINANCE[2] * rgb[2];
+/// Intensity (luminance Y = w·rgb) and colour (rgb / Y) of a light's rgb.
+pub fn intensity_and_colour(rgb: [f64; 3], w: [f64; 3]) -> (f64, [f64; 3]) {
+    let y = w[0] * rgb[0] + w[1] * rgb[1] + w[2] * rgb[2];
     if y > 0.0 && y.is_finite() {
         (y, rgb.map(|c| c / y))
     } else {
@@ -78,7 +78,7 @@ struct Sample {
 }
 
 fn sample(l: &LightRecord, f: &FrameRecord) -> Sample {
-    let (intensity, colour) = intensity_and_colour(l.rgb);
+    let (intensity, colour) = intensity_and_colour(l.rgb, f.luminance);
     Sample {
         orient: orientation(DVec3::from_array(l.direction)),
         intensity,
@@ -272,6 +272,7 @@ fn write_light(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::probe::LUMINANCE;
 
     #[test]
     fn angles_and_orientations() {
@@ -290,7 +291,7 @@ mod tests {
         }
         // Straight down the −Z axis (the antiparallel case) still maps +Z onto it.
         assert!((orientation(DVec3::NEG_Z) * DVec3::Z - DVec3::NEG_Z).length() < 1e-12);
-        let (i, c) = intensity_and_colour([2.0, 1.0, 0.5]);
+        let (i, c) = intensity_and_colour([2.0, 1.0, 0.5], LUMINANCE);
         assert!(
             (LUMINANCE[0] * c[0] + LUMINANCE[1] * c[1] + LUMINANCE[2] * c[2] - 1.0).abs() < 1e-12
         );

@@ -7,7 +7,7 @@ pub mod preview;
 pub mod render;
 
 use crate::error::Result;
-use crate::probe::{luminance, Probe};
+use crate::probe::Probe;
 use font8x8::UnicodeFonts;
 use image::RgbImage;
 use std::path::Path;
@@ -33,7 +33,7 @@ pub fn srgb8(linear: f64) -> u8 {
 pub fn auto_exposure(probe: &Probe) -> f64 {
     let (mut sum, mut n) = (0.0f64, 0usize);
     for p in &probe.rgb {
-        let y = luminance(*p);
+        let y = probe.y(*p);
         if y > 0.0 {
             sum += (y + 1e-6).ln();
             n += 1;

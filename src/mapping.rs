@@ -1,0 +1,270 @@
+//! Probe mappings other than lat-long, and their resampling into the lat-long that is cut.
+//!
+//! Debevec's angular map (RADIANCE's `angmap.cal`) and a mirror ball photographed from +Z
+//! share one form. With u = (x + ½)/S, v = (y + ½)/S on an S×S image:
+//! a = 2u − 1, b = 1 − 2v, r = √(a² + b²) ≤ 1 (pixels outside the disc are ignored);
+//! the angle from +Z is α = π r (angular) or α = 2 asin r (mirror ball);
+//! direction = (a sin α / r, b sin α / r, cos α).
+//! So +Z is at the centre, +Y up and image right is +X: the physical handedness of a
+//! reflection, where a lat-long image has +X to the left of its +Z centre.
+//!
+//! Solid angle per unit image area (a, b): dΩ = π sin(π r) / r da db for the angular map
+//! and dΩ = 4 da db for the mirror ball (a mirror ball maps equal areas of the image to equal
+//! solid angles).
+//!
+//! Resampling splats: every input pixel's energy L·dΩ is split over sub-samples spread
+//! across the pixel (enough that each covers less than a lat-long pixel), and each
+//! sub-sample's share goes to the lat-long pixel its direction falls in. The lat-long
+//! radiance is the deposited energy over that pixel's solid angle, so ∫ L dΩ is the input's
+//! exactly (up to rounding), and a one-pixel sun stays one bright spot.
+
+use crate::probe::Probe;
+use crate::sphere;
+use glam::DVec3;
+use std::f64::consts::PI;
+
+/// How a frame's pixels map to directions.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Mapping {
+    /// OpenEXR's lat-long (equirectangular) map, width = 2 × height ([`crate::sphere`]).
+    #[default]
+    Latlong,
+    /// Debevec's angular map: angle from +Z proportional to the distance from the centre.
+    Angular,
+    /// A mirror ball photographed from +Z: angle from +Z = 2 asin r.
+    Mirrorball,
+}
+
+impl Mapping {
+    /// The name used on the command line and in lights files.
+    pub fn name(self) -> &'static str {
+        match self {
+            Mapping::Latlong => "latlong",
+            Mapping::Angular => "angular",
+            Mapping::Mirrorball => "mirrorball",
+        }
+    }
+
+    /// Angle α from +Z at radius r ∈ [0, 1] of the disc.
+    fn alpha(self, r: f64) -> f64 {
+        match self {
+            Mapping::Angular => PI * r,
+            Mapping::Mirrorball => 2.0 * r.min(1.0).asin(),
+            Mapping::Latlong => f64::NAN,
+        }
+    }
+
+    /// Solid angle per unit area of the disc's (a, b) plane at radius r.
+    fn density(self, r: f64) -> f64 {
+        match self {
+            Mapping::Angular if r > 1e-12 => PI * (PI * r).sin() / r,
+            Mapping::Angular => PI * PI,
+            Mapping::Mirrorball => 4.0,
+            Mapping::Latlong => f64::NAN,
+        }
+    }
+
+    /// Direction of disc position (a, b), r = √(a² + b²) ≤ 1.
+    pub fn disc_direction(self, a: f64, b: f64) -> DVec3 {
+        let r = (a * a + b * b).sqrt();
+        if r < 1e-15 {
+            return DVec3::Z;
+        }
+        let (s, c) = self.alpha(r).sin_cos();
+        DVec3::new(a * s / r, b * s / r, c)
+    }
+
+    /// Solid angle of pixel (x, y) of an S×S disc image, integrated over `k × k`
+    /// sub-samples of the pixel that fall inside the disc.
+    pub fn pixel_solid_angle(self, x: usize, y: usize, size: usize, k: usize) -> f64 {
+        let mut total = 0.0;
+        let (px, sub) = (2.0 / size as f64, 2.0 / (size * k) as f64);
+        for j in 0..k {
+            for i in 0..k {
+                let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub;
+                let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub;
+                let r = (a * a + b * b).sqrt();
+                if r <= 1.0 {
+                    total += self.density(r) * sub * sub;
+                }
+            }
+        }
+        total
+    }
+}
+
+/// The lat-long height used for an S×S disc image: H = S/2 (at least 1), so the lat-long's
+/// pixel angle π/H matches the angular map's 2π/S at its centre.
+pub fn latlong_height(size: usize) -> usize {
+    (size / 2).max(1)
+}
+
+/// Sub-samples per side of disc pixel (x, y): enough that neighbouring sub-samples are
+/// less than half a lat-long pixel apart where the pixel lands (narrow lat-long pixels near
+/// the poles ask for more), from 2 up to 32.
+fn subsamples(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usize) -> usize {
+    let px = 2.0 / size as f64;
+    let (a0, b0) = (-1.0 + x as f64 * px, 1.0 - y as f64 * px);
+    let corners = [(a0, b0), (a0 + px, b0), (a0, b0 - px), (a0 + px, b0 - px)].map(|(a, b)| {
+        let r = (a * a + b * b).sqrt();
+        // Corners past the rim are pulled onto it: the sub-samples there are dropped.
+        let s = if r > 1.0 { 1.0 / r } else { 1.0 };
+        mapping.disc_direction(a * s, b * s)
+    });
+    let extent = sphere::angle_between(corners[0], corners[3])
+        .max(sphere::angle_between(corners[1], corners[2]));
+    let centre = (corners[0] + corners[3]).normalize_or_zero();
+    // A lat-long pixel is π/H tall and (2π/W)·cos φ = (π/H)·cos φ wide.
+    let cos_lat = (1.0 - centre.y * centre.y)
+        .max(0.0)
+        .sqrt()
+        .max(1.0 / lat_h as f64);
+    let cell = PI / lat_h as f64 * cos_lat;
+    ((2.0 * extent / cell).ceil() as usize).clamp(2, 32)
+}
+
+/// Resamples a square disc image (`mapping` angular or mirror ball) into a lat-long frame
+/// of height [`latlong_height`], its directions turned by `yaw` degrees about +Y. Energy is
+/// conserved: Σ L·dΩ of the result equals Σ over the disc of L·dΩ of the input.
+pub fn disc_to_latlong(input: &Probe, mapping: Mapping, yaw_degrees: f64) -> Probe {
+    let size = input.width;
+    let h = latlong_height(size);
+    let w = 2 * h;
+    let mut energy = vec![[0.0f64; 3]; w * h];
+    let (sin_yaw, cos_yaw) = yaw_degrees.to_radians().sin_cos();
+    let px = 2.0 / size as f64;
+    for y in 0..input.height.min(size) {
+        for x in 0..size {
+            let l = input.at(x, y);
+            if l == [0.0; 3] {
+                continue;
+            }
+            let k = subsamples(mapping, x, y, size, h);
+            let sub = px / k as f64;
+            for j in 0..k {
+                for i in 0..k {
+                    let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub;
+                    let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub;
+                    let r = (a * a + b * b).sqrt();
+                    if r > 1.0 {
+                        continue;
+                    }
+                    let d = mapping.disc_direction(a, b);
+                    let d = DVec3::new(
+                        d.x * cos_yaw + d.z * sin_yaw,
+                        d.y,
+                        -d.x * sin_yaw + d.z * cos_yaw,
+                    );
+                    let [u, v] = sphere::uv_from_direction(d);
+                    let cx = ((u * w as f64) as usize).min(w - 1);
+                    let cy = ((v * h as f64) as usize).min(h - 1);
+                    let e = mapping.density(r) * sub * sub;
+                    let cell = &mut energy[cy * w + cx];
+                    for c in 0..3 {
+                        cell[c] += l[c] as f64 * e;
+                    }
+                }
+            }
+        }
+    }
+    let d_omega = sphere::row_solid_angles(w, h);
+    let rgb = energy
+        .iter()
+        .enumerate()
+        .map(|(i, e)| e.map(|c| (c / d_omega[i / w]) as f32))
+        .collect();
+    Probe {
+        luminance: input.luminance,
+        ..Probe::new(w, h, rgb)
+    }
+}
+
+/// ∫ L dΩ per channel of a disc image under its own mapping: Σ over pixels of L × the
+/// pixel's solid angle (integrated over `k × k` sub-samples, those inside the disc).
+pub fn disc_total_rgb(input: &Probe, mapping: Mapping, k: usize) -> [f64; 3] {
+    let mut total = [0.0f64; 3];
+    for y in 0..input.height {
+        for x in 0..input.width {
+            let l = input.at(x, y);
+            if l == [0.0; 3] {
+                continue;
+            }
+            let o = mapping.pixel_solid_angle(x, y, input.width, k);
+            for c in 0..3 {
+                total[c] += l[c] as f64 * o;
+            }
+        }
+    }
+    total
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn disc_axes() {
+        for m in [Mapping::Angular, Mapping::Mirrorball] {
+            assert!((m.disc_direction(0.0, 0.0) - DVec3::Z).length() < 1e-15);
+            // Image right is +X, up is +Y.
+            let right = m.disc_direction(0.7, 0.0);
+            assert!(right.x > 0.0 && right.y.abs() < 1e-15, "{right}");
+            assert!(m.disc_direction(0.0, 0.5).y > 0.0);
+            // The rim is −Z.
+            assert!((m.disc_direction(1.0, 0.0) - DVec3::NEG_Z).length() < 1e-7);
+        }
+        // Angular: r = ½ is 90° from +Z; the mirror ball reaches 90° at r = sin 45°.
+        assert!((Mapping::Angular.disc_direction(0.5, 0.0) - DVec3::X).length() < 1e-15);
+        let r = std::f64::consts::FRAC_1_SQRT_2;
+        assert!((Mapping::Mirrorball.disc_direction(0.0, r) - DVec3::Y).length() < 1e-15);
+    }
+
+    #[test]
+    fn disc_solid_angles_sum_to_the_sphere() {
+        for m in [Mapping::Angular, Mapping::Mirrorball] {
+            let size = 64;
+            let total: f64 = (0..size)
+                .flat_map(|y| (0..size).map(move |x| (x, y)))
+                .map(|(x, y)| m.pixel_solid_angle(x, y, size, 16))
+                .sum();
+            assert!((total / (4.0 * PI) - 1.0).abs() < 2e-3, "{m:?}: {total}");
+        }
+    }
+
+    #[test]
+    fn resampling_conserves_energy_and_places_a_sun() {
+        for m in [Mapping::Angular, Mapping::Mirrorball] {
+            let size = 96;
+            let mut p = Probe::constant(size, size, [0.5, 1.0, 2.0]);
+            // A hot pixel up and to the right of the centre.
+            let (sx, sy) = (60, 30);
+            *p.at_mut(sx, sy) = [5000.0; 3];
+            let ll = disc_to_latlong(&p, m, 0.0);
+            assert_eq!((ll.width, ll.height), (96, 48));
+            let (a, b) = (ll.total_rgb(), disc_total_rgb(&p, m, 8));
+            for c in 0..3 {
+                assert!((a[c] / b[c] - 1.0).abs() < 2e-3, "{m:?}: {a:?} vs {b:?}");
+            }
+            // The brightest lat-long pixel is the sun's direction.
+            let (mut best, mut at) = (0.0, 0);
+            for (i, q) in ll.rgb.iter().enumerate() {
+                if q[0] > best {
+                    (best, at) = (q[0], i);
+                }
+            }
+            let got = sphere::pixel_direction(at % ll.width, at / ll.width, ll.width, ll.height);
+            let u = (sx as f64 + 0.5) / size as f64;
+            let v = (sy as f64 + 0.5) / size as f64;
+            let want = m.disc_direction(2.0 * u - 1.0, 1.0 - 2.0 * v);
+            assert!(
+                sphere::angle_between(got, want) < 2.0 * PI / ll.height as f64,
+                "{m:?}: {got} vs {want}"
+            );
+            // Yaw turns it about +Y.
+            let turned = disc_to_latlong(&p, m, 90.0);
+            let a = turned.total_rgb();
+            assert!((a[0] / b[0] - 1.0).abs() < 2e-3);
+        }
+    }
+}
