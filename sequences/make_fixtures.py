@@ -220,10 +220,105 @@ def huge_header():
     open(f"{d}/huge_header.exr", "wb").write(header + b"\0" * 64)
 
 
+def latlong_lookup(img, d):
+    """Nearest-pixel radiance of a lat-long image in directions d (... x 3), OpenEXR's map:
+    longitude = atan2(x, z), u = (1 - longitude / pi) / 2, v = acos(y) / pi."""
+    h, w = img.shape[:2]
+    lon = np.arctan2(d[..., 0], d[..., 2])
+    u = 0.5 * (1.0 - lon / np.pi)
+    v = np.arccos(np.clip(d[..., 1], -1.0, 1.0)) / np.pi
+    x = np.clip((u * w).astype(np.int64), 0, w - 1)
+    y = np.clip((v * h).astype(np.int64), 0, h - 1)
+    return img[y, x]
+
+
+def disc_from_latlong(img, size, mapping, k=4):
+    """A square angular map or mirror ball of a lat-long image, by the formulas of the
+    README: a = 2u - 1, b = 1 - 2v, r = sqrt(a^2 + b^2) <= 1; alpha = pi r (angular) or
+    2 asin r (mirror ball); direction = (a sin(alpha) / r, b sin(alpha) / r, cos(alpha)).
+    Each pixel averages k x k sub-samples; pixels whose centre is outside the disc are 0."""
+    out = np.zeros((size, size, 3), np.float64)
+    for j in range(k):
+        for i in range(k):
+            u = (np.arange(size)[None, :] + (i + 0.5) / k) / size
+            v = (np.arange(size)[:, None] + (j + 0.5) / k) / size
+            a = 2 * u - 1 + 0 * v
+            b = 1 - 2 * v + 0 * u
+            r = np.sqrt(a * a + b * b)
+            rc = np.maximum(np.minimum(r, 1.0), 1e-12)
+            alpha = np.pi * rc if mapping == "angular" else 2 * np.arcsin(rc)
+            s = np.sin(alpha) / rc
+            d = np.stack([a * s, b * s, np.cos(alpha)], axis=-1)
+            out += latlong_lookup(img, d) / (k * k)
+    u = (np.arange(size)[None, :] + 0.5) / size
+    v = (np.arange(size)[:, None] + 0.5) / size
+    inside = (2 * u - 1) ** 2 + (1 - 2 * v) ** 2 <= 1.0
+    out[~inside] = 0
+    return out.astype(np.float32)
+
+
+def rgb_to_xyz(primaries):
+    """RGB -> XYZ of CIE xy primaries ((xr, yr), (xg, yg), (xb, yb), (xw, yw))."""
+    cols = np.array([[x / y, 1.0, (1 - x - y) / y] for x, y in primaries[:3]]).T
+    xw, yw = primaries[3]
+    scale = np.linalg.solve(cols, np.array([xw / yw, 1.0, (1 - xw - yw) / yw]))
+    return cols * scale
+
+
+REC709 = ((0.64, 0.33), (0.30, 0.60), (0.15, 0.06), (0.3127, 0.3290))
+ACESCG = ((0.713, 0.293), (0.165, 0.830), (0.128, 0.044), (0.32168, 0.33767))
+
+
+def interchange():
+    """Probes in other mappings and colour spaces, and headers probecut must refuse.
+    - angular_*.exr, mirrorball_*.exr: 512 x 512 disc images of the shipped lat-long probes
+      (DWAB, like the probes themselves).
+    - rec709.exr / acescg.exr: one scene (the courtyard box-filtered to 256 x 128) in Rec. 709
+      and, through the 3 x 3 matrix, in ACEScg, float, each with its chromaticities.
+    - cube.exr: a cube-map envmap attribute. data_window.exr: data window inside a larger
+      display window."""
+    d = f"{HERE}/interchange"
+    for name in ["courtyard", "sunrise"]:
+        probe = read_back(f"{HERE}/probes/{name}.exr")
+        for mapping in ["angular", "mirrorball"]:
+            write(f"{d}/{mapping}_{name}.exr", disc_from_latlong(probe, 512, mapping), oiio.HALF, "dwab")
+    court = np.maximum(read_back(f"{HERE}/probes/courtyard.exr"), 0).astype(np.float64)
+    scene = court.reshape(128, 4, 256, 4, 3).mean(axis=(1, 3))
+    m = np.linalg.solve(rgb_to_xyz(ACESCG), rgb_to_xyz(REC709))  # Rec. 709 -> ACEScg
+    for name, prim, rgb in [("rec709", REC709, scene), ("acescg", ACESCG, scene @ m.T)]:
+        path = f"{d}/{name}.exr"
+        os.makedirs(d, exist_ok=True)
+        spec = oiio.ImageSpec(256, 128, 3, oiio.FLOAT)
+        spec.attribute("DateTime", "2026:01:01 00:00:00")
+        spec.attribute("compression", "zip")
+        spec.attribute("chromaticities", oiio.TypeDesc("float[8]"), tuple(c for xy in prim for c in xy))
+        out = oiio.ImageOutput.create(path)
+        if out is None or not out.open(path, spec) or not out.write_image(np.ascontiguousarray(rgb, np.float32)):
+            raise RuntimeError(f"cannot write {path}: {oiio.geterror()}")
+        out.close()
+    small = sky(64, 32)
+    spec = oiio.ImageSpec(64, 32, 3, oiio.HALF)
+    spec.attribute("DateTime", "2026:01:01 00:00:00")
+    spec.attribute("textureformat", "CubeFace Environment")
+    out = oiio.ImageOutput.create(f"{d}/cube.exr")
+    if out is None or not out.open(f"{d}/cube.exr", spec) or not out.write_image(small):
+        raise RuntimeError(f"cannot write cube.exr: {oiio.geterror()}")
+    out.close()
+    spec = oiio.ImageSpec(60, 28, 3, oiio.HALF)
+    spec.x, spec.y = 2, 2
+    spec.full_x, spec.full_y, spec.full_width, spec.full_height = 0, 0, 64, 32
+    spec.attribute("DateTime", "2026:01:01 00:00:00")
+    out = oiio.ImageOutput.create(f"{d}/data_window.exr")
+    if out is None or not out.open(f"{d}/data_window.exr", spec) or not out.write_image(small[2:30, 2:62].copy()):
+        raise RuntimeError(f"cannot write data_window.exr: {oiio.geterror()}")
+    out.close()
+
+
 if __name__ == "__main__":
     sun_sequence()
     interior()
     codecs()
     hard_cases()
     huge_header()
+    interchange()
     print("fixtures written under", HERE)

@@ -134,6 +134,9 @@ struct PreviewArgs {
     /// Picture width in pixels [default: the frame's, at least 512]
     #[arg(long)]
     width: Option<u32>,
+    /// Mark the axes: +Z at the centre, +X a quarter in, +Y at the top
+    #[arg(long)]
+    axes: bool,
     /// Output PNG for one frame; a directory for several (preview.FRAME.png)
     #[arg(short = 'o', long, default_value = "preview.png")]
     output: PathBuf,
@@ -1007,6 +1010,7 @@ fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
         let picture = PreviewSettings {
             width: args.width.unwrap_or((loaded.probe.width as u32).max(512)),
             exposure: args.exposure.map(|ev| 2f64.powf(ev)),
+            axes: args.axes,
         };
         let (img, _) = preview(&loaded.probe, &lights, ids.as_deref(), &picture);
         probecut::picture::save_png(&img, path)

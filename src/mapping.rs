@@ -12,9 +12,10 @@
 //! and dΩ = 4 da db for the mirror ball (a mirror ball maps equal areas of the image to equal
 //! solid angles).
 //!
-//! Resampling splats: every input pixel's energy L·dΩ is split over sub-samples spread
-//! across the pixel (enough that each covers less than a lat-long pixel), and each
-//! sub-sample's share goes to the lat-long pixel its direction falls in. The lat-long
+//! Resampling splats: every input pixel whose centre is in the disc has its energy L·dΩ
+//! split over sub-samples spread across the pixel (enough that each covers less than a
+//! lat-long pixel; those past the rim are pulled onto it), and each sub-sample's share goes
+//! to the lat-long pixel its direction falls in. The lat-long
 //! radiance is the deposited energy over that pixel's solid angle, so ∫ L dΩ is the input's
 //! exactly (up to rounding), and a one-pixel sun stays one bright spot.
 
@@ -75,22 +76,37 @@ impl Mapping {
         DVec3::new(a * s / r, b * s / r, c)
     }
 
-    /// Solid angle of pixel (x, y) of an S×S disc image, integrated over `k × k`
-    /// sub-samples of the pixel that fall inside the disc.
-    pub fn pixel_solid_angle(self, x: usize, y: usize, size: usize, k: usize) -> f64 {
-        let mut total = 0.0;
-        let (px, sub) = (2.0 / size as f64, 2.0 / (size * k) as f64);
-        for j in 0..k {
-            for i in 0..k {
-                let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub;
-                let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub;
-                let r = (a * a + b * b).sqrt();
-                if r <= 1.0 {
-                    total += self.density(r) * sub * sub;
-                }
-            }
+    /// The `k × k` sub-samples of pixel (x, y) of an S×S disc image: disc position (a, b)
+    /// (pulled onto the rim where it lies past it) and solid angle. None for a pixel whose
+    /// centre is outside the disc.
+    fn subsamples(
+        self,
+        x: usize,
+        y: usize,
+        size: usize,
+        k: usize,
+    ) -> Option<impl Iterator<Item = (f64, f64, f64)>> {
+        let px = 2.0 / size as f64;
+        let (ca, cb) = (-1.0 + (x as f64 + 0.5) * px, 1.0 - (y as f64 + 0.5) * px);
+        if ca * ca + cb * cb > 1.0 {
+            return None;
         }
-        total
+        let sub = px / k as f64;
+        Some((0..k * k).map(move |n| {
+            let (i, j) = (n % k, n / k);
+            let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub;
+            let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub;
+            let r = (a * a + b * b).sqrt();
+            let s = if r > 1.0 { 1.0 / r } else { 1.0 };
+            (a * s, b * s, self.density(r.min(1.0)) * sub * sub)
+        }))
+    }
+
+    /// Solid angle of pixel (x, y) of an S×S disc image (0 outside the disc), integrated
+    /// over `k × k` sub-samples.
+    pub fn pixel_solid_angle(self, x: usize, y: usize, size: usize, k: usize) -> f64 {
+        self.subsamples(x, y, size, k)
+            .map_or(0.0, |s| s.map(|(_, _, o)| o).sum())
     }
 }
 
@@ -103,7 +119,7 @@ pub fn latlong_height(size: usize) -> usize {
 /// Sub-samples per side of disc pixel (x, y): enough that neighbouring sub-samples are
 /// less than half a lat-long pixel apart where the pixel lands (narrow lat-long pixels near
 /// the poles ask for more), from 2 up to 32.
-fn subsamples(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usize) -> usize {
+fn subsample_count(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usize) -> usize {
     let px = 2.0 / size as f64;
     let (a0, b0) = (-1.0 + x as f64 * px, 1.0 - y as f64 * px);
     let corners = [(a0, b0), (a0 + px, b0), (a0, b0 - px), (a0 + px, b0 - px)].map(|(a, b)| {
@@ -133,37 +149,29 @@ pub fn disc_to_latlong(input: &Probe, mapping: Mapping, yaw_degrees: f64) -> Pro
     let w = 2 * h;
     let mut energy = vec![[0.0f64; 3]; w * h];
     let (sin_yaw, cos_yaw) = yaw_degrees.to_radians().sin_cos();
-    let px = 2.0 / size as f64;
     for y in 0..input.height.min(size) {
         for x in 0..size {
             let l = input.at(x, y);
             if l == [0.0; 3] {
                 continue;
             }
-            let k = subsamples(mapping, x, y, size, h);
-            let sub = px / k as f64;
-            for j in 0..k {
-                for i in 0..k {
-                    let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub;
-                    let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub;
-                    let r = (a * a + b * b).sqrt();
-                    if r > 1.0 {
-                        continue;
-                    }
-                    let d = mapping.disc_direction(a, b);
-                    let d = DVec3::new(
-                        d.x * cos_yaw + d.z * sin_yaw,
-                        d.y,
-                        -d.x * sin_yaw + d.z * cos_yaw,
-                    );
-                    let [u, v] = sphere::uv_from_direction(d);
-                    let cx = ((u * w as f64) as usize).min(w - 1);
-                    let cy = ((v * h as f64) as usize).min(h - 1);
-                    let e = mapping.density(r) * sub * sub;
-                    let cell = &mut energy[cy * w + cx];
-                    for c in 0..3 {
-                        cell[c] += l[c] as f64 * e;
-                    }
+            let k = subsample_count(mapping, x, y, size, h);
+            let Some(samples) = mapping.subsamples(x, y, size, k) else {
+                continue;
+            };
+            for (a, b, o) in samples {
+                let d = mapping.disc_direction(a, b);
+                let d = DVec3::new(
+                    d.x * cos_yaw + d.z * sin_yaw,
+                    d.y,
+                    -d.x * sin_yaw + d.z * cos_yaw,
+                );
+                let [u, v] = sphere::uv_from_direction(d);
+                let cx = ((u * w as f64) as usize).min(w - 1);
+                let cy = ((v * h as f64) as usize).min(h - 1);
+                let cell = &mut energy[cy * w + cx];
+                for c in 0..3 {
+                    cell[c] += l[c] as f64 * o;
                 }
             }
         }
@@ -181,7 +189,7 @@ pub fn disc_to_latlong(input: &Probe, mapping: Mapping, yaw_degrees: f64) -> Pro
 }
 
 /// ∫ L dΩ per channel of a disc image under its own mapping: Σ over pixels of L × the
-/// pixel's solid angle (integrated over `k × k` sub-samples, those inside the disc).
+/// pixel's solid angle (integrated over `k × k` sub-samples).
 pub fn disc_total_rgb(input: &Probe, mapping: Mapping, k: usize) -> [f64; 3] {
     let mut total = [0.0f64; 3];
     for y in 0..input.height {
@@ -223,12 +231,13 @@ mod tests {
     #[test]
     fn disc_solid_angles_sum_to_the_sphere() {
         for m in [Mapping::Angular, Mapping::Mirrorball] {
-            let size = 64;
+            // Pixels count by their centres, so the disc's area is π only up to its rim.
+            let size = 256;
             let total: f64 = (0..size)
                 .flat_map(|y| (0..size).map(move |x| (x, y)))
-                .map(|(x, y)| m.pixel_solid_angle(x, y, size, 16))
+                .map(|(x, y)| m.pixel_solid_angle(x, y, size, 4))
                 .sum();
-            assert!((total / (4.0 * PI) - 1.0).abs() < 2e-3, "{m:?}: {total}");
+            assert!((total / (4.0 * PI) - 1.0).abs() < 1e-3, "{m:?}: {total}");
         }
     }
 

@@ -3,7 +3,7 @@
 mod common;
 
 use common::probecut;
-use probecut::cut::{cut_probe, CutSettings, Light, Placement, Split};
+use probecut::cut::Light;
 use probecut::picture::preview::{preview, PreviewSettings, LIGHT_COLOUR};
 use probecut::picture::render::{panel_origin, render, sphere_normals};
 use probecut::picture::track_colour;
@@ -11,15 +11,7 @@ use probecut::probe::Probe;
 use std::path::Path;
 
 fn lights(p: &Probe, n: usize) -> Vec<Light> {
-    cut_probe(
-        p,
-        &CutSettings {
-            lights: n,
-            placement: Placement::Centroid,
-            split: Split::Median,
-        },
-    )
-    .lights
+    common::median_lights(p, n)
 }
 
 #[test]
@@ -41,6 +33,7 @@ fn preview_has_the_asked_size_and_discs_where_lights_point() {
             &PreviewSettings {
                 width,
                 exposure: None,
+                axes: false,
             },
         );
         assert_eq!((img.width(), img.height()), (width, width / 2));
@@ -77,6 +70,7 @@ fn disc_area_is_the_energy_share_and_tracks_colour_them() {
     let settings = PreviewSettings {
         width: 1024,
         exposure: Some(1.0),
+        axes: false,
     };
     let (img, markers) = preview(&p, &l, Some(&ids), &settings);
     let total: f64 = l.iter().map(|l| l.energy()).sum();

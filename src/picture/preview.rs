@@ -2,7 +2,7 @@
 //! boundary drawn, and each light as a disc at its direction whose area is its share of the
 //! frame's energy.
 
-use super::{blend, srgb8, track_colour};
+use super::{blend, srgb8, text, text_width, track_colour};
 use crate::cut::Light;
 use crate::probe::Probe;
 use image::{Rgb, RgbImage};
@@ -14,6 +14,51 @@ pub struct PreviewSettings {
     pub width: u32,
     /// Linear scale applied to radiance before display; None = [`super::auto_exposure`].
     pub exposure: Option<f64>,
+    /// Mark the axes of the lat-long convention ([`crate::sphere`]): +Z at the centre,
+    /// +X at u = ¼, −X at u = ¾, −Z at the seam, +Y at the top, −Y at the bottom.
+    pub axes: bool,
+}
+
+/// Colour of the axis marks.
+pub const AXES_COLOUR: [u8; 3] = [255, 255, 255];
+
+/// Where each axis lands in a w × h picture, and its label: (x, y, label). ±Y are on the
+/// centre column, at the top and bottom rows.
+pub fn axis_marks(w: u32, h: u32) -> [(f64, f64, &'static str); 7] {
+    let (w, h) = (w as f64, h as f64);
+    [
+        (0.0, h / 2.0, "-Z"),
+        (w / 4.0, h / 2.0, "+X"),
+        (w / 2.0, h / 2.0, "+Z"),
+        (3.0 * w / 4.0, h / 2.0, "-X"),
+        (w, h / 2.0, "-Z"),
+        (w / 2.0, 0.0, "+Y"),
+        (w / 2.0, h, "-Y"),
+    ]
+}
+
+/// Dashed lines at the four horizontal axes and the horizon, each labelled.
+fn draw_axes(img: &mut RgbImage) {
+    let (w, h) = (img.width(), img.height());
+    let scale = (w as i64 / 512).max(1);
+    let dashed = |i: u32| (i / (4 * scale as u32)) % 2 == 0;
+    for (x, _, _) in &axis_marks(w, h)[..4] {
+        let x = (*x as i64).clamp(0, w as i64 - 1);
+        for y in (0..h).filter(|&y| dashed(y)) {
+            blend(img, x, y as i64, AXES_COLOUR, 0.6);
+        }
+    }
+    for x in (0..w).filter(|&x| dashed(x)) {
+        blend(img, x as i64, (h / 2) as i64, AXES_COLOUR, 0.6);
+    }
+    let pad = 3 * scale;
+    for (x, y, label) in axis_marks(w, h) {
+        let tw = text_width(label, scale);
+        let th = 8 * scale;
+        let tx = (x as i64 + pad).min(w as i64 - tw - pad).max(pad);
+        let ty = (y as i64 + pad).min(h as i64 - th - pad).max(pad);
+        text(img, tx, ty, label, AXES_COLOUR, scale);
+    }
 }
 
 /// Where a light's disc was drawn: centre (in picture pixels, continuous) and radius.
@@ -125,6 +170,9 @@ pub fn preview(
     });
     for &i in &order {
         disc(&mut img, &markers[i]);
+    }
+    if settings.axes {
+        draw_axes(&mut img);
     }
     (img, markers)
 }

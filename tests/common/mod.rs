@@ -90,3 +90,17 @@ pub fn tracked(
         )
         .collect()
 }
+
+/// The median cut's `n` lights of a sanitised probe, centroid placement.
+pub fn median_lights(p: &Probe, n: usize) -> Vec<probecut::cut::Light> {
+    use probecut::cut::{cut_probe, CutSettings, Placement, Split};
+    cut_probe(
+        p,
+        &CutSettings {
+            lights: n,
+            placement: Placement::Centroid,
+            split: Split::Median,
+        },
+    )
+    .lights
+}
