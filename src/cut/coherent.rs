@@ -69,6 +69,8 @@ pub struct CutTree {
     /// How many pixels were cut out as compact sources (see [`sources`]); the tree's own
     /// `lights` are the rest.
     pub sources: usize,
+    /// The kept greedy variance tree, for `--split variance` ([`super::greedy`]).
+    pub greedy: Option<super::greedy::GreedyTree>,
 }
 
 /// Azimuthal harmonics compared between frames to find a turn of the lighting, in each of
@@ -78,7 +80,7 @@ pub const BANDS: usize = 4;
 
 /// Per band of rows, the k = 1..=HARMONICS coefficients of the band's column energies E_x:
 /// Σ_x E_x e^(−2πik(x+½)/W).
-fn harmonics(t: &EnergyTable) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn harmonics(t: &EnergyTable) -> Vec<Vec<(f64, f64)>> {
     let (w, h) = (t.width(), t.height());
     let trig: Vec<Vec<(f64, f64)>> = (1..=HARMONICS)
         .map(|k| {
@@ -271,7 +273,7 @@ fn moment_at(m: &MomentTable, t: &EnergyTable, x: f64, y: f64) -> [f64; 4] {
 
 /// The spread Σ e·|p − p̄|² of a fractional region (pixel units, x × sin θ at its centre,
 /// as [`super::variance`]), 0 when it holds no energy.
-fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f64 {
+pub(crate) fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f64 {
     let e = frac_energy(t, r);
     if e.is_nan() || e <= 0.0 {
         return 0.0;
@@ -301,7 +303,7 @@ pub fn frac_energy(t: &EnergyTable, r: FracRegion) -> f64 {
         - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))
 }
 
-fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {
+pub(crate) fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {
     match axis {
         Axis::X => (FracRegion { x1: s, ..r }, FracRegion { x0: s, ..r }),
         Axis::Y => (FracRegion { y1: s, ..r }, FracRegion { y0: s, ..r }),
@@ -310,7 +312,7 @@ fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {
 
 /// The axis for a node: the longer side (width × sin θ at the centre row against height),
 /// but the previous frame's axis while the other side is less than `HYSTERESIS` × longer.
-fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) -> Axis {
+pub(crate) fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) -> Axis {
     let theta = PI * (r.y0 + r.y1) * 0.5 / height as f64;
     let wx = (r.x1 - r.x0) * theta.sin();
     let wy = r.y1 - r.y0;
@@ -325,7 +327,7 @@ fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) -> Axis {
 /// The position s along `axis` where the first part holds `fraction` of the region's
 /// energy: binary search over whole-pixel boundaries, then the exact linear solution
 /// within the pixel (energy is linear in s there).
-fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
+pub(crate) fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
     let total = frac_energy(t, r);
     let target = fraction * total;
     let (start, end) = match axis {
@@ -496,6 +498,7 @@ pub fn coherent_regions(
             harmonics,
             width,
             sources: 0,
+            greedy: None,
         },
         leaves: Vec::with_capacity(n.min(t.width() * t.height())),
     };

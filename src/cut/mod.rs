@@ -4,6 +4,7 @@
 
 pub mod adaptive;
 pub mod coherent;
+pub mod greedy;
 pub mod median;
 pub mod place;
 pub mod sampled;
@@ -189,6 +190,9 @@ impl Workspace {
         };
         let sources = match self.table.as_ref().filter(|_| energetic_pixels > 0) {
             None => return (frame_cut(Vec::new()), coherent::CutTree::default()),
+            // The kept greedy variance tree isolates a compact sun by itself (a point has no
+            // spread); cutting sources out of it measured worse on every study sequence.
+            Some(_) if split == Split::Variance => coherent::Sources::default(),
             Some(table) => coherent::sources(probe, table, lights, previous.map(|p| p.sources)),
         };
         if sources.slots == 0 {
@@ -371,6 +375,22 @@ fn coherent_lights(
     lights: usize,
     previous: Option<&coherent::CutTree>,
 ) -> (Vec<Light>, coherent::CutTree) {
+    if moments.is_some() {
+        let (regions, greedy) = greedy::greedy_regions(
+            table,
+            moments,
+            lights,
+            previous.and_then(|p| p.greedy.as_ref()),
+        );
+        let tree = coherent::CutTree {
+            lights,
+            seam: greedy.seam,
+            width: greedy.width,
+            greedy: Some(greedy),
+            ..Default::default()
+        };
+        return (coherent::place_frac(probe, &regions), tree);
+    }
     let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
     (coherent::place_frac(probe, &regions), tree)
 }

@@ -1,4 +1,5 @@
-//! Study sequences shared by the tests and `examples/rotation_study.rs`.
+//! Study sequences shared by the tests and `examples/stability_study.rs`.
+#![allow(dead_code)]
 
 use probecut::probe::Probe;
 
@@ -35,6 +36,120 @@ pub fn slow_sun(fixture: &Probe, f: i64) -> Probe {
             let sky = p.at(x, y);
             *p.at_mut(x, y) = [0, 1, 2].map(|k| sky[k] * (1.0 - c) + sun[k] * c);
         }
+    }
+    p
+}
+
+/// The sequence kinds of the stability study, each 24 frames made from one base probe.
+pub const KINDS: [&str; 6] = ["turn", "noise", "shadow", "sun", "drift", "lamp"];
+
+/// The frame at which the `lamp` kind's lamp switches on.
+pub const LAMP_ON: i64 = 12;
+
+/// Frame `f` of sequence `kind` made from `base`:
+/// - `turn`: the probe turning 0.25° per frame (linear interpolation in azimuth);
+/// - `noise`: each pixel × (1 ± 3%), a different draw per frame;
+/// - `shadow`: a soft shadow (down to 10%) of radius 12 px passing over the brightest pixel;
+/// - `sun`: an antialiased sun (radius 1.6 px, a quarter of the probe's energy) moving
+///   0.1 px (0.14° at 1024 px) per frame along a row 30° above the horizon;
+/// - `drift`: the exposure drifting by ±¼ stop, 2^(¼ sin(2πf/24));
+/// - `lamp`: a lamp (radius 3 px, a fifth of the probe's energy) below the horizon that
+///   switches on at frame [`LAMP_ON`].
+pub fn frame(kind: &str, base: &Probe, f: i64) -> Option<Probe> {
+    Some(match kind {
+        "turn" => base.turned(0.25 * f as f64),
+        "noise" => noise(base, f),
+        "shadow" => shadow(base, f),
+        "sun" => {
+            let (w, h) = (base.width as f64, base.height as f64);
+            disc(base, 0.3 * w + 0.1 * f as f64, h / 3.0, 1.6, 0.25)
+        }
+        "drift" => {
+            base.scaled(2f64.powf(0.25 * (std::f64::consts::TAU * f as f64 / 24.0).sin()) as f32)
+        }
+        "lamp" if f < LAMP_ON => base.clone(),
+        "lamp" => {
+            let (w, h) = (base.width as f64, base.height as f64);
+            disc(base, 0.7 * w, 0.62 * h, 3.0, 0.2)
+        }
+        _ => return None,
+    })
+}
+
+/// Each pixel × (1 ± 3%, uniform), a different draw per frame.
+pub fn noise(b: &Probe, f: i64) -> Probe {
+    let mut p = b.clone();
+    let mut seed = 0x9E37_79B9_7F4A_7C15u64 ^ (f as u64).wrapping_mul(0x1000_0000_01b3);
+    for px in &mut p.rgb {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let u = (seed >> 11) as f64 / (1u64 << 53) as f64;
+        *px = px.map(|c| c * (1.0 + 0.03 * 3f64.sqrt() * (2.0 * u - 1.0)) as f32);
+    }
+    p
+}
+
+/// A soft shadow (down to 10%) of radius 12 px passing over the brightest pixel.
+pub fn shadow(b: &Probe, f: i64) -> Probe {
+    let i = (0..b.rgb.len())
+        .max_by(|&x, &y| b.y(b.rgb[x]).total_cmp(&b.y(b.rgb[y])))
+        .unwrap_or(0);
+    let (sx, sy) = ((i % b.width) as f64, (i / b.width) as f64);
+    let mut p = b.clone();
+    let cx = sx - 36.0 + 3.0 * f as f64;
+    for y in 0..p.height {
+        for x in 0..p.width {
+            let d = ((x as f64 - cx).powi(2) + (y as f64 - sy).powi(2)).sqrt();
+            let shade = (0.1 + 0.9 * ((d - 12.0) / 6.0).clamp(0.0, 1.0)) as f32;
+            *p.at_mut(x, y) = p.at(x, y).map(|c| c * shade);
+        }
+    }
+    p
+}
+
+/// `b` with an antialiased white disc centred at pixel position (cx, cy) (continuous
+/// coordinates) of `radius` px, bright enough to hold `share` of the result's energy.
+pub fn disc(b: &Probe, cx: f64, cy: f64, radius: f64, share: f64) -> Probe {
+    let mut p = b.clone();
+    let total = {
+        let t = b.total_rgb();
+        b.luminance[0] * t[0] + b.luminance[1] * t[1] + b.luminance[2] * t[2]
+    };
+    // The covered area of each pixel, 8×8 samples.
+    let mut cover = Vec::new();
+    let (x0, x1) = (
+        (cx - radius).floor() as i64 - 1,
+        (cx + radius).ceil() as i64 + 1,
+    );
+    let (y0, y1) = (
+        (cy - radius).floor() as i64 - 1,
+        (cy + radius).ceil() as i64 + 1,
+    );
+    for y in y0.max(0)..y1.min(b.height as i64) {
+        for x in x0..x1 {
+            let mut inside = 0;
+            for j in 0..8 {
+                for i in 0..8 {
+                    let (sx, sy) = (
+                        x as f64 + (i as f64 + 0.5) / 8.0,
+                        y as f64 + (j as f64 + 0.5) / 8.0,
+                    );
+                    inside += i32::from((sx - cx).powi(2) + (sy - cy).powi(2) <= radius * radius);
+                }
+            }
+            if inside > 0 {
+                let xw = x.rem_euclid(b.width as i64) as usize;
+                cover.push((xw, y as usize, inside as f64 / 64.0));
+            }
+        }
+    }
+    let d_omega = probecut::sphere::row_solid_angles(b.width, b.height);
+    let area: f64 = cover.iter().map(|&(_, y, c)| c * d_omega[y]).sum();
+    let radiance = (share / (1.0 - share) * total / area.max(1e-300)) as f32;
+    for (x, y, c) in cover {
+        let sky = p.at(x, y);
+        *p.at_mut(x, y) = sky.map(|k| k * (1.0 - c as f32) + radiance * c as f32);
     }
     p
 }

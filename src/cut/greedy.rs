@@ -1,0 +1,449 @@
+//! The coherent variance cut: Viriyothai and Debevec's greedy variance split (the
+//! per-frame [`super::variance`] cut), kept from frame to frame.
+//!
+//! A per-frame greedy cut splits the region with the largest spread I next (I the
+//! energy-weighted squared distance from the region's centroid), where the larger of its
+//! parts' spreads is smallest. So in its result no leaf's spread exceeds the spread of any
+//! region it split. This cut keeps that tree, unbalanced as the greedy made it, and each
+//! frame:
+//!
+//! 1. re-fits every split to the frame on its kept axis at a sub-pixel position: where the
+//!    parts' spreads are equal (the continuous form of the greedy's min–max, as I_a grows and
+//!    I_b shrinks along the split). The position is kept while the parts' imbalance
+//!    (I_a − I_b)/(I_a + I_b) stays within ±2·[`DEAD_BAND`], and past that moves only to the
+//!    band's edge, so it never jumps; the axis changes only when the other axis is better by
+//!    [`AXIS_SWITCH`];
+//! 2. repairs the tree's discrete choices with hysteresis: while the largest leaf spread is
+//!    more than [`REPAIR`] × the smallest spread of a node whose parts are both leaves, that
+//!    node's parts are merged and the largest leaf is split (one light born, one gone, the
+//!    rest untouched); and the count is brought to N the same way, a split or a merge at a
+//!    time.
+//!
+//! The first frame is the greedy cut itself, with sub-pixel splits. A lamp switching on is
+//! a leaf whose spread jumps: the repair splits it, in that frame, until the greedy's order
+//! holds again within [`REPAIR`]. The seam turns with the lighting as in [`super::coherent`].
+
+use super::coherent::{
+    azimuth_shift, choose_axis, frac_energy, frac_spread, halves, harmonics, split_position,
+    FracRegion, DEAD_BAND,
+};
+use super::median::Axis;
+use super::sat::EnergyTable;
+use super::variance::MomentTable;
+
+/// A node's axis changes only when the other axis's min–max spread is smaller by this
+/// factor.
+pub const AXIS_SWITCH: f64 = 1.25;
+
+/// The repair's hysteresis: a merge-and-split happens only when the largest leaf spread is
+/// more than this × the smallest spread of a node whose parts are both leaves.
+pub const REPAIR: f64 = 1.5;
+
+/// Bisection steps for a split position (2⁻⁵⁰ of the region: below f64 resolution).
+const BISECTION: usize = 50;
+
+/// One node of the kept tree.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Node {
+    Leaf,
+    /// Split on `axis` at `position` (a row for [`Axis::Y`]; for [`Axis::X`], a column
+    /// counted from the seam), into nodes `parts`.
+    Split {
+        axis: Axis,
+        position: f64,
+        parts: [usize; 2],
+    },
+}
+
+/// What the next frame's cut starts from.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct GreedyTree {
+    nodes: Vec<Node>,
+    /// Where the cut's root begins, in columns from the frame's left edge, in [0, W).
+    pub seam: f64,
+    pub harmonics: Vec<Vec<(f64, f64)>>,
+    pub width: usize,
+    pub height: usize,
+}
+
+impl GreedyTree {
+    /// How many leaves (lights) the tree has.
+    pub fn leaves(&self) -> usize {
+        self.nodes.iter().filter(|n| **n == Node::Leaf).count()
+    }
+}
+
+struct Fit<'a> {
+    t: &'a EnergyTable,
+    /// With moment tables, the variance rule (spread I); without, the median rule (energy).
+    m: Option<&'a MomentTable>,
+    seam: f64,
+}
+
+impl Fit<'_> {
+    /// What the greedy order ranks regions by: spread I (variance rule) or energy (median
+    /// rule).
+    fn key(&self, r: FracRegion) -> f64 {
+        match self.m {
+            Some(m) => frac_spread(m, self.t, r),
+            None => frac_energy(self.t, r).max(0.0),
+        }
+    }
+
+    fn spread(&self, r: FracRegion) -> f64 {
+        self.m.map_or(0.0, |m| frac_spread(m, self.t, r))
+    }
+
+    /// A region that can be split: the centres of at least two pixels with energy lie in
+    /// it (so no light is ever a sliver of a pixel another light holds), and it has spread
+    /// (variance rule) or energy (median rule).
+    fn splittable(&self, r: FracRegion) -> bool {
+        centres_with_energy(self.t, r) >= 2 && self.key(r) > 0.0
+    }
+
+    /// The median rule's split: the energy halves along the longer side (the previous
+    /// frame's axis kept under [`super::coherent::HYSTERESIS`]), the previous position kept
+    /// while the first part's share stays within [`DEAD_BAND`] of ½ and the band's edge
+    /// past it.
+    fn halve(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
+        let axis = choose_axis(r, self.t.height(), kept.map(|(a, _)| a));
+        let to_abs = |v: f64| if axis == Axis::X { v + self.seam } else { v };
+        let (start, end) = span(r, axis);
+        let total = frac_energy(self.t, r);
+        let k = kept
+            .filter(|(a, _)| *a == axis)
+            .map(|(_, p)| to_abs(p))
+            .filter(|&k| k > start && k < end && total > 0.0);
+        let s = match k {
+            Some(k) => {
+                let f = frac_energy(self.t, halves(r, axis, k).0) / total;
+                if (f - 0.5).abs() <= DEAD_BAND {
+                    k
+                } else {
+                    let edge = 0.5 + DEAD_BAND * (f - 0.5).signum();
+                    split_position(self.t, r, axis, edge)
+                }
+            }
+            None => split_position(self.t, r, axis, 0.5),
+        };
+        (axis, if axis == Axis::X { s - self.seam } else { s })
+    }
+
+    /// The parts' imbalance (I_a − I_b)/(I_a + I_b) at position s (0 when neither holds
+    /// spread).
+    fn imbalance(&self, r: FracRegion, axis: Axis, s: f64) -> f64 {
+        let (a, b) = halves(r, axis, s);
+        let (ia, ib) = (self.spread(a), self.spread(b));
+        if ia + ib > 0.0 {
+            (ia - ib) / (ia + ib)
+        } else {
+            0.0
+        }
+    }
+
+    /// The position where the imbalance is `target` (it grows with s), by bisection.
+    fn solve(&self, r: FracRegion, axis: Axis, target: f64) -> f64 {
+        let (mut lo, mut hi) = span(r, axis);
+        for _ in 0..BISECTION {
+            let mid = 0.5 * (lo + hi);
+            if self.imbalance(r, axis, mid) < target {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        0.5 * (lo + hi)
+    }
+
+    /// The split on `axis`: where the parts' spreads are equal, or, given the previous
+    /// frame's position, that position while the imbalance stays within the dead band and
+    /// the band's edge past it. Returns (position, larger part's spread). A region whose
+    /// spread is all in one point is split by energy in halves instead.
+    fn split(&self, r: FracRegion, axis: Axis, kept: Option<f64>) -> (f64, f64) {
+        let (start, end) = span(r, axis);
+        let cost = |s: f64| {
+            let (a, b) = halves(r, axis, s);
+            self.spread(a).max(self.spread(b))
+        };
+        if self.spread(r) <= 0.0 {
+            let s = split_position(self.t, r, axis, 0.5);
+            return (s, cost(s));
+        }
+        let band = 2.0 * DEAD_BAND;
+        let s = match kept.filter(|&k| k > start && k < end) {
+            Some(k) => {
+                let i = self.imbalance(r, axis, k);
+                if i.abs() <= band {
+                    k
+                } else {
+                    self.solve(r, axis, band.copysign(i))
+                }
+            }
+            None => self.solve(r, axis, 0.0),
+        };
+        (s, cost(s))
+    }
+
+    /// The axis and position of a split, the previous frame's axis kept unless the other is
+    /// better by [`AXIS_SWITCH`].
+    fn choose(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
+        if self.m.is_none() {
+            return self.halve(r, kept);
+        }
+        let to_abs = |axis: Axis, v: f64| if axis == Axis::X { v + self.seam } else { v };
+        let options = [Axis::X, Axis::Y].map(|axis| {
+            let k = kept.filter(|(a, _)| *a == axis).map(|(a, p)| to_abs(a, p));
+            let (s, c) = self.split(r, axis, k);
+            (axis, s, c)
+        });
+        let [x, y] = options;
+        let (axis, s, _) = match kept.map(|(a, _)| a) {
+            Some(Axis::X) if y.2 * AXIS_SWITCH >= x.2 => x,
+            Some(Axis::Y) if x.2 * AXIS_SWITCH >= y.2 => y,
+            _ if x.2 <= y.2 => x,
+            _ => y,
+        };
+        let stored = if axis == Axis::X { s - self.seam } else { s };
+        (axis, stored)
+    }
+}
+
+/// How many pixels with energy have their centres in `r` (columns past the frame's right
+/// edge, after a turned seam, wrap round).
+fn centres_with_energy(t: &EnergyTable, r: FracRegion) -> u64 {
+    let w = t.width() as i64;
+    // Pixel i's centre i + ½ lies in [lo, hi) for i in [⌈lo − ½⌉, ⌈hi − ½⌉).
+    let first = |v: f64| (v - 0.5).ceil().max(0.0) as i64;
+    let (x0, x1) = (first(r.x0), first(r.x1).min(2 * w));
+    let (y0, y1) = (first(r.y0), first(r.y1).min(t.height() as i64));
+    if x0 >= x1 || y0 >= y1 {
+        return 0;
+    }
+    let rows = |a: i64, b: i64| {
+        if a >= b {
+            0
+        } else {
+            t.count(super::Region::new(a as u32, y0 as u32, b as u32, y1 as u32))
+        }
+    };
+    rows(x0.min(w), x1.min(w)) + rows(x0.max(w) - w, x1.max(w) - w)
+}
+
+fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
+    match axis {
+        Axis::X => (r.x0, r.x1),
+        Axis::Y => (r.y0, r.y1),
+    }
+}
+
+/// Cuts a frame into `n` fractional regions by the kept greedy variance tree (see the
+/// module's comment), following `previous` where hysteresis allows; returns the regions
+/// (depth first) and this frame's tree.
+pub fn greedy_regions(
+    t: &EnergyTable,
+    m: Option<&MomentTable>,
+    n: usize,
+    previous: Option<&GreedyTree>,
+) -> (Vec<FracRegion>, GreedyTree) {
+    let (width, height) = (t.width(), t.height());
+    let harmonics = harmonics(t);
+    let previous = previous.filter(|p| p.width == width && p.height == height && width > 0);
+    let seam = match previous {
+        Some(p) => {
+            (p.seam + azimuth_shift(&p.harmonics, &harmonics, width)).rem_euclid(width as f64)
+        }
+        None => 0.0,
+    };
+    let seam = if seam < width as f64 { seam } else { 0.0 };
+    let root = FracRegion {
+        x0: seam,
+        y0: 0.0,
+        x1: seam + width as f64,
+        y1: height as f64,
+    };
+    let fit = Fit { t, m, seam };
+    let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());
+    if nodes.is_empty() {
+        nodes.push(Node::Leaf);
+    }
+    let mut regions = vec![root; nodes.len()];
+    // 1. Re-fit every kept split, parents before their parts.
+    let mut stack = vec![0usize];
+    while let Some(i) = stack.pop() {
+        if let Node::Split {
+            axis,
+            position,
+            parts,
+        } = nodes[i]
+        {
+            let (axis, position) = fit.choose(regions[i], Some((axis, position)));
+            let s = if axis == Axis::X {
+                position + seam
+            } else {
+                position
+            };
+            let (a, b) = halves(regions[i], axis, s);
+            regions[parts[0]] = a;
+            regions[parts[1]] = b;
+            nodes[i] = Node::Split {
+                axis,
+                position,
+                parts,
+            };
+            stack.extend([parts[1], parts[0]]);
+        }
+    }
+    // 2. The count, then the greedy order within REPAIR, a split or a merge at a time.
+    let mut tree = Repair {
+        fit: &fit,
+        nodes,
+        regions,
+    };
+    let spreads =
+        |tree: &Repair| -> Vec<f64> { tree.regions.iter().map(|&r| fit.key(r)).collect() };
+    let mut spread = spreads(&tree);
+    let mut leaves = tree.leaf_count();
+    while leaves < n {
+        let Some(i) = tree.largest_leaf(&spread) else {
+            break;
+        };
+        tree.split_leaf(i, &mut spread);
+        leaves += 1;
+    }
+    while leaves > n {
+        let Some(j) = tree.smallest_twig(&spread) else {
+            break;
+        };
+        tree.merge(j);
+        leaves -= 1;
+    }
+    for _ in 0..n {
+        let (Some(i), Some(j)) = (tree.largest_leaf(&spread), tree.smallest_twig(&spread)) else {
+            break;
+        };
+        let parent_of_i = matches!(tree.nodes[j], Node::Split { parts, .. } if parts.contains(&i));
+        if parent_of_i || spread[i] <= REPAIR * spread[j] {
+            break;
+        }
+        tree.merge(j);
+        tree.split_leaf(i, &mut spread);
+    }
+    tree.finish(seam, harmonics, width, height)
+}
+
+struct Repair<'a> {
+    fit: &'a Fit<'a>,
+    nodes: Vec<Node>,
+    regions: Vec<FracRegion>,
+}
+
+impl Repair<'_> {
+    fn leaf_count(&self) -> usize {
+        self.live().filter(|&i| self.nodes[i] == Node::Leaf).count()
+    }
+
+    /// The nodes reachable from the root, depth first.
+    fn live(&self) -> impl Iterator<Item = usize> + '_ {
+        let mut stack = vec![0usize];
+        std::iter::from_fn(move || {
+            let i = stack.pop()?;
+            if let Node::Split { parts, .. } = self.nodes[i] {
+                stack.extend([parts[1], parts[0]]);
+            }
+            Some(i)
+        })
+    }
+
+    /// The splittable leaf with the largest spread (the first on ties, depth first).
+    fn largest_leaf(&self, spread: &[f64]) -> Option<usize> {
+        self.live()
+            .filter(|&i| self.nodes[i] == Node::Leaf && self.fit.splittable(self.regions[i]))
+            .fold(None, |best: Option<usize>, i| match best {
+                Some(b) if spread[b] >= spread[i] => Some(b),
+                _ => Some(i),
+            })
+    }
+
+    /// The node whose parts are both leaves with the smallest spread (the first on ties).
+    fn smallest_twig(&self, spread: &[f64]) -> Option<usize> {
+        self.live()
+            .filter(|&i| match self.nodes[i] {
+                Node::Split { parts, .. } => parts.iter().all(|&p| self.nodes[p] == Node::Leaf),
+                Node::Leaf => false,
+            })
+            .fold(None, |best: Option<usize>, i| match best {
+                Some(b) if spread[b] <= spread[i] => Some(b),
+                _ => Some(i),
+            })
+    }
+
+    /// Splits leaf i where the greedy would, appending its two parts.
+    fn split_leaf(&mut self, i: usize, spread: &mut Vec<f64>) {
+        let (axis, position) = self.fit.choose(self.regions[i], None);
+        let s = if axis == Axis::X {
+            position + self.fit.seam
+        } else {
+            position
+        };
+        let (a, b) = halves(self.regions[i], axis, s);
+        let parts = [self.nodes.len(), self.nodes.len() + 1];
+        self.nodes.extend([Node::Leaf, Node::Leaf]);
+        self.regions.extend([a, b]);
+        spread.extend([self.fit.key(a), self.fit.key(b)]);
+        self.nodes[i] = Node::Split {
+            axis,
+            position,
+            parts,
+        };
+    }
+
+    /// Makes node j (whose parts are leaves) a leaf.
+    fn merge(&mut self, j: usize) {
+        self.nodes[j] = Node::Leaf;
+    }
+
+    /// The leaves' regions depth first, and the tree compacted to its live nodes.
+    fn finish(
+        self,
+        seam: f64,
+        harmonics: Vec<Vec<(f64, f64)>>,
+        width: usize,
+        height: usize,
+    ) -> (Vec<FracRegion>, GreedyTree) {
+        let order: Vec<usize> = self.live().collect();
+        let mut index = vec![usize::MAX; self.nodes.len()];
+        for (k, &i) in order.iter().enumerate() {
+            index[i] = k;
+        }
+        let nodes = order
+            .iter()
+            .map(|&i| match self.nodes[i] {
+                Node::Split {
+                    axis,
+                    position,
+                    parts,
+                } => Node::Split {
+                    axis,
+                    position,
+                    parts: parts.map(|p| index[p]),
+                },
+                Node::Leaf => Node::Leaf,
+            })
+            .collect();
+        let leaves = order
+            .iter()
+            .filter(|&&i| self.nodes[i] == Node::Leaf)
+            .map(|&i| self.regions[i])
+            .collect();
+        (
+            leaves,
+            GreedyTree {
+                nodes,
+                seam,
+                harmonics,
+                width,
+                height,
+            },
+        )
+    }
+}
