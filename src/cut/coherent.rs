@@ -454,6 +454,33 @@ pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>
     }
 }
 
+/// One band of rows' azimuthal harmonics: (real, imaginary) for k = 1…[`HARMONICS`].
+pub type Harmonics = Vec<(f64, f64)>;
+
+/// The cut's seam and root region for a frame with these `harmonics`: the seam turns with
+/// the lighting (see [`azimuth_shift`]) from the previous frame's (seam, harmonics), so
+/// that a turning probe is cut the same way each frame instead of having its content cross
+/// a fixed seam; 0 for a first frame.
+pub(crate) fn turned_root(
+    t: &EnergyTable,
+    previous: Option<(f64, &[Harmonics])>,
+    harmonics: &[Harmonics],
+) -> (f64, FracRegion) {
+    let width = t.width();
+    let seam = match previous.filter(|_| width > 0) {
+        Some((seam, h)) => (seam + azimuth_shift(h, harmonics, width)).rem_euclid(width as f64),
+        None => 0.0,
+    };
+    let seam = if seam < width as f64 { seam } else { 0.0 };
+    let root = FracRegion {
+        x0: seam,
+        y0: 0.0,
+        x1: seam + width as f64,
+        y1: t.height() as f64,
+    };
+    (seam, root)
+}
+
 /// Cuts a frame into `n` fractional regions, following `previous` (the last frame's tree)
 /// where hysteresis allows; returns the regions and this frame's tree.
 ///
@@ -471,21 +498,10 @@ pub fn coherent_regions(
 ) -> (Vec<FracRegion>, CutTree) {
     let width = t.width();
     let harmonics = harmonics(t);
-    // The seam turns with the lighting (see [`azimuth_shift`]), so that a turning probe is
-    // cut the same way each frame instead of having its content cross a fixed seam.
-    let seam = match previous.filter(|p| p.width == width && width > 0) {
-        Some(p) => {
-            (p.seam + azimuth_shift(&p.harmonics, &harmonics, width)).rem_euclid(width as f64)
-        }
-        None => 0.0,
-    };
-    let seam = if seam < width as f64 { seam } else { 0.0 };
-    let root = FracRegion {
-        x0: seam,
-        y0: 0.0,
-        x1: seam + width as f64,
-        y1: t.height() as f64,
-    };
+    let previous_seam = previous
+        .filter(|p| p.width == width)
+        .map(|p| (p.seam, p.harmonics.as_slice()));
+    let (seam, root) = turned_root(t, previous_seam, &harmonics);
     let mut cut = Coherent {
         table: t,
         moments,

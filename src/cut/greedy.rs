@@ -24,7 +24,7 @@
 //! holds again within [`REPAIR`]. The seam turns with the lighting as in [`super::coherent`].
 
 use super::coherent::{
-    azimuth_shift, choose_axis, frac_energy, frac_spread, halves, harmonics, split_position,
+    choose_axis, frac_energy, frac_spread, halves, harmonics, split_position, turned_root,
     FracRegion, DEAD_BAND,
 };
 use super::median::Axis;
@@ -248,19 +248,11 @@ pub fn greedy_regions(
     let (width, height) = (t.width(), t.height());
     let harmonics = harmonics(t);
     let previous = previous.filter(|p| p.width == width && p.height == height && width > 0);
-    let seam = match previous {
-        Some(p) => {
-            (p.seam + azimuth_shift(&p.harmonics, &harmonics, width)).rem_euclid(width as f64)
-        }
-        None => 0.0,
-    };
-    let seam = if seam < width as f64 { seam } else { 0.0 };
-    let root = FracRegion {
-        x0: seam,
-        y0: 0.0,
-        x1: seam + width as f64,
-        y1: height as f64,
-    };
+    let (seam, root) = turned_root(
+        t,
+        previous.map(|p| (p.seam, p.harmonics.as_slice())),
+        &harmonics,
+    );
     let fit = Fit { t, m, seam };
     let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());
     if nodes.is_empty() {
