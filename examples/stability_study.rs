@@ -16,6 +16,7 @@ use probecut::cut::{CutSettings, Light, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, Measures, TrackedFrame};
 use probecut::probe::NonFinite;
+use probecut::temporal::smooth::{reintegrate, smooth_directions, SmoothSettings};
 use probecut::temporal::track::{track_ids, MatchSettings};
 use rayon::prelude::*;
 
@@ -41,6 +42,8 @@ fn tracked(lights: Vec<Vec<Light>>) -> Vec<TrackedFrame> {
 struct Row {
     split: Split,
     per_frame: Measures,
+    /// The per-frame cut smoothed along its tracks, each frame's energy re-integrated.
+    smoothed: Measures,
     coherent: Measures,
     rigid: Option<Measures>,
     counts: (usize, usize),
@@ -99,9 +102,21 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
                 .collect();
             measure(&tracked(turned), Some(&exact))
         });
+        let per_frame = tracked(per_frame);
+        let directions = smooth_directions(&per_frame, &SmoothSettings::default());
+        let smoothed: Vec<TrackedFrame> = per_frame
+            .iter()
+            .zip(&frames)
+            .zip(&directions)
+            .map(|((f, p), d)| TrackedFrame {
+                lights: reintegrate(p, &f.lights, d),
+                ..f.clone()
+            })
+            .collect();
         rows.push(Row {
             split,
-            per_frame: measure(&tracked(per_frame), Some(&exact)),
+            smoothed: measure(&smoothed, Some(&exact)),
+            per_frame: measure(&per_frame, Some(&exact)),
             coherent: measure(&tracked(coherent), Some(&exact)),
             rigid,
             counts,
@@ -125,12 +140,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .collect();
     let results: Vec<Result<Vec<Row>, String>> =
         jobs.par_iter().map(|(p, k)| study(p, k)).collect();
+    let results: Vec<(String, String, Vec<Row>)> = jobs
+        .into_iter()
+        .zip(results)
+        .map(|((p, k), r)| r.map(|r| (p, k, r)))
+        .collect::<Result<_, _>>()?;
     println!(
         "| probe | kind | split | error per-frame → coherent (×) | excess flicker per-frame → coherent (÷) | diffuse TV | glossy TV (rigid) | lamp-on error (×) | lights |"
     );
     println!("|---|---|---|---|---|---|---|---|---|");
-    for ((probe, kind), rows) in jobs.iter().zip(results) {
-        for r in rows? {
+    for (probe, kind, rows) in &results {
+        for r in rows {
             let (a, b) = (&r.per_frame.summary, &r.coherent.summary);
             let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
             let (ea, eb) = (v(a.diffuse_error), v(b.diffuse_error));
@@ -143,7 +163,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 ),
                 None => format!("{:.3}", v(b.glossy_tv_ratio)),
             };
-            let lamp = if kind == "lamp" {
+            let lamp = if *kind == "lamp" {
                 let at = |m: &Measures| {
                     m.frames
                         .iter()
@@ -167,6 +187,27 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 v(b.diffuse_tv_ratio),
                 r.counts.0,
                 r.counts.1,
+            );
+        }
+    }
+    println!();
+    println!("`smooth --frames` on the per-frame cut (directions along tracks, each frame's own energy):");
+    println!();
+    println!("| probe | kind | split | excess flicker per-frame → smoothed (÷) | error per-frame → smoothed (×) |");
+    println!("|---|---|---|---|---|");
+    for (probe, kind, rows) in &results {
+        for r in rows {
+            let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+            let (a, b) = (&r.per_frame.summary, &r.smoothed.summary);
+            println!(
+                "| {probe} | {kind} | {:?} | {:.2e} → {:.2e} ({:.1}) | {:.3}% → {:.3}% ({:.2}) |",
+                r.split,
+                v(a.diffuse_excess_flicker),
+                v(b.diffuse_excess_flicker),
+                v(a.diffuse_excess_flicker) / v(b.diffuse_excess_flicker),
+                v(a.diffuse_error) * 100.0,
+                v(b.diffuse_error) * 100.0,
+                v(b.diffuse_error) / v(a.diffuse_error),
             );
         }
     }

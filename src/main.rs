@@ -59,10 +59,13 @@ enum Command {
         probecut report tracks.json -o report/\n  \
         probecut report tracks.json --frames 'shot/probe.####.exr' -o report/   # adds the exact comparisons")]
     Report(ReportArgs),
-    /// Smooth lights along their tracks (each frame keeps its total energy)
+    /// Smooth lights along their tracks. With --frames: directions smoothed along the
+    /// tracks seed each frame's lights, whose energy and position come from that frame
+    /// (one Lloyd step). Without: only the file's own lights are blended, which lowers
+    /// jitter but cannot promise anything against the true lighting
     #[command(after_help = "Examples:\n  \
-        probecut smooth tracks.json -o smooth.json\n  \
-        probecut smooth tracks.json --frames 'shot/probe.####.exr' -o smooth.json   # also prints before/after")]
+        probecut smooth tracks.json --frames 'shot/probe.####.exr' -o smooth.json   # recommended; prints before/after\n  \
+        probecut smooth tracks.json -o smooth.json   # no frames: blends the lights only")]
     Smooth(SmoothArgs),
     /// Compare a report with a baseline report and limits: exit 0 ok, 1 worse, 2 unusable
     #[command(after_help = "Examples:\n  \
@@ -693,15 +696,26 @@ fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
         );
         pipeline::track(&mut file, &MatchSettings::default());
     }
-    let exact = exact_for(&file, &args.sources)?;
-    let before = flicker::measure(&file.tracked_frames(), exact.as_deref()).summary;
-    pipeline::smooth(
-        &mut file,
-        &SmoothSettings {
-            radius: args.radius,
-        },
-    );
+    let settings = SmoothSettings {
+        radius: args.radius,
+    };
+    let before_frames = file.tracked_frames();
+    // With the source frames, the smoothed directions get each frame's own energy; without
+    // them only the file's own lights can be blended.
+    let exact = if args.sources.frames.is_empty() {
+        pipeline::smooth(&mut file, &settings);
+        None
+    } else {
+        let found = sequence::resolve(&args.sources.frames, None)?;
+        let read = args.sources.read.options()?;
+        let pb = progress_bar(file.frames.len(), args.sources.quiet);
+        let nf = nonfinite(args.sources.nonfinite);
+        Some(pipeline::smooth_with_frames(
+            &mut file, &settings, &found, &read, nf, &pb,
+        )?)
+    };
     if exact.is_some() {
+        let before = flicker::measure(&before_frames, exact.as_deref()).summary;
         let after = flicker::measure(&file.tracked_frames(), exact.as_deref()).summary;
         eprintln!("{:<24} {:>12} {:>12}", "measure", "per-frame", "smoothed");
         for ((name, b, _), (_, a, _)) in check::measures(&before)

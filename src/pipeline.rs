@@ -250,6 +250,42 @@ pub fn smooth(file: &mut LightsFile, settings: &SmoothSettings) {
     file.smoothing = Some(*settings);
 }
 
+/// Runs `each` on every frame of `file` with its source frame (found in `sources` by frame
+/// number), in parallel, in the file's order. Err names the first frame that cannot be had.
+fn with_sources<T: Send>(
+    file: &LightsFile,
+    sources: &[FrameSource],
+    read: &ReadOptions,
+    nonfinite: NonFinite,
+    progress: &ProgressBar,
+    each: impl Fn(usize, &LoadedFrame) -> T + Sync,
+) -> Result<Vec<T>> {
+    let by_frame: std::collections::HashMap<i64, &FrameSource> =
+        sources.iter().map(|s| (s.frame, s)).collect();
+    let wanted: Vec<(usize, i64, Option<&FrameSource>)> = file
+        .frames
+        .iter()
+        .enumerate()
+        .map(|(k, f)| (k, f.frame, by_frame.get(&f.frame).copied()))
+        .collect();
+    let results: Vec<Result<T>> = wanted
+        .par_iter()
+        .progress_with(progress.clone())
+        .map(|&(k, frame, src)| {
+            let src = src.ok_or_else(|| {
+                Error::Sequence(format!(
+                    "frame {frame} of the lights file is not among the source frames"
+                ))
+            })?;
+            let loaded = load_frame(src, read, nonfinite)
+                .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
+            Ok(each(k, &loaded))
+        })
+        .collect();
+    progress.finish_and_clear();
+    results.into_iter().collect()
+}
+
 /// The exact lobe values of every frame of `file`, integrating the source frames found in
 /// `sources` by frame number, in parallel. Err names the first frame that cannot be had.
 pub fn exact_frames(
@@ -259,27 +295,37 @@ pub fn exact_frames(
     nonfinite: NonFinite,
     progress: &ProgressBar,
 ) -> Result<Vec<ExactFrame>> {
-    let by_frame: std::collections::HashMap<i64, &FrameSource> =
-        sources.iter().map(|s| (s.frame, s)).collect();
-    let wanted: Vec<(i64, Option<&FrameSource>)> = file
-        .frames
-        .iter()
-        .map(|f| (f.frame, by_frame.get(&f.frame).copied()))
+    with_sources(file, sources, read, nonfinite, progress, |_, loaded| {
+        ExactFrame::of(&loaded.probe)
+    })
+}
+
+/// Smooths a tracked file's directions along its tracks, then gives each frame's lights
+/// that frame's own energy nearest each direction ([`crate::temporal::smooth::reintegrate`]),
+/// reading the source frames; returns their exact values for the measures. The file is
+/// changed only when every frame could be read.
+pub fn smooth_with_frames(
+    file: &mut LightsFile,
+    settings: &SmoothSettings,
+    sources: &[FrameSource],
+    read: &ReadOptions,
+    nonfinite: NonFinite,
+    progress: &ProgressBar,
+) -> Result<Vec<ExactFrame>> {
+    let frames = file.tracked_frames();
+    let directions = crate::temporal::smooth::smooth_directions(&frames, settings);
+    let done = with_sources(file, sources, read, nonfinite, progress, |k, loaded| {
+        let lights =
+            crate::temporal::smooth::reintegrate(&loaded.probe, &frames[k].lights, &directions[k]);
+        (lights, ExactFrame::of(&loaded.probe))
+    })?;
+    let (lights, exact): (Vec<_>, Vec<_>) = done.into_iter().unzip();
+    let smoothed: Vec<TrackedFrame> = frames
+        .into_iter()
+        .zip(lights)
+        .map(|(f, lights)| TrackedFrame { lights, ..f })
         .collect();
-    let results: Vec<Result<ExactFrame>> = wanted
-        .par_iter()
-        .progress_with(progress.clone())
-        .map(|(frame, src)| {
-            let src = src.ok_or_else(|| {
-                Error::Sequence(format!(
-                    "frame {frame} of the lights file is not among the source frames"
-                ))
-            })?;
-            let loaded = load_frame(src, read, nonfinite)
-                .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
-            Ok(ExactFrame::of(&loaded.probe))
-        })
-        .collect();
-    progress.finish_and_clear();
-    results.into_iter().collect()
+    file.set_tracked_frames(&smoothed);
+    file.smoothing = Some(*settings);
+    Ok(exact)
 }

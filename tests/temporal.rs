@@ -252,3 +252,132 @@ fn a_step_is_followed_without_lag() {
         );
     }
 }
+
+/// Each pair's jitter is that pair's own moves: one light stepping 1°, then 3°, then 0°
+/// reports 1, 3 and 0 (the summary is their energy-weighted mean, 4/3).
+#[test]
+fn per_pair_jitter_is_each_pairs_own_moves() {
+    use probecut::measure::flicker::{measure, TrackedFrame};
+    let at = |deg: f64| {
+        let t = deg.to_radians();
+        probecut::cut::Light {
+            direction: glam::DVec3::new(t.sin(), 0.0, t.cos()),
+            rgb: [1.0; 3],
+            region: probecut::cut::Region::new(0, 0, 1, 1),
+        }
+    };
+    let frames: Vec<TrackedFrame> = [0.0, 1.0, 4.0, 4.0]
+        .iter()
+        .enumerate()
+        .map(|(f, &deg)| TrackedFrame {
+            frame: f as i64,
+            lights: vec![at(deg)],
+            tracks: vec![7],
+        })
+        .collect();
+    let m = measure(&frames, None);
+    let jitter: Vec<f64> = m.pairs.iter().map(|p| p.jitter_deg).collect();
+    for (got, want) in jitter.iter().zip([1.0, 3.0, 0.0]) {
+        assert!((got - want).abs() < 1e-9, "per-pair jitter {jitter:?}");
+    }
+    assert!((m.summary.jitter_deg - 4.0 / 3.0).abs() < 1e-9);
+}
+
+/// A track that skips frames (frames 1–3, then 10–12 under the same id) is smoothed only
+/// over the frames within the radius: nothing underflows, and no light snaps back to where
+/// the track was before the gap.
+#[test]
+fn smoothing_a_track_with_a_gap_does_not_snap_back() {
+    use probecut::measure::flicker::TrackedFrame;
+    use probecut::temporal::smooth::smooth_directions;
+    let at = |deg: f64| {
+        let t = deg.to_radians();
+        Light {
+            direction: DVec3::new(t.sin(), 0.0, t.cos()),
+            rgb: [1.0; 3],
+            region: probecut::cut::Region::new(0, 0, 1, 1),
+        }
+    };
+    // One light moving 1° per frame number, absent (the frames dark) for frames 4–9.
+    let frames: Vec<TrackedFrame> = (1..=12)
+        .map(|f| {
+            let lit = !(4..=9).contains(&f);
+            TrackedFrame {
+                frame: f,
+                lights: if lit { vec![at(f as f64)] } else { vec![] },
+                tracks: if lit { vec![3] } else { vec![] },
+            }
+        })
+        .collect();
+    let d = smooth_directions(&frames, &SmoothSettings { radius: 2 });
+    for (f, dirs) in frames.iter().zip(&d) {
+        if let (Some(l), Some(s)) = (f.lights.first(), dirs.first()) {
+            let moved = probecut::sphere::angle_between(*s, l.direction);
+            assert!(moved.to_degrees() < 0.51, "frame {}: {moved}", f.frame);
+        }
+    }
+    let totals: Vec<[f64; 3]> = frames.iter().map(|f| total_rgb(&f.lights)).collect();
+    let smoothed = smooth(&frames, &totals, &SmoothSettings { radius: 2 });
+    for (f, s) in frames.iter().zip(&smoothed) {
+        for (l, m) in f.lights.iter().zip(&s.lights) {
+            let moved = probecut::sphere::angle_between(l.direction, m.direction);
+            assert!(moved.to_degrees() < 0.51, "frame {}: {moved}", f.frame);
+        }
+    }
+}
+
+/// `smooth --frames` on a per-frame cut (directions smoothed along the tracks, each frame's
+/// energy and positions from the frame itself): at least 2× less excess flicker than its
+/// input and no more error, on the sequences where it was measured to (sunrise, 64 lights,
+/// 24 frames; docs/stability.md has the rest).
+#[test]
+fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
+    use probecut::measure::flicker::{ExactFrame, TrackedFrame};
+    use probecut::temporal::smooth::{reintegrate, smooth_directions};
+    let base = common::load("probes/sunrise.exr");
+    for (kind, split) in [
+        ("turn", probecut::cut::Split::Median),
+        ("turn", probecut::cut::Split::Variance),
+        ("noise", probecut::cut::Split::Variance),
+    ] {
+        let frames: Vec<_> = (0..24)
+            .map(|f| common::motions::frame(kind, &base, f).unwrap())
+            .collect();
+        let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
+        let settings = CutSettings {
+            lights: 64,
+            placement: Placement::Centroid,
+            split,
+        };
+        let cut: Vec<Vec<Light>> = frames
+            .iter()
+            .map(|p| cut_probe(p, &settings).lights)
+            .collect();
+        let input = common::tracked(cut, &MatchSettings::default());
+        let directions = smooth_directions(&input, &SmoothSettings::default());
+        let smoothed: Vec<TrackedFrame> = input
+            .iter()
+            .zip(&frames)
+            .zip(&directions)
+            .map(|((f, p), d)| TrackedFrame {
+                lights: reintegrate(p, &f.lights, d),
+                ..f.clone()
+            })
+            .collect();
+        for (f, p) in smoothed.iter().zip(&frames) {
+            assert!(common::rel3(total_rgb(&f.lights), p.total_rgb()) < 1e-9);
+        }
+        let (a, b) = (
+            measure(&input, Some(&exact)).summary,
+            measure(&smoothed, Some(&exact)).summary,
+        );
+        let (fa, fb) = (
+            a.diffuse_excess_flicker.unwrap(),
+            b.diffuse_excess_flicker.unwrap(),
+        );
+        let (ea, eb) = (a.diffuse_error.unwrap(), b.diffuse_error.unwrap());
+        eprintln!("{kind} {split:?}: excess {fa:.2e} -> {fb:.2e}, error {ea:.4} -> {eb:.4}");
+        assert!(fb * 2.0 <= fa, "{kind} {split:?}: excess {fa} -> {fb}");
+        assert!(eb <= 1.1 * ea, "{kind} {split:?}: error {ea} -> {eb}");
+    }
+}

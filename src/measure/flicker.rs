@@ -241,7 +241,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             matched,
             ended: a.lights.len() - matched,
             begun: b.lights.len() - matched,
-            jitter_deg: weighted_mean(&moves, |m| m.0),
+            jitter_deg: weighted_mean(&pair_moves, |m| m.0),
             jitter_p95_deg: weighted_quantile(
                 pair_moves.iter().map(|m| (m.0, m.2)).collect(),
                 0.95,

@@ -1,5 +1,6 @@
 //! Smoothing along tracks: less flicker, no lag on real change, and every frame keeps its
-//! own total energy.
+//! own total energy. With the source frames ([`reintegrate`]) the smoothed directions get
+//! each frame's own energy; without them ([`smooth`]) the lights' energies are smoothed too.
 //!
 //! For a light of track t at frame f, over the frames g of the same track with
 //! |g − f| ≤ r, the window cut symmetrically at the track's ends (so a window never leans
@@ -15,6 +16,8 @@
 
 use crate::cut::Light;
 use crate::measure::flicker::TrackedFrame;
+use crate::probe::Probe;
+use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -43,38 +46,83 @@ fn median(v: &mut [f64]) -> f64 {
     }
 }
 
-/// Smooths every track; `totals` holds each frame's ∫ L dΩ (the frame's `total_rgb`).
-/// Returns new frames with the same tracks, lights and regions.
-pub fn smooth(
-    frames: &[TrackedFrame],
-    totals: &[[f64; 3]],
-    settings: &SmoothSettings,
-) -> Vec<TrackedFrame> {
-    // Each track's (frame index, light index) in frame order.
+/// Each track's (frame index, light index) in frame order.
+fn tracks_of(frames: &[TrackedFrame]) -> BTreeMap<u64, Vec<(usize, usize)>> {
     let mut tracks: BTreeMap<u64, Vec<(usize, usize)>> = BTreeMap::new();
     for (f, fr) in frames.iter().enumerate() {
         for (i, &t) in fr.tracks.iter().enumerate() {
             tracks.entry(t).or_default().push((f, i));
         }
     }
-    let mut out: Vec<TrackedFrame> = frames.to_vec();
-    let r = settings.radius;
-    for members in tracks.values() {
+    tracks
+}
+
+/// The members of a track's window around its k-th member (frame `f`): as many before as
+/// after within the track, and only those at most r frames away (a track that skips frames
+/// has fewer), each with its triangle weight r + 1 − |g − f| ≥ 1.
+fn window<'m>(
+    members: &'m [(usize, usize)],
+    frames: &'m [TrackedFrame],
+    k: usize,
+    r: usize,
+) -> impl Iterator<Item = (&'m (usize, usize), f64)> + 'm {
+    let f = members[k].0;
+    let number = move |g: usize| frames[g].frame;
+    let reach = r.min(k).min(members.len() - 1 - k);
+    let near = move |m: &&(usize, usize)| number(m.0).abs_diff(number(f)) <= r as u64;
+    // Symmetric in frames too: the reach on either side is the smaller of the two.
+    let before = members[k - reach..k].iter().rev().take_while(near).count();
+    let after = members[k + 1..=k + reach].iter().take_while(near).count();
+    let reach = before.min(after);
+    members[k - reach..=k + reach].iter().map(move |m| {
+        let d = number(m.0).abs_diff(number(f)) as f64;
+        (m, r as f64 + 1.0 - d)
+    })
+}
+
+/// The smoothed direction of every light: along its track, the normalised mean of
+/// directions over the window, weighted by energy × (r + 1 − |g − f|). For a light moving
+/// at constant speed that mean is its position now: no lag.
+pub fn smooth_directions(frames: &[TrackedFrame], settings: &SmoothSettings) -> Vec<Vec<DVec3>> {
+    let mut out: Vec<Vec<DVec3>> = frames
+        .iter()
+        .map(|f| f.lights.iter().map(|l| l.direction).collect())
+        .collect();
+    for members in tracks_of(frames).values() {
         for (k, &(f, i)) in members.iter().enumerate() {
-            // Symmetric window within the track: as many frames before as after.
-            let reach = r.min(k).min(members.len() - 1 - k);
-            let window = &members[k - reach..=k + reach];
-            let light = |&(g, j): &(usize, usize)| &frames[g].lights[j];
-            let mut logs: Vec<f64> = window
-                .iter()
-                .map(|m| light(m).energy().max(f64::MIN_POSITIVE).ln())
+            let mut dir = DVec3::ZERO;
+            for (&(g, j), tri) in window(members, frames, k, settings.radius) {
+                let l = &frames[g].lights[j];
+                dir += l.direction * l.energy() * tri;
+            }
+            if let Some(d) = dir.try_normalize() {
+                out[f][i] = d;
+            }
+        }
+    }
+    out
+}
+
+/// Smooths every track without the source frames; `totals` holds each frame's ∫ L dΩ
+/// (the frame's `total_rgb`). Directions as [`smooth_directions`]; energy: the median of
+/// ln E over the same window, each light keeping its own colour; then each frame's lights
+/// are scaled per channel so that their Σ rgb is again that frame's ∫ L dΩ. This can only
+/// move energy between the lights a frame already has: it lowers jitter and energy
+/// flicker but promises nothing against the true lighting, which it never sees (measured:
+/// it raises the excess flicker of per-frame cuts). With the frames, use [`reintegrate`].
+pub fn smooth(
+    frames: &[TrackedFrame],
+    totals: &[[f64; 3]],
+    settings: &SmoothSettings,
+) -> Vec<TrackedFrame> {
+    let directions = smooth_directions(frames, settings);
+    let mut out: Vec<TrackedFrame> = frames.to_vec();
+    for members in tracks_of(frames).values() {
+        for (k, &(f, i)) in members.iter().enumerate() {
+            let mut logs: Vec<f64> = window(members, frames, k, settings.radius)
+                .map(|(&(g, j), _)| frames[g].lights[j].energy().max(f64::MIN_POSITIVE).ln())
                 .collect();
             let energy = median(&mut logs).exp();
-            let mut dir = DVec3::ZERO;
-            for m in window {
-                let tri = (r + 1 - m.0.abs_diff(f)) as f64;
-                dir += light(m).direction * light(m).energy() * tri;
-            }
             let own = &frames[f].lights[i];
             let scale = if own.energy() > 0.0 {
                 energy / own.energy()
@@ -82,7 +130,7 @@ pub fn smooth(
                 1.0
             };
             out[f].lights[i] = Light {
-                direction: dir.try_normalize().unwrap_or(own.direction),
+                direction: directions[f][i],
                 rgb: own.rgb.map(|c| c * scale),
                 region: own.region,
             };
@@ -100,4 +148,63 @@ pub fn smooth(
         }
     }
     out
+}
+
+/// One frame's lights from smoothed directions d_i, with the frame's own energy: each
+/// pixel goes to its nearest d_i (largest n·d, the first on ties), and light i gets that
+/// cell's rgb_i = Σ L·dΩ and sits at the cell's energy centroid (one Lloyd step from the
+/// smoothed directions; the smoothed direction where the cell has no energy). So the lights
+/// sum to the frame's ∫ L dΩ exactly, their energies and positions come from the frame, and
+/// they move as smoothly as the cells' seeds do. Each light keeps the region of the cut it
+/// came from (its cell is not a rectangle).
+pub fn reintegrate(probe: &Probe, lights: &[Light], directions: &[DVec3]) -> Vec<Light> {
+    let (w, h) = (probe.width, probe.height);
+    let angles = PixelAngles::new(w, h);
+    let d_omega = sphere::row_solid_angles(w, h);
+    let mut rgb = vec![[0.0f64; 3]; directions.len()];
+    let mut centroid = vec![DVec3::ZERO; directions.len()];
+    if directions.is_empty() {
+        return Vec::new();
+    }
+    for y in 0..h {
+        let mut row = vec![[0.0f64; 3]; directions.len()];
+        let mut row_dir = vec![DVec3::ZERO; directions.len()];
+        for x in 0..w {
+            let p = probe.at(x, y);
+            if p == [0.0; 3] {
+                continue;
+            }
+            let d = angles.direction(x, y);
+            let mut best = (f64::NEG_INFINITY, 0);
+            for (i, l) in directions.iter().enumerate() {
+                let c = d.dot(*l);
+                if c > best.0 {
+                    best = (c, i);
+                }
+            }
+            for c in 0..3 {
+                row[best.1][c] += p[c] as f64;
+            }
+            row_dir[best.1] += d * probe.y(p);
+        }
+        for (acc, r) in rgb.iter_mut().zip(&row) {
+            for c in 0..3 {
+                acc[c] += r[c] * d_omega[y];
+            }
+        }
+        for (acc, r) in centroid.iter_mut().zip(&row_dir) {
+            *acc += *r * d_omega[y];
+        }
+    }
+    lights
+        .iter()
+        .zip(directions)
+        .zip(rgb)
+        .zip(centroid)
+        .map(|(((l, &direction), rgb), c)| Light {
+            direction: c.try_normalize().unwrap_or(direction),
+            rgb,
+            region: l.region,
+        })
+        .collect()
 }
