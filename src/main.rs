@@ -257,8 +257,8 @@ struct ReportArgs {
     tracks: PathBuf,
     #[command(flatten)]
     sources: SourceArgs,
-    /// Output: a directory for report.html and report.json, or a page `NAME.html` (its
-    /// JSON is written beside it as `NAME.json`)
+    /// Output: a directory for report.html and report.json, or a page `NAME.html` (with
+    /// report.json beside it)
     #[arg(short = 'o', long, default_value = "report")]
     output: PathBuf,
 }
@@ -364,15 +364,19 @@ struct ExtractArgs {
     /// No progress bar
     #[arg(short, long)]
     quiet: bool,
-    /// Temporally coherent cut: the same split tree from frame to frame (axes and positions
-    /// kept with hysteresis, the seam turning with the lighting), sub-pixel split
-    /// positions, and a light of its own for every pixel holding about a light's share of
-    /// the energy (a small sun), so lights move continuously; frames are cut in order. A
-    /// few of the N lights may be held in reserve for a growing sun. With
-    /// `--split variance` splits balance spread per light: the most stable and accurate
-    /// choice on the shipped probes
+    /// Temporally coherent cut: the split tree kept from frame to frame (axes and positions
+    /// with hysteresis, the seam turning with the lighting, sub-pixel split positions), so
+    /// lights move continuously; frames are cut in order. With `--split variance` it keeps
+    /// the per-frame greedy variance tree (exactly N lights, the variance cut's accuracy):
+    /// the recommended mode for sequences. With the median split a pixel holding about a
+    /// light's share of the energy is a light of its own, and a few of the N lights may be
+    /// held in reserve for a growing sun
     #[arg(long)]
     coherent: bool,
+    /// Cut the K frames before the first (by frame number, those that exist) without
+    /// writing them, so that a coherent chunk of a farm job starts from a settled tree
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    warmup: usize,
     /// Also give every light a track id (as `probecut track`)
     #[arg(long)]
     track: bool,
@@ -572,7 +576,27 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
             );
         }
     }
+    let warmup = match (args.warmup, frames.first()) {
+        (0, _) | (_, None) => Vec::new(),
+        (k, Some(first)) => {
+            let k = i64::try_from(k).unwrap_or(i64::MAX).min(1_000_000);
+            let before = FrameSet {
+                spans: vec![sequence::Span {
+                    first: first.frame.saturating_sub(k),
+                    last: first.frame.saturating_sub(1),
+                    step: 1,
+                }],
+            };
+            sequence::resolve(&args.inputs, Some(&before))
+                .map(|f| f.into_iter().filter(|s| s.path.is_file()).collect())
+                .unwrap_or_default()
+        }
+    };
+    if !warmup.is_empty() && !args.coherent {
+        eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
+    }
     let options = ExtractOptions {
+        warmup,
         cut: cut_settings(args.lights, args.place, args.split),
         read: ReadOptions {
             max_pixels: args.max_pixels,
@@ -677,7 +701,7 @@ fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
     let measures = flicker::measure(&file.tracked_frames(), exact.as_deref());
     let report = Report::new(
         &args.tracks.display().to_string(),
-        file.settings.lights,
+        &file.settings,
         exact.is_some(),
         measures,
     );
@@ -832,6 +856,13 @@ fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
         );
     }
     let merged = lights_file::merge(&files)?;
+    if merged.settings.coherent && files.len() > 1 && merged.settings.warmup.is_none() {
+        eprintln!(
+            "probecut: warning: these are coherent chunks cut without --warmup: each chunk's \
+             first frame starts from a fresh tree, so the lights may jump at the boundaries; \
+             cut each chunk with --warmup 8 (or more) to start it from a settled tree"
+        );
+    }
     merged.save(args.out.output.as_deref(), format)?;
     Ok(if merged.failed.is_empty() {
         ExitCode::SUCCESS

@@ -35,6 +35,9 @@ pub struct ExtractOptions {
     pub coherent: bool,
     /// Adaptive count and merging of small lights.
     pub budget: Budget,
+    /// Frames cut before the first, in order, and not written: a coherent chunk of a
+    /// farm job then starts from the tree the frames before it settle on.
+    pub warmup: Vec<FrameSource>,
 }
 
 /// One frame read and sanitised, with what sanitising found.
@@ -180,6 +183,7 @@ pub fn extract(
             max_error: options.budget.max_error,
             max_lights: options.budget.max_error.map(|_| options.budget.max_lights),
             min_share: options.budget.min_share,
+            warmup: (!options.warmup.is_empty()).then_some(options.warmup.len()),
         },
         frames: done,
         failed,
@@ -199,13 +203,16 @@ fn extract_coherent(
     let mut workspace = Workspace::default();
     let mut tree: Option<CutTree> = None;
     let mut out = Vec::with_capacity(frames.len());
-    for group in frames.chunks(chunk) {
+    let warm = options.warmup.len();
+    let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();
+    for (g, group) in all.chunks(chunk).enumerate() {
         let loaded: Vec<Result<LoadedFrame>> = group
             .par_iter()
             .map(|f| load_frame(f, &options.read, options.nonfinite))
             .collect();
-        for (source, l) in group.iter().zip(loaded) {
-            out.push(match l {
+        for (k, (source, l)) in group.iter().zip(loaded).enumerate() {
+            let warming = g * chunk + k < warm;
+            let result = match l {
                 Err(e) => Err(FailedFrame::new(source, &e)),
                 Ok(loaded) => {
                     workspace.table_mut().rebuild(&loaded.probe);
@@ -220,8 +227,12 @@ fn extract_coherent(
                     }
                     Ok(frame_record(source, &loaded, &cut))
                 }
-            });
-            progress.inc(1);
+            };
+            // A warm-up frame only moves the tree on; one that fails is passed over.
+            if !warming {
+                out.push(result);
+                progress.inc(1);
+            }
         }
     }
     out

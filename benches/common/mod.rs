@@ -75,5 +75,6 @@ pub fn options_64(threads: Option<usize>) -> ExtractOptions {
         threads,
         coherent: false,
         budget: Default::default(),
+        warmup: Vec::new(),
     }
 }

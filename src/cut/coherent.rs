@@ -457,18 +457,38 @@ pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>
 /// One band of rows' azimuthal harmonics: (real, imaginary) for k = 1…[`HARMONICS`].
 pub type Harmonics = Vec<(f64, f64)>;
 
+/// The seam of a first frame, from its content: opposite the azimuth of the energy's first
+/// harmonic (summed over the bands), so the brightest side is not cut in two, and so that a
+/// fresh start anywhere in a turning shot (a farm chunk) puts the seam where a run from
+/// the shot's start has turned it. A frame turned by s columns has its seam s further.
+fn content_seam(harmonics: &[Harmonics], width: usize) -> f64 {
+    let (re, im) = harmonics
+        .iter()
+        .filter_map(|band| band.first())
+        .fold((0.0, 0.0), |(a, b), &(re, im)| (a + re, b + im));
+    if re == 0.0 && im == 0.0 || !(re.is_finite() && im.is_finite()) {
+        return 0.0;
+    }
+    // c₁ = Σ E_x e^(−2πi(x+½)/W): the energy's azimuth is at x + ½ = −arg(c₁)·W/2π.
+    let peak = -im.atan2(re) / (2.0 * PI) * width as f64 - 0.5;
+    (peak + 0.5 * width as f64).rem_euclid(width as f64)
+}
+
 /// The cut's seam and root region for a frame with these `harmonics`: the seam turns with
 /// the lighting (see [`azimuth_shift`]) from the previous frame's (seam, harmonics), so
 /// that a turning probe is cut the same way each frame instead of having its content cross
-/// a fixed seam; 0 for a first frame.
+/// a fixed seam. A first frame's is 0, or with `from_content` comes from its content
+/// ([`content_seam`]).
 pub(crate) fn turned_root(
     t: &EnergyTable,
     previous: Option<(f64, &[Harmonics])>,
     harmonics: &[Harmonics],
+    from_content: bool,
 ) -> (f64, FracRegion) {
     let width = t.width();
     let seam = match previous.filter(|_| width > 0) {
         Some((seam, h)) => (seam + azimuth_shift(h, harmonics, width)).rem_euclid(width as f64),
+        None if from_content && width > 0 => content_seam(harmonics, width),
         None => 0.0,
     };
     let seam = if seam < width as f64 { seam } else { 0.0 };
@@ -501,7 +521,7 @@ pub fn coherent_regions(
     let previous_seam = previous
         .filter(|p| p.width == width)
         .map(|p| (p.seam, p.harmonics.as_slice()));
-    let (seam, root) = turned_root(t, previous_seam, &harmonics);
+    let (seam, root) = turned_root(t, previous_seam, &harmonics, false);
     let mut cut = Coherent {
         table: t,
         moments,

@@ -252,6 +252,7 @@ pub fn greedy_regions(
         t,
         previous.map(|p| (p.seam, p.harmonics.as_slice())),
         &harmonics,
+        true,
     );
     let fit = Fit { t, m, seam };
     let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());

@@ -56,6 +56,10 @@ pub struct Settings {
     /// Lights below this share of their frame's energy were merged into a neighbour.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub min_share: Option<f64>,
+    /// Frames cut before the first (and not written) so that a coherent chunk starts from a
+    /// settled tree: how many there were (`--warmup`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warmup: Option<usize>,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -355,10 +359,26 @@ impl LightsFile {
     }
 }
 
+/// The smallest warm-up of the chunks that do not start the shot (all but the one with the
+/// earliest frame): what every boundary of a merged coherent run was cut with. None when
+/// one of them had none.
+pub fn later_chunks_warmup(files: &[(PathBuf, LightsFile)]) -> Option<usize> {
+    let start = |f: &LightsFile| f.frames.iter().map(|r| r.frame).min();
+    let mut chunks: Vec<&LightsFile> = files.iter().map(|(_, f)| f).collect();
+    chunks.sort_by_key(|f| start(f));
+    chunks
+        .iter()
+        .skip(1)
+        .map(|f| f.settings.warmup)
+        .try_fold(usize::MAX, |m, w| w.map(|w| m.min(w)))
+        .filter(|&m| m != usize::MAX)
+}
+
 /// Joins lights files of disjoint frame ranges (cut on several machines) into one, in frame
 /// order. Refuses different settings and any frame (cut or failed) in two files. Track ids
 /// and smoothing are dropped, because ids of separate files are unrelated: track the
-/// merged file.
+/// merged file. The warm-up may differ (a shot's first chunk has no frames before it); the
+/// merged file records the smallest warm-up of the chunks after the first.
 pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
     let Some((first_path, first)) = files.first() else {
         return Err(Error::Settings(
@@ -368,8 +388,12 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
     let mut owner: std::collections::BTreeMap<i64, &PathBuf> = Default::default();
     let mut frames = Vec::new();
     let mut failed = Vec::new();
+    let without_warmup = |s: &Settings| Settings {
+        warmup: None,
+        ..s.clone()
+    };
     for (path, file) in files {
-        if file.settings != first.settings {
+        if without_warmup(&file.settings) != without_warmup(&first.settings) {
             return Err(Error::Input {
                 path: path.clone(),
                 message: format!(
@@ -408,7 +432,10 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
     failed.sort_by_key(|f| f.frame);
     Ok(LightsFile {
         format: FORMAT.into(),
-        settings: first.settings.clone(),
+        settings: Settings {
+            warmup: later_chunks_warmup(files),
+            ..first.settings.clone()
+        },
         tracking: None,
         smoothing: None,
         frames,

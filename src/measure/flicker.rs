@@ -76,6 +76,10 @@ pub struct PairMeasures {
     pub energy_flicker: f64,
     pub diffuse_flicker: f64,
     pub glossy_flicker: f64,
+    /// With exact values: this pair's diffuse excess flicker, √(mean_n (ΔL − ΔT)²) over
+    /// the run's mean T (so pairs compare with each other and with the summary).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_excess_flicker: Option<f64>,
 }
 
 /// Measures of one frame.
@@ -250,6 +254,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             energy_flicker: weighted_mean(&pair_moves, |m| m.1),
             diffuse_flicker: relative_change(&diffuse[f - 1], &diffuse[f]),
             glossy_flicker: relative_change(&glossy[f - 1], &glossy[f]),
+            diffuse_excess_flicker: None,
         });
         moves.extend(pair_moves);
     }
@@ -290,6 +295,16 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
                 .sum::<f64>()
                 / count,
         );
+        for (f, pair) in (1..frames.len()).zip(pairs.iter_mut()) {
+            let mut one = Against::default();
+            one.add(
+                &diffuse[f - 1],
+                &diffuse[f],
+                &e[f - 1].diffuse,
+                &e[f].diffuse,
+            );
+            pair.diffuse_excess_flicker = d_mean.and_then(|m| one.excess(m));
+        }
     }
     let mean_of = |v: Vec<f64>| {
         if v.is_empty() {

@@ -28,6 +28,14 @@ pub struct ReportSettings {
     pub glossy_exponent: i32,
     /// Whether the source frames were integrated (exact comparisons present).
     pub exact: bool,
+    /// How the lights were cut: `coherent` or `per-frame`.
+    #[serde(default)]
+    pub cut: String,
+    #[serde(default)]
+    pub split: crate::cut::Split,
+    /// Frames cut before the first and not written (`--warmup`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub warmup: Option<usize>,
 }
 
 /// A whole report.json.
@@ -42,15 +50,29 @@ pub struct Report {
 }
 
 impl Report {
-    pub fn new(tracks: &str, lights: usize, exact: bool, m: Measures) -> Self {
+    /// The report of measures `m` of the tracks file `tracks`, cut with `cut`.
+    pub fn new(
+        tracks: &str,
+        cut: &crate::io::lights_file::Settings,
+        exact: bool,
+        m: Measures,
+    ) -> Self {
         Report {
             format: FORMAT.into(),
             settings: ReportSettings {
                 tracks: tracks.into(),
-                lights,
+                lights: cut.lights,
                 normals: NORMALS,
                 glossy_exponent: GLOSSY_EXPONENT,
                 exact,
+                cut: if cut.coherent {
+                    "coherent"
+                } else {
+                    "per-frame"
+                }
+                .into(),
+                split: cut.split,
+                warmup: cut.warmup,
             },
             summary: m.summary,
             frames: m.frames,
@@ -63,14 +85,15 @@ impl Report {
     }
 
     /// Where [`Report::save`] writes for `-o out`: `out` ending in `.html` is the page
-    /// itself, with its JSON beside it under the same stem (`r.html`, `r.json`); anything
-    /// else is a directory that gets report.html and report.json. Returns (html, json).
+    /// itself, with report.json beside it (never the page's own stem, which could be the
+    /// lights file: `tracks.html` beside `tracks.json`); anything else is a directory that
+    /// gets report.html and report.json. Returns (html, json).
     pub fn paths(out: &Path) -> (PathBuf, PathBuf) {
         let is_html = out
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("html") || e.eq_ignore_ascii_case("htm"));
         if is_html {
-            (out.to_path_buf(), out.with_extension("json"))
+            (out.to_path_buf(), out.with_file_name("report.json"))
         } else {
             (out.join("report.html"), out.join("report.json"))
         }
