@@ -698,12 +698,14 @@ fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         });
     }
     let exact = exact_for(&file, &args.sources)?;
-    let measures = flicker::measure(&file.tracked_frames(), exact.as_deref());
+    let tracked = file.tracked_frames();
+    let measures = flicker::measure(&tracked, exact.as_deref());
     let report = Report::new(
         &args.tracks.display().to_string(),
         &file.settings,
         exact.is_some(),
         measures,
+        probecut::report::timelines(&tracked),
     );
     let page = report.save(&args.output)?;
     eprintln!("probecut: wrote {}", page.display());

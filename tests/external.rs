@@ -219,12 +219,13 @@ fn report_html_loads_in_headless_chromium() {
         &s("report"),
     ]));
     let shot = dir.path().join("report.png");
-    // Six charts: jitter, energy flicker, irradiance flicker, churn, light count, error.
+    // Ten charts: jitter, energy flicker, irradiance flicker, churn, light count, diffuse
+    // and glossy error, and the brightest tracks' energy, azimuth and elevation.
     let o = Command::new("python3")
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser_check.py"))
         .arg(dir.path().join("report/report.html"))
         .arg(&shot)
-        .args(["--expect-svg", "6"])
+        .args(["--expect-svg", "10"])
         .output()
         .expect("python3 runs");
     ok(&o);

@@ -381,3 +381,72 @@ fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
         assert!(eb <= 1.1 * ea, "{kind} {split:?}: error {ea} -> {eb}");
     }
 }
+
+/// The report states how the lights were cut, lists the five worst frame pairs (worst
+/// first), and follows the eight brightest tracks over time.
+#[test]
+fn the_report_states_the_cut_and_shows_worst_pairs_and_brightest_tracks() {
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let run = |args: &[&str]| {
+        let o = common::probecut(args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    };
+    let pattern = "sequences/sun/sun.####.exr";
+    run(&[
+        "extract",
+        pattern,
+        "--coherent",
+        "--split",
+        "variance",
+        "--warmup",
+        "2",
+        "--frames",
+        "1003-1014",
+        "--track",
+        "-q",
+        "-o",
+        &s("t.json"),
+    ]);
+    run(&[
+        "report",
+        &s("t.json"),
+        "--frames",
+        pattern,
+        "-q",
+        "-o",
+        &s("r.html"),
+    ]);
+    let r = probecut::report::Report::load(&dir.path().join("report.json")).unwrap();
+    assert_eq!(r.settings.cut, "coherent");
+    assert_eq!(r.settings.split, probecut::cut::Split::Variance);
+    assert_eq!(r.settings.warmup, Some(2));
+    assert_eq!(r.tracks.len(), 8);
+    let total =
+        |t: &probecut::report::TrackTimeline| t.points.iter().map(|p| p.energy).sum::<f64>();
+    assert!(r.tracks.windows(2).all(|w| total(&w[0]) >= total(&w[1])));
+    let html = std::fs::read_to_string(dir.path().join("r.html")).unwrap();
+    assert!(
+        html.contains("coherent cut, variance split, 2 warm-up frames"),
+        "{html:.600}"
+    );
+    let worst = r
+        .pairs
+        .iter()
+        .max_by(|a, b| {
+            a.diffuse_excess_flicker
+                .unwrap()
+                .total_cmp(&b.diffuse_excess_flicker.unwrap())
+        })
+        .unwrap();
+    let table = &html[html.find("Five worst frame pairs").unwrap()..];
+    let first_row = &table[table.find("<tr><td>").unwrap()..];
+    assert!(
+        first_row.starts_with(&format!("<tr><td>{}→{}</td>", worst.from, worst.to)),
+        "{first_row:.80}"
+    );
+    assert_eq!(table.matches("→").count(), 5);
+    assert!(
+        html.contains("Glossy error against exact") && html.contains("Diffuse error against exact")
+    );
+}

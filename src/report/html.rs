@@ -43,15 +43,12 @@ fn chart(title: &str, unit: &str, x: &[f64], series: &[(&str, Vec<f64>, &str)]) 
 <rect x="0" y="0" width="{w}" height="{h}" fill="#fff"/>
 <text x="{left}" y="18" font-size="14" font-weight="bold">{t}</text>
 <line x1="{left}" y1="{yb}" x2="{xr}" y2="{yb}" stroke="#444"/><line x1="{left}" y1="{top}" x2="{left}" y2="{yb}" stroke="#444"/>
-<text x="{lx}" y="{yt}" font-size="11" text-anchor="end">{ymax:.3}</text><text x="{lx}" y="{yb}" font-size="11" text-anchor="end">0</text>
 <text x="{left}" y="{xl}" font-size="11">{x0}</text><text x="{xr}" y="{xl}" font-size="11" text-anchor="end">{x1}</text>
 <text x="{xm}" y="{xl}" font-size="11" text-anchor="middle">frame{u}</text>
 "##,
         t = esc(title),
         yb = h - bottom,
         xr = w - right,
-        lx = left - 4.0,
-        yt = top + 4.0,
         xl = h - bottom + 16.0,
         xm = (left + w - right) / 2.0,
         u = if unit.is_empty() {
@@ -60,6 +57,27 @@ fn chart(title: &str, unit: &str, x: &[f64], series: &[(&str, Vec<f64>, &str)]) 
             format!(" · {}", esc(unit))
         },
     );
+    // Legend entries right-aligned on the title line, closer together when there are many.
+    let legend = (80.0f64).min((w - left - right - 300.0) / series.len().max(1) as f64);
+    // Five y ticks with labels and light grid lines.
+    for k in 0..=4 {
+        let v = ymax * k as f64 / 4.0;
+        let y = py(v);
+        let label = if v == 0.0 {
+            "0".to_string()
+        } else if v >= 100.0 {
+            format!("{v:.0}")
+        } else {
+            format!("{v:.3}")
+        };
+        let _ = writeln!(
+            s,
+            r##"<line x1="{left}" y1="{y:.1}" x2="{xr}" y2="{y:.1}" stroke="#eee"/><text x="{lx}" y="{ty:.1}" font-size="11" text-anchor="end">{label}</text>"##,
+            xr = w - right,
+            lx = left - 4.0,
+            ty = y + 4.0,
+        );
+    }
     for (i, (name, ys, color)) in series.iter().enumerate() {
         let pts: Vec<String> = x
             .iter()
@@ -71,11 +89,113 @@ fn chart(title: &str, unit: &str, x: &[f64], series: &[(&str, Vec<f64>, &str)]) 
             s,
             r#"<polyline fill="none" stroke="{color}" stroke-width="1.5" points="{}"/><text x="{}" y="18" font-size="12" fill="{color}">{}</text>"#,
             pts.join(" "),
-            w - right - 80.0 * (series.len() - i) as f64 + 10.0,
+            w - right - legend * (series.len() - i) as f64 + 10.0,
             esc(name)
         );
     }
     s.push_str("</svg></figure>\n");
+    s
+}
+
+/// The five frame pairs with the largest diffuse excess flicker (with exact values) or
+/// diffuse flicker (without), as a table.
+fn worst_pairs(r: &Report) -> String {
+    let key = |p: &crate::measure::flicker::PairMeasures| {
+        p.diffuse_excess_flicker.unwrap_or(p.diffuse_flicker)
+    };
+    let mut order: Vec<usize> = (0..r.pairs.len()).collect();
+    order.sort_by(|&a, &b| {
+        key(&r.pairs[b])
+            .total_cmp(&key(&r.pairs[a]))
+            .then(a.cmp(&b))
+    });
+    if order.is_empty() {
+        return String::new();
+    }
+    let by = if r.settings.exact {
+        "diffuse excess flicker"
+    } else {
+        "diffuse flicker"
+    };
+    let mut s = format!(
+        "<h2>Five worst frame pairs</h2><p>By {by}.</p><table><tr><th>pair</th>\
+         <th>diffuse excess flicker</th><th>diffuse flicker</th><th>glossy flicker</th>\
+         <th>jitter °</th><th>jitter max °</th><th>energy flicker</th><th>churn</th></tr>\n"
+    );
+    for &i in order.iter().take(5) {
+        let p = &r.pairs[i];
+        let _ = writeln!(
+            s,
+            r#"<tr><td>{}→{}</td><td class="n">{}</td><td class="n">{}</td><td class="n">{}</td><td class="n">{}</td><td class="n">{}</td><td class="n">{}</td><td class="n">{}</td></tr>"#,
+            p.from,
+            p.to,
+            fmt(p.diffuse_excess_flicker),
+            fmt(Some(p.diffuse_flicker)),
+            fmt(Some(p.glossy_flicker)),
+            fmt(Some(p.jitter_deg)),
+            fmt(Some(p.jitter_max_deg)),
+            fmt(Some(p.energy_flicker)),
+            p.ended + p.begun
+        );
+    }
+    s.push_str("</table>\n");
+    s
+}
+
+/// Direction (azimuth, elevation) and energy over time of the brightest tracks.
+fn timeline(r: &Report) -> String {
+    if r.tracks.is_empty() {
+        return String::new();
+    }
+    const COLOURS: [&str; 8] = [
+        "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#17becf",
+    ];
+    let x: Vec<f64> = r.frames.iter().map(|f| f.frame as f64).collect();
+    let mut s = format!(
+        "<h2>The {} brightest tracks</h2><p>Direction and energy per frame (the lines join \
+         the frames a track has a light in).</p>\n",
+        r.tracks.len()
+    );
+    let series = |pick: fn(&super::TrackPoint) -> f64| -> Vec<(String, Vec<f64>, &str)> {
+        r.tracks
+            .iter()
+            .zip(COLOURS.iter().cycle())
+            .map(|(t, &c)| {
+                let at: std::collections::HashMap<i64, f64> =
+                    t.points.iter().map(|p| (p.frame, pick(p))).collect();
+                let ys = r
+                    .frames
+                    .iter()
+                    .map(|f| at.get(&f.frame).copied().unwrap_or(f64::NAN))
+                    .collect();
+                (format!("#{}", t.track), ys, c)
+            })
+            .collect()
+    };
+    for (title, unit, pick) in [
+        (
+            "Energy of the brightest tracks",
+            "Y of rgb",
+            (|p: &super::TrackPoint| p.energy) as fn(&super::TrackPoint) -> f64,
+        ),
+        (
+            "Azimuth (longitude) of the brightest tracks",
+            "degrees",
+            |p| p.longitude_deg,
+        ),
+        (
+            "Elevation (latitude) of the brightest tracks",
+            "degrees",
+            |p| p.latitude_deg,
+        ),
+    ] {
+        let owned = series(pick);
+        let refs: Vec<(&str, Vec<f64>, &str)> = owned
+            .iter()
+            .map(|(n, v, c)| (n.as_str(), v.clone(), *c))
+            .collect();
+        s += &chart(title, unit, &x, &refs);
+    }
     s
 }
 
@@ -95,7 +215,16 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
 <h2>Summary</h2><table><tr><th>measure</th><th>value</th><th>definition</th></tr>
 "#,
         esc(&r.settings.tracks),
-        r.settings.lights,
+        format!(
+            "{} cut, {:?} split{}, {}",
+            r.settings.cut,
+            r.settings.split,
+            r.settings
+                .warmup
+                .map_or(String::new(), |k| format!(", {k} warm-up frames")),
+            r.settings.lights
+        )
+        .to_lowercase(),
         s.frames,
         s.pairs,
         r.settings.normals,
@@ -115,7 +244,9 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
             esc(def)
         );
     }
-    page.push_str("</table>\n<h2>Per frame</h2>\n");
+    page.push_str("</table>\n");
+    page += &worst_pairs(r);
+    page.push_str("<h2>Per frame</h2>\n");
     let xp: Vec<f64> = r.pairs.iter().map(|p| p.to as f64).collect();
     if !xp.is_empty() {
         page += &chart(
@@ -186,31 +317,25 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
             )],
         );
         if r.settings.exact {
-            page += &chart(
-                "Error against exact (RMS over normals / mean)",
-                "",
-                &xf,
-                &[
-                    (
-                        "diffuse",
-                        r.frames
-                            .iter()
-                            .map(|f| f.diffuse_error.unwrap_or(f64::NAN))
-                            .collect(),
-                        "#1f77b4",
-                    ),
-                    (
-                        "glossy",
-                        r.frames
-                            .iter()
-                            .map(|f| f.glossy_error.unwrap_or(f64::NAN))
-                            .collect(),
-                        "#d62728",
-                    ),
-                ],
-            );
+            // Separate axes: glossy error is typically 10–50× the diffuse.
+            for (title, values, colour) in [
+                (
+                    "Diffuse error against exact (RMS over normals / mean)",
+                    r.frames.iter().map(|f| f.diffuse_error).collect::<Vec<_>>(),
+                    "#1f77b4",
+                ),
+                (
+                    "Glossy error against exact (RMS over normals / mean)",
+                    r.frames.iter().map(|f| f.glossy_error).collect(),
+                    "#d62728",
+                ),
+            ] {
+                let values = values.into_iter().map(|v| v.unwrap_or(f64::NAN)).collect();
+                page += &chart(title, "", &xf, &[("error", values, colour)]);
+            }
         }
     }
+    page += &timeline(r);
     page.push_str("</body></html>\n");
     page
 }

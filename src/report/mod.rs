@@ -46,16 +46,66 @@ pub struct Report {
     pub summary: Summary,
     pub frames: Vec<FrameMeasures>,
     pub pairs: Vec<PairMeasures>,
+    /// The brightest tracks (by total energy, at most [`TIMELINE_TRACKS`]) over time.
+    #[serde(default)]
+    pub tracks: Vec<TrackTimeline>,
     pub definitions: BTreeMap<String, String>,
 }
 
+/// How many of the brightest tracks the report follows over time.
+pub const TIMELINE_TRACKS: usize = 8;
+
+/// One track's light over time.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct TrackTimeline {
+    pub track: u64,
+    pub points: Vec<TrackPoint>,
+}
+
+/// A track's light in one frame: its direction as longitude and latitude (degrees, the
+/// lat-long convention of [`crate::sphere`]) and its energy.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TrackPoint {
+    pub frame: i64,
+    pub longitude_deg: f64,
+    pub latitude_deg: f64,
+    pub energy: f64,
+}
+
+/// The [`TIMELINE_TRACKS`] tracks with the most energy over the sequence (ties: the lower
+/// id), each with its light in every frame it has one.
+pub fn timelines(frames: &[crate::measure::flicker::TrackedFrame]) -> Vec<TrackTimeline> {
+    let mut tracks: BTreeMap<u64, (f64, Vec<TrackPoint>)> = BTreeMap::new();
+    for f in frames {
+        for (l, &t) in f.lights.iter().zip(&f.tracks) {
+            let d = l.direction.normalize_or_zero();
+            let entry = tracks.entry(t).or_default();
+            entry.0 += l.energy();
+            entry.1.push(TrackPoint {
+                frame: f.frame,
+                longitude_deg: d.x.atan2(d.z).to_degrees(),
+                latitude_deg: d.y.clamp(-1.0, 1.0).asin().to_degrees(),
+                energy: l.energy(),
+            });
+        }
+    }
+    let mut all: Vec<(u64, (f64, Vec<TrackPoint>))> = tracks.into_iter().collect();
+    all.sort_by(|a, b| b.1 .0.total_cmp(&a.1 .0).then(a.0.cmp(&b.0)));
+    all.into_iter()
+        .take(TIMELINE_TRACKS)
+        .map(|(track, (_, points))| TrackTimeline { track, points })
+        .collect()
+}
+
 impl Report {
-    /// The report of measures `m` of the tracks file `tracks`, cut with `cut`.
+    /// The report of measures `m` of the tracks file `tracks`, cut with `cut`, following
+    /// the brightest of `timeline`'s tracks.
     pub fn new(
         tracks: &str,
         cut: &crate::io::lights_file::Settings,
         exact: bool,
         m: Measures,
+        timeline: Vec<TrackTimeline>,
     ) -> Self {
         Report {
             format: FORMAT.into(),
@@ -77,6 +127,7 @@ impl Report {
             summary: m.summary,
             frames: m.frames,
             pairs: m.pairs,
+            tracks: timeline,
             definitions: definitions()
                 .into_iter()
                 .map(|(k, v)| (k.to_string(), v.to_string()))
