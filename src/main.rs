@@ -592,6 +592,12 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
                 .unwrap_or_default()
         }
     };
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output_is_not_an_input(
+            out,
+            frames.iter().chain(&warmup).map(|f| f.path.as_path()),
+        )?;
+    }
     if !warmup.is_empty() && !args.coherent {
         eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
     }
@@ -668,6 +674,9 @@ fn nonfinite(n: NonFiniteArg) -> NonFinite {
 
 fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
     let settings = args.matching.settings()?;
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output_is_not_an_input(out, [args.lights.as_path()])?;
+    }
     let mut file = LightsFile::load(&args.lights)?;
     let format = args.out.format()?;
     pipeline::track(&mut file, &settings);
@@ -690,6 +699,10 @@ fn exact_for(
 }
 
 fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
+    let (page, json) = Report::paths(&args.output);
+    for out in [&page, &json] {
+        probecut::io::check_output_is_not_an_input(out, [args.tracks.as_path()])?;
+    }
     let file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
         return Err(probecut::Error::Input {
@@ -714,6 +727,9 @@ fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
 
 fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
     let format = args.out.format()?;
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output_is_not_an_input(out, [args.tracks.as_path()])?;
+    }
     let mut file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
         eprintln!(
@@ -847,6 +863,9 @@ fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
 
 fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
     let format = args.out.format()?;
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output_is_not_an_input(out, args.parts.iter().map(|p| p.as_path()))?;
+    }
     let files = args
         .parts
         .iter()
@@ -933,6 +952,7 @@ fn picture_paths(
     frames: &[sequence::FrameSource],
 ) -> Result<Vec<PathBuf>, probecut::Error> {
     if frames.len() == 1 {
+        probecut::io::check_output_is_not_an_input(output, [frames[0].path.as_path()])?;
         return Ok(vec![output.to_path_buf()]);
     }
     if output

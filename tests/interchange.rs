@@ -625,3 +625,78 @@ fn preview_shows_the_cut_lat_long_with_its_axes() {
         .count();
     assert!(lighter > a.height() as usize / 4, "{lighter} marked rows");
 }
+
+/// An output that is an input (the same path, through a symlink, or a hard link) is
+/// refused before anything is written, and the input is left as it was.
+#[test]
+fn an_output_that_is_an_input_is_refused() {
+    let dir = common::tempdir::TempDir::new();
+    let frame = dir.path().join("sun.1001.exr");
+    std::fs::copy(common::fixture("sun/sun.1001.exr"), &frame).unwrap();
+    let bytes = std::fs::read(&frame).unwrap();
+    let link = dir.path().join("link.exr");
+    std::os::unix::fs::symlink(&frame, &link).unwrap();
+    let hard = dir.path().join("hard.exr");
+    std::fs::hard_link(&frame, &hard).unwrap();
+    let pattern = dir.path().join("sun.####.exr");
+    for out in [&frame, &link, &hard] {
+        for args in [
+            vec![
+                "extract",
+                path(&pattern),
+                "-n",
+                "4",
+                "-q",
+                "-o",
+                path(out),
+                "--format",
+                "json",
+            ],
+            vec!["preview", path(&frame), "-n", "4", "-o", path(out)],
+            vec![
+                "render",
+                path(&frame),
+                "-n",
+                "4",
+                "--size",
+                "16",
+                "-o",
+                path(out),
+            ],
+        ] {
+            let o = probecut(&args);
+            assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+            assert!(stderr(&o).contains("replace the input"), "{}", stderr(&o));
+            assert_eq!(
+                std::fs::read(&frame).unwrap(),
+                bytes,
+                "{args:?} changed the input"
+            );
+        }
+    }
+    // A lights file given to track, smooth, merge or report as its own output.
+    let t = dir.path().join("t.json");
+    ok(&probecut(&[
+        "extract",
+        path(&pattern),
+        "-n",
+        "4",
+        "--track",
+        "-q",
+        "-o",
+        path(&t),
+    ]));
+    let before = std::fs::read(&t).unwrap();
+    let report_json = dir.path().join("report.json");
+    std::fs::copy(&t, &report_json).unwrap();
+    for args in [
+        vec!["track", path(&t), "-o", path(&t)],
+        vec!["smooth", path(&t), "-o", path(&t)],
+        vec!["merge", path(&t), "-o", path(&t)],
+        vec!["report", path(&report_json), "-o", path(dir.path())],
+    ] {
+        let o = probecut(&args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert_eq!(std::fs::read(&t).unwrap(), before);
+    }
+}

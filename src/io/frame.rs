@@ -125,7 +125,7 @@ pub fn read_frame_into(
             _ => Error::Input {
                 path: path.to_path_buf(),
                 message: format!(
-                    "{}×{} is not a {} probe (it must be square, at least 2×2)",
+                    "{}×{} is not square, as an angular or mirror-ball probe is (--mapping {})",
                     probe.width,
                     probe.height,
                     mapping.name()

@@ -9,6 +9,56 @@ use crate::error::{Error, Result};
 use std::io::Write;
 use std::path::Path;
 
+/// The file `path` names, as far as it can be told without creating it: its canonical path
+/// when it exists, else its canonical directory joined with its name.
+fn resolved(path: &Path) -> Option<std::path::PathBuf> {
+    if let Ok(p) = path.canonicalize() {
+        return Some(p);
+    }
+    let dir = match path.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    Some(dir.canonicalize().ok()?.join(path.file_name()?))
+}
+
+/// Refuses an output that is one of the inputs: the same canonical path (through any
+/// symlink or `..`), or, on Unix, the same file by device and inode (a hard link). Writing
+/// it would replace the input with the output.
+pub fn check_output_is_not_an_input<'a>(
+    output: &Path,
+    inputs: impl IntoIterator<Item = &'a Path>,
+) -> Result<()> {
+    let Some(out) = resolved(output) else {
+        return Ok(());
+    };
+    #[cfg(unix)]
+    let out_id = {
+        use std::os::unix::fs::MetadataExt;
+        std::fs::metadata(&out).ok().map(|m| (m.dev(), m.ino()))
+    };
+    for input in inputs {
+        let same_path = resolved(input).is_some_and(|p| p == out);
+        #[cfg(unix)]
+        let same_file = {
+            use std::os::unix::fs::MetadataExt;
+            out_id.is_some() && std::fs::metadata(input).ok().map(|m| (m.dev(), m.ino())) == out_id
+        };
+        #[cfg(not(unix))]
+        let same_file = false;
+        if same_path || same_file {
+            return Err(Error::Output {
+                path: output.to_path_buf(),
+                message: format!(
+                    "is the input {}; writing it would replace the input (give another -o)",
+                    input.display()
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Writes `path` atomically: the bytes go to a new temporary file beside it, which is
 /// flushed to disk and renamed over `path` only once complete, so a killed run never
 /// leaves a half-written file. On any error the temporary file is removed.
