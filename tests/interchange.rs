@@ -700,3 +700,59 @@ fn an_output_that_is_an_input_is_refused() {
         assert_eq!(std::fs::read(&t).unwrap(), before);
     }
 }
+
+/// Outputs that are not regular files are written as they are: `-o -` is stdout,
+/// `/dev/null` and a FIFO are written directly and stay what they were, and a symlink's
+/// target is replaced while the link stays.
+#[test]
+fn devices_fifos_stdout_and_symlinks_are_written_not_replaced() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = common::tempdir::TempDir::new();
+    let cut = |out: &str| {
+        probecut(&[
+            "extract",
+            "sequences/probes/sunrise.exr",
+            "-n",
+            "4",
+            "-q",
+            "-o",
+            out,
+        ])
+    };
+    let o = cut("-");
+    ok(&o);
+    assert!(String::from_utf8_lossy(&o.stdout).contains("probecut.lights/2"));
+    // /dev/null stays the device it is (some machines have had a regular file there).
+    let null_was_device =
+        std::fs::metadata("/dev/null").is_ok_and(|m| m.file_type().is_char_device());
+    ok(&cut("/dev/null"));
+    let null_is_device =
+        std::fs::metadata("/dev/null").is_ok_and(|m| m.file_type().is_char_device());
+    assert_eq!(null_is_device, null_was_device);
+    let fifo = dir.path().join("pipe");
+    let status = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(status.success());
+    let reader = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || std::fs::read_to_string(fifo).unwrap())
+    };
+    ok(&cut(path(&fifo)));
+    assert!(reader.join().unwrap().contains("probecut.lights/2"));
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
+    let target = dir.path().join("target.json");
+    std::fs::write(&target, "old").unwrap();
+    let link = dir.path().join("link.json");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    ok(&cut(path(&link)));
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
+    assert!(LightsFile::load(&target).is_ok());
+}

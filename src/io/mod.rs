@@ -62,6 +62,10 @@ pub fn check_output_is_not_an_input<'a>(
 /// Writes `path` atomically: the bytes go to a new temporary file beside it, which is
 /// flushed to disk and renamed over `path` only once complete, so a killed run never
 /// leaves a half-written file. On any error the temporary file is removed.
+///
+/// What is not a regular file is written as it is: `-` is stdout; an existing device or
+/// FIFO (`/dev/null`, `/dev/stdout`, a pipe) is opened and written directly, never
+/// replaced; a symlink is followed and its target replaced atomically, so the link stays.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
@@ -72,6 +76,26 @@ pub fn write_atomic(
         path: path.to_path_buf(),
         source,
     };
+    if path.as_os_str() == "-" {
+        let stdout = std::io::stdout();
+        let mut lock = stdout.lock();
+        return write(&mut lock).and_then(|()| lock.flush()).map_err(err);
+    }
+    let target;
+    let path = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            target = path.canonicalize().map_err(err)?;
+            target.as_path()
+        }
+        _ => path,
+    };
+    if std::fs::metadata(path).is_ok_and(|m| !m.is_file() && !m.is_dir()) {
+        let mut file = std::fs::OpenOptions::new()
+            .write(true)
+            .open(path)
+            .map_err(err)?;
+        return write(&mut file).and_then(|()| file.flush()).map_err(err);
+    }
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
