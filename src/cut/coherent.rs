@@ -12,10 +12,12 @@
 //! A region's light integrates its pixels weighted by how much of each the region covers;
 //! coverages of neighbouring regions sum to one, so the lights still sum to ∫ L dΩ.
 //!
-//! Two split rules share the tree. With energy balance (the median cut's rule) a node
-//! owed k lights puts ⌊k/2⌋/k of its energy in its first part. With spread balance (given
-//! moment tables: `--coherent --split variance`) it splits where the parts' spread per
-//! light owed is equal, I_a/k_a = I_b/k_b, with I the energy-weighted squared distance from
+//! Two split rules share the tree. With energy balance (the median cut's rule, what
+//! `--coherent` uses) a node owed k lights puts ⌊k/2⌋/k of its energy in its first part.
+//! `--coherent --split variance` uses the kept greedy variance tree of [`super::greedy`]
+//! instead; given moment tables, [`coherent_regions`] still offers the earlier spread
+//! balance, measured less accurate (docs/stability.md): a node splits where the parts'
+//! spread per light owed is equal, I_a/k_a = I_b/k_b, with I the energy-weighted squared distance from
 //! the part's centroid as in [`super::variance`]: a part with a compact sun needs few
 //! lights however bright it is, and I_a grows while I_b shrinks along s, so the position
 //! is unique and moves continuously.
