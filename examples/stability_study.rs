@@ -16,7 +16,7 @@ use probecut::cut::{CutSettings, Light, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, Measures, TrackedFrame};
 use probecut::probe::NonFinite;
-use probecut::temporal::smooth::{reintegrate, smooth_directions, SmoothSettings};
+use probecut::temporal::smooth::{smooth_with_probes, SmoothSettings};
 use probecut::temporal::track::{track_ids, MatchSettings};
 use rayon::prelude::*;
 
@@ -103,16 +103,7 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
             measure(&tracked(turned), Some(&exact))
         });
         let per_frame = tracked(per_frame);
-        let directions = smooth_directions(&per_frame, &SmoothSettings::default());
-        let smoothed: Vec<TrackedFrame> = per_frame
-            .iter()
-            .zip(&frames)
-            .zip(&directions)
-            .map(|((f, p), d)| TrackedFrame {
-                lights: reintegrate(p, &f.lights, d),
-                ..f.clone()
-            })
-            .collect();
+        let smoothed = smooth_with_probes(&per_frame, &frames, &SmoothSettings::default());
         rows.push(Row {
             split,
             smoothed: measure(&smoothed, Some(&exact)),

@@ -332,8 +332,8 @@ fn smoothing_a_track_with_a_gap_does_not_snap_back() {
 /// 24 frames; docs/stability.md has the rest).
 #[test]
 fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
-    use probecut::measure::flicker::{ExactFrame, TrackedFrame};
-    use probecut::temporal::smooth::{reintegrate, smooth_directions};
+    use probecut::measure::flicker::ExactFrame;
+    use probecut::temporal::smooth::smooth_with_probes;
     let base = common::load("probes/sunrise.exr");
     for (kind, split) in [
         ("turn", probecut::cut::Split::Median),
@@ -354,16 +354,7 @@ fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
             .map(|p| cut_probe(p, &settings).lights)
             .collect();
         let input = common::tracked(cut, &MatchSettings::default());
-        let directions = smooth_directions(&input, &SmoothSettings::default());
-        let smoothed: Vec<TrackedFrame> = input
-            .iter()
-            .zip(&frames)
-            .zip(&directions)
-            .map(|((f, p), d)| TrackedFrame {
-                lights: reintegrate(p, &f.lights, d),
-                ..f.clone()
-            })
-            .collect();
+        let smoothed = smooth_with_probes(&input, &frames, &SmoothSettings::default());
         for (f, p) in smoothed.iter().zip(&frames) {
             assert!(common::rel3(total_rgb(&f.lights), p.total_rgb()) < 1e-9);
         }

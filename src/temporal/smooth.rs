@@ -150,6 +150,25 @@ pub fn smooth(
     out
 }
 
+/// Smooths tracked frames whose probes are in memory (`probes[k]` is frame k, sanitised):
+/// [`smooth_directions`], then [`reintegrate`] each frame. What `smooth --frames` does.
+pub fn smooth_with_probes(
+    frames: &[TrackedFrame],
+    probes: &[Probe],
+    settings: &SmoothSettings,
+) -> Vec<TrackedFrame> {
+    let directions = smooth_directions(frames, settings);
+    frames
+        .iter()
+        .zip(probes)
+        .zip(&directions)
+        .map(|((f, p), d)| TrackedFrame {
+            lights: reintegrate(p, &f.lights, d),
+            ..f.clone()
+        })
+        .collect()
+}
+
 /// One frame's lights from smoothed directions d_i, with the frame's own energy: each
 /// pixel goes to its nearest d_i (largest n·d, the first on ties), and light i gets that
 /// cell's rgb_i = Σ L·dΩ and sits at the cell's energy centroid (one Lloyd step from the
