@@ -86,9 +86,14 @@ pub fn read_frame_into(
             message: "a Radiance .hdr file has no layers; --layer is for OpenEXR".into(),
         });
     }
-    let declared = match format {
-        Format::Exr => exr_declared(path, options)?,
-        Format::Hdr => Declared::default(),
+    // An EXR's header is read once: checked and interpreted here, then handed to the decoder.
+    let (declared, meta) = match format {
+        Format::Exr => {
+            let meta =
+                exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
+            (exr_declared(path, &meta, options)?, Some(meta))
+        }
+        Format::Hdr => (Declared::default(), None),
     };
     let mapping = options.mapping.or(declared.mapping).unwrap_or_default();
     let luminance = options
@@ -101,9 +106,9 @@ pub fn read_frame_into(
     let direct = mapping == Mapping::Latlong && options.yaw_degrees == 0.0;
     let mut none = NoSink;
     let decode_sink: &mut dyn RowSink = if direct { sink } else { &mut none };
-    let mut probe = match format {
-        Format::Exr => read_exr(path, options, luminance, decode_sink)?,
-        Format::Hdr => {
+    let mut probe = match &meta {
+        Some(meta) => read_exr(path, meta, options, luminance, decode_sink)?,
+        None => {
             let mut p = read_hdr(path, options)?;
             decode_sink.begin(p.width, p.height, luminance);
             feed_rows(&mut p, 0, decode_sink);
@@ -153,8 +158,11 @@ pub fn read_frame_into(
 
 /// The mapping and primaries an EXR's header declares, after refusing what cannot be read
 /// as it says: an absurd size, a cube map, a data window other than the display window.
-fn exr_declared(path: &Path, options: &ReadOptions) -> Result<Declared> {
-    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
+fn exr_declared(
+    path: &Path,
+    meta: &exr::meta::MetaData,
+    options: &ReadOptions,
+) -> Result<Declared> {
     let mut declared = Declared::default();
     for h in &meta.headers {
         check_size(
@@ -304,17 +312,17 @@ impl Pixels<'_> {
     }
 }
 
-/// Decodes an EXR whose header [`exr_declared`] has checked.
+/// Decodes an EXR whose header `meta` [`exr_declared`] has checked.
 fn read_exr(
     path: &Path,
+    meta: &exr::meta::MetaData,
     options: &ReadOptions,
     luminance: [f64; 3],
     sink: &mut dyn RowSink,
 ) -> Result<Probe> {
     use exr::prelude::*;
-    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
     if let Some(layer) = &options.layer {
-        let mut p = read_exr_layer(path, &meta, layer)?;
+        let mut p = read_exr_layer(path, meta, layer)?;
         sink.begin(p.width, p.height, luminance);
         feed_rows(&mut p, 0, sink);
         return Ok(p);
@@ -354,7 +362,7 @@ fn read_exr(
                 crate::error::Error::NoLayer {
                     path: path.to_path_buf(),
                     layer: "(first with R, G, B)".into(),
-                    found: channel_summary(&meta),
+                    found: channel_summary(meta),
                 }
             }
             other => exr_err(path, other),

@@ -20,19 +20,7 @@ pub fn slow_sun(fixture: &Probe, f: i64) -> Probe {
     let sun = [4000.0f32, 3600.0, 3000.0];
     for y in 40..48 {
         for x in 95..110 {
-            let mut inside = 0;
-            for j in 0..8 {
-                for i in 0..8 {
-                    let (sx, sy) = (
-                        x as f64 + (i as f64 + 0.5) / 8.0,
-                        y as f64 + (j as f64 + 0.5) / 8.0,
-                    );
-                    if (sx - cx).powi(2) + (sy - cy).powi(2) <= radius * radius {
-                        inside += 1;
-                    }
-                }
-            }
-            let c = inside as f32 / 64.0;
+            let c = covered(x as f64, y as f64, cx, cy, radius) as f32;
             let sky = p.at(x, y);
             *p.at_mut(x, y) = [0, 1, 2].map(|k| sky[k] * (1.0 - c) + sun[k] * c);
         }
@@ -128,19 +116,10 @@ pub fn disc(b: &Probe, cx: f64, cy: f64, radius: f64, share: f64) -> Probe {
     );
     for y in y0.max(0)..y1.min(b.height as i64) {
         for x in x0..x1 {
-            let mut inside = 0;
-            for j in 0..8 {
-                for i in 0..8 {
-                    let (sx, sy) = (
-                        x as f64 + (i as f64 + 0.5) / 8.0,
-                        y as f64 + (j as f64 + 0.5) / 8.0,
-                    );
-                    inside += i32::from((sx - cx).powi(2) + (sy - cy).powi(2) <= radius * radius);
-                }
-            }
-            if inside > 0 {
+            let c = covered(x as f64, y as f64, cx, cy, radius);
+            if c > 0.0 {
                 let xw = x.rem_euclid(b.width as i64) as usize;
-                cover.push((xw, y as usize, inside as f64 / 64.0));
+                cover.push((xw, y as usize, c));
             }
         }
     }
@@ -152,4 +131,17 @@ pub fn disc(b: &Probe, cx: f64, cy: f64, radius: f64, share: f64) -> Probe {
         *p.at_mut(x, y) = sky.map(|k| k * (1.0 - c as f32) + radiance * c as f32);
     }
     p
+}
+
+/// The share of pixel (x, y) (top-left corner) inside the disc of `radius` px centred at
+/// (cx, cy), from 8×8 samples.
+fn covered(x: f64, y: f64, cx: f64, cy: f64, radius: f64) -> f64 {
+    let mut inside = 0;
+    for j in 0..8 {
+        for i in 0..8 {
+            let (sx, sy) = (x + (i as f64 + 0.5) / 8.0, y + (j as f64 + 0.5) / 8.0);
+            inside += i32::from((sx - cx).powi(2) + (sy - cy).powi(2) <= radius * radius);
+        }
+    }
+    inside as f64 / 64.0
 }
