@@ -77,9 +77,11 @@ fn stages(c: &mut Criterion) {
         // decoder hands them over, then the cut and the record; workspace reused.
         let mut g = c.benchmark_group("frame_64");
         let mut ws = cut::Workspace::default();
+        let gate = probecut::io::memory::Gate::new(options.read.max_memory);
         g.bench_function(&size, |b| {
             b.iter(|| {
-                pipeline::extract_frame_with(&mut ws, black_box(&source), &options).expect("ok")
+                pipeline::extract_frame_with(&mut ws, black_box(&source), &options, &gate)
+                    .expect("ok")
             })
         });
         g.finish();

@@ -15,9 +15,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let options = common::options_64(None);
     let source = FrameSource { frame: 1, path };
     let mut ws = Workspace::default();
+    let gate = probecut::io::memory::Gate::new(options.read.max_memory);
     let mut n = 0;
     for _ in 0..30 {
-        n += extract_frame_with(&mut ws, &source, &options)
+        n += extract_frame_with(&mut ws, &source, &options, &gate)
             .map_err(|f| f.error)?
             .lights
             .len();

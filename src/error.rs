@@ -32,6 +32,15 @@ pub enum Error {
         limit: u64,
     },
 
+    #[error("{path}: a {width}×{height} frame needs about {needed} to read and cut, more than the memory budget of {budget}; give --max-memory if the machine has more", path = path.display())]
+    OverBudget {
+        path: PathBuf,
+        width: usize,
+        height: usize,
+        needed: String,
+        budget: String,
+    },
+
     #[error("{path}: {width}×{height} is not a lat-long probe (width must be twice the height, and at least 2×1)", path = path.display())]
     NotLatLong {
         path: PathBuf,

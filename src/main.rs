@@ -432,6 +432,11 @@ struct ReadArgs {
     /// chromaticities, else the paper's 0.2125,0.7154,0.0721]
     #[arg(long, value_name = "R,G,B")]
     luminance_weights: Option<String>,
+    /// Memory budget for the frames in flight (e.g. 8G, 512M). A frame whose decoded
+    /// pixels and tables would not fit fails alone, before it is decoded; frames that fit
+    /// wait for room [default: 3/4 of the physical memory or of `ulimit -v`, if lower]
+    #[arg(long, value_name = "SIZE", allow_hyphen_values = true)]
+    max_memory: Option<String>,
 }
 
 impl ReadArgs {
@@ -450,12 +455,19 @@ impl ReadArgs {
             (None, Some(p)) => Weights::Primaries(p.primaries()),
             (None, None) => Weights::FromFile,
         };
+        let defaults = ReadOptions::default();
+        let max_memory = match &self.max_memory {
+            Some(t) => probecut::io::memory::parse_bytes(t)
+                .map_err(|e| probecut::Error::Settings(format!("--max-memory {e}")))?,
+            None => defaults.max_memory,
+        };
         Ok(ReadOptions {
             layer: self.layer.clone(),
             mapping: self.mapping.map(MappingArg::mapping),
             yaw_degrees: self.yaw,
             weights,
-            ..ReadOptions::default()
+            max_memory,
+            ..defaults
         })
     }
 }
@@ -566,13 +578,13 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     check_count("--max-lights", args.max_lights)?;
     let format = args.out.format()?;
     let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
-    let frames = sequence::resolve(&args.inputs, range.as_ref())?;
+    let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
+    let frames = resolved.frames;
     if range.is_none() {
         let gaps = sequence::gaps(&frames);
         if !gaps.is_empty() {
             eprintln!(
-                "probecut: warning: the sequence has gaps at frames {} (give --frames to treat them as failures)",
-                list(&gaps)
+                "probecut: warning: the sequence has gaps: {gaps} (give --frames to treat them as failures)"
             );
         }
     }
@@ -588,7 +600,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
                 }],
             };
             sequence::resolve(&args.inputs, Some(&before))
-                .map(|f| f.into_iter().filter(|s| s.path.is_file()).collect())
+                .map(|r| r.frames)
                 .unwrap_or_default()
         }
     };
@@ -648,22 +660,64 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
             },
         );
     }
-    for f in &file.failed {
-        eprintln!("probecut: frame {} failed: {}", f.frame, f.error);
+    file.missing = resolved.missing;
+    let failed: Vec<(i64, &str)> = file
+        .failed
+        .iter()
+        .map(|f| (f.frame, f.error.as_str()))
+        .collect();
+    let named = frames.len() as u64 + file.missing.count;
+    if file.frames.is_empty() {
+        // Nothing usable: an old output stays as it was.
+        print_failures(&failed, &file.missing, named);
+        return Err(probecut::Error::Sequence(format!(
+            "no frame could be cut, so nothing was written{}",
+            match &args.out.output {
+                Some(out) => format!(" to {}", out.display()),
+                None => String::new(),
+            }
+        )));
     }
     file.save(args.out.output.as_deref(), format)?;
-    if file.failed.is_empty() {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        eprintln!(
-            "probecut: {} of {} frames failed: {}",
-            file.failed.len(),
-            frames.len(),
-            list(&file.failed.iter().map(|f| f.frame).collect::<Vec<_>>())
-        );
-        Ok(ExitCode::from(1))
-    }
+    Ok(print_failures(&failed, &file.missing, named))
 }
+
+/// Prints the frames that failed (the first [`SHOWN_FAILURES`] with their errors) and the
+/// frames that have no file, and gives the exit status: 0 when there are none, else 1.
+fn print_failures(failed: &[(i64, &str)], missing: &sequence::Missing, named: u64) -> ExitCode {
+    for (frame, error) in failed.iter().take(SHOWN_FAILURES) {
+        eprintln!("probecut: frame {frame} failed: {error}");
+    }
+    if failed.len() > SHOWN_FAILURES {
+        eprintln!(
+            "probecut: … and {} more failures (every one is listed in the output's \"failed\")",
+            failed.len() - SHOWN_FAILURES
+        );
+    }
+    if !missing.is_empty() {
+        eprintln!("probecut: {missing} of the {named} named have no file");
+    }
+    if failed.is_empty() && missing.is_empty() {
+        return ExitCode::SUCCESS;
+    }
+    if !failed.is_empty() {
+        let numbers: Vec<i64> = failed.iter().map(|f| f.0).collect();
+        let shown = list(&numbers[..numbers.len().min(SHOWN_FAILURES)]);
+        let more = if numbers.len() > SHOWN_FAILURES {
+            ", …"
+        } else {
+            ""
+        };
+        eprintln!(
+            "probecut: {} of {named} frames failed: {shown}{more}",
+            failed.len()
+        );
+    }
+    ExitCode::from(1)
+}
+
+/// How many failed frames are printed one per line; the rest are counted.
+const SHOWN_FAILURES: usize = 20;
 
 fn nonfinite(n: NonFiniteArg) -> NonFinite {
     match n {
@@ -692,7 +746,7 @@ fn exact_for(
     if sources.frames.is_empty() {
         return Ok(None);
     }
-    let found = sequence::resolve(&sources.frames, None)?;
+    let found = sequence::resolve(&sources.frames, None)?.frames;
     let read = sources.read.options()?;
     let pb = progress_bar(file.frames.len(), sources.quiet);
     pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &pb).map(Some)
@@ -748,7 +802,7 @@ fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
         pipeline::smooth(&mut file, &settings);
         None
     } else {
-        let found = sequence::resolve(&args.sources.frames, None)?;
+        let found = sequence::resolve(&args.sources.frames, None)?.frames;
         let read = args.sources.read.options()?;
         let pb = progress_bar(file.frames.len(), args.sources.quiet);
         let nf = nonfinite(args.sources.nonfinite);
@@ -885,7 +939,7 @@ fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
         );
     }
     merged.save(args.out.output.as_deref(), format)?;
-    Ok(if merged.failed.is_empty() {
+    Ok(if merged.failed.is_empty() && merged.missing.is_empty() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
@@ -913,7 +967,11 @@ fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         check_count("--lights", n)?;
     }
     let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
-    let frames = sequence::resolve(&args.inputs, range.as_ref())?;
+    let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
+    if !resolved.missing.is_empty() {
+        eprintln!("probecut: {} have no file", resolved.missing);
+    }
+    let frames = resolved.frames;
     let settings = EvalSettings {
         methods,
         counts: args.lights,
@@ -988,33 +1046,23 @@ fn pictures(
     ) -> Result<(), probecut::Error>,
 ) -> Result<ExitCode, probecut::Error> {
     let range = source.frames.as_deref().map(FrameSet::parse).transpose()?;
-    let frames = sequence::resolve(&source.inputs, range.as_ref())?;
+    let resolved = sequence::resolve(&source.inputs, range.as_ref())?;
+    let frames = resolved.frames;
     let paths = picture_paths(output, name, &frames)?;
     let read = source.read.options()?;
-    let mut failed = Vec::new();
+    let mut errors = Vec::new();
     for (f, path) in frames.iter().zip(&paths) {
         let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))
             .and_then(|loaded| draw(f, &loaded, path));
         match result {
             Ok(()) => eprintln!("probecut: wrote {}", path.display()),
-            Err(e) if frames.len() == 1 => return Err(e),
-            Err(e) => {
-                eprintln!("probecut: frame {} failed: {e}", f.frame);
-                failed.push(f.frame);
-            }
+            Err(e) if frames.len() == 1 && resolved.missing.is_empty() => return Err(e),
+            Err(e) => errors.push((f.frame, e.to_string())),
         }
     }
-    if failed.is_empty() {
-        Ok(ExitCode::SUCCESS)
-    } else {
-        eprintln!(
-            "probecut: {} of {} frames failed: {}",
-            failed.len(),
-            frames.len(),
-            list(&failed)
-        );
-        Ok(ExitCode::from(1))
-    }
+    let failed: Vec<(i64, &str)> = errors.iter().map(|(f, e)| (*f, e.as_str())).collect();
+    let named = frames.len() as u64 + resolved.missing.count;
+    Ok(print_failures(&failed, &resolved.missing, named))
 }
 
 fn cut_settings(lights: usize, place: PlaceArg, split: SplitArg) -> CutSettings {

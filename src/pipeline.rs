@@ -6,11 +6,12 @@ use crate::cut::coherent::CutTree;
 use crate::cut::sat::SanitizingSink;
 use crate::cut::{self, CutSettings, FrameCut, Workspace};
 use crate::error::{Error, Result};
-use crate::io::frame::{read_frame, read_frame_into, ReadOptions};
+use crate::io::frame::{read_frame, read_frame_with_header, read_header, Header, ReadOptions};
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
+use crate::io::memory::Gate;
 use crate::io::sequence::FrameSource;
 use crate::measure::flicker::{ExactFrame, TrackedFrame};
-use crate::probe::{NonFinite, PixelCounts, Probe};
+use crate::probe::{NoSink, NonFinite, PixelCounts, Probe};
 use crate::temporal::smooth::SmoothSettings;
 use crate::temporal::track::{track_ids, MatchSettings};
 use indicatif::{ParallelProgressIterator, ProgressBar};
@@ -52,7 +53,17 @@ pub fn load_frame(
     read: &ReadOptions,
     nonfinite: NonFinite,
 ) -> Result<LoadedFrame> {
-    let mut probe = read_frame(&source.path, read)?;
+    load_with_header(source, read_header(&source.path, read)?, read, nonfinite)
+}
+
+/// [`load_frame`] of a frame whose header has been read.
+fn load_with_header(
+    source: &FrameSource,
+    header: Header,
+    read: &ReadOptions,
+    nonfinite: NonFinite,
+) -> Result<LoadedFrame> {
+    let mut probe = read_frame_with_header(&source.path, header, read, &mut NoSink)?;
     let counts = probe
         .sanitize(nonfinite)
         .map_err(|count| Error::NonFinite {
@@ -101,19 +112,35 @@ pub fn extract_frame(
     source: &FrameSource,
     options: &ExtractOptions,
 ) -> Result<FrameRecord, FailedFrame> {
-    extract_frame_with(&mut Workspace::default(), source, options)
+    let gate = Gate::new(options.read.max_memory);
+    extract_frame_with(&mut Workspace::default(), source, options, &gate)
 }
 
-/// Reads and cuts one frame, reusing a workspace's memory.
+/// Reads and cuts one frame, reusing a workspace's memory, once the gate has room for it.
+/// A frame that is large against the budget (a quarter of it per thread) gets tables of
+/// its own, freed when it is done, so that idle threads hold no memory the gate has let go.
 pub fn extract_frame_with(
     workspace: &mut Workspace,
     source: &FrameSource,
     options: &ExtractOptions,
+    gate: &Gate,
 ) -> Result<FrameRecord, FailedFrame> {
     let fail = |e: Error| FailedFrame::new(source, &e);
+    let header = read_header(&source.path, &options.read).map_err(fail)?;
+    let threads = rayon::current_num_threads().max(1) as u64;
+    let large = header.memory.saturating_mul(4 * threads) > options.read.max_memory;
+    let _held = gate.reserve(header.memory);
+    let mut own = Workspace::default();
+    let workspace = if large {
+        *workspace = Workspace::default();
+        &mut own
+    } else {
+        workspace
+    };
     // Rows are sanitised and tabled as the reader decodes them.
     let mut sink = SanitizingSink::new(workspace.table_mut());
-    let probe = read_frame_into(&source.path, &options.read, &mut sink).map_err(fail)?;
+    let probe =
+        read_frame_with_header(&source.path, header, &options.read, &mut sink).map_err(fail)?;
     let counts = sink.finish(options.nonfinite).map_err(|count| {
         fail(Error::NonFinite {
             path: source.path.clone(),
@@ -141,6 +168,7 @@ pub fn extract(
                 .into(),
         ));
     }
+    let gate = Gate::new(options.read.max_memory);
     let run = || -> Vec<Result<FrameRecord, FailedFrame>> {
         if options.coherent {
             return extract_coherent(frames, options, progress);
@@ -148,7 +176,7 @@ pub fn extract(
         frames
             .par_iter()
             .progress_with(progress.clone())
-            .map(|f| WORKSPACE.with_borrow_mut(|ws| extract_frame_with(ws, f, options)))
+            .map(|f| WORKSPACE.with_borrow_mut(|ws| extract_frame_with(ws, f, options, &gate)))
             .collect()
     };
     let results = match options.threads {
@@ -187,13 +215,15 @@ pub fn extract(
         },
         frames: done,
         failed,
+        missing: Default::default(),
     })
 }
 
-/// The coherent cut of a sequence: frames are decoded in parallel a chunk at a time (so
-/// memory stays bounded), then cut in frame order, each following the previous frame's
-/// tree (see [`crate::cut::coherent`]). A failed frame is skipped; the next one follows
-/// the last frame that was cut.
+/// The coherent cut of a sequence: frames are decoded in parallel a group at a time, then
+/// cut in frame order, each following the previous frame's tree (see
+/// [`crate::cut::coherent`]). A group holds up to two frames per thread, and no more than
+/// the memory budget has room for, so memory stays bounded. A failed frame is skipped; the
+/// next one follows the last frame that was cut.
 fn extract_coherent(
     frames: &[FrameSource],
     options: &ExtractOptions,
@@ -205,13 +235,31 @@ fn extract_coherent(
     let mut out = Vec::with_capacity(frames.len());
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();
-    for (g, group) in all.chunks(chunk).enumerate() {
+    let mut headers = all.iter().map(|f| read_header(&f.path, &options.read));
+    let mut pending = headers.next();
+    let mut index = 0;
+    while let Some(first) = pending.take() {
+        // Each header's estimate counts the frame and the tables it is cut with.
+        let mut bytes = first.as_ref().map_or(0, |h| h.memory);
+        let mut group = vec![first];
+        for h in headers.by_ref() {
+            let m = h.as_ref().map_or(0, |h| h.memory);
+            if group.len() == chunk || bytes.saturating_add(m) > options.read.max_memory {
+                pending = Some(h);
+                break;
+            }
+            bytes += m;
+            group.push(h);
+        }
+        let sources = &all[index..index + group.len()];
         let loaded: Vec<Result<LoadedFrame>> = group
-            .par_iter()
-            .map(|f| load_frame(f, &options.read, options.nonfinite))
+            .into_par_iter()
+            .zip(sources)
+            .map(|(h, f)| h.and_then(|h| load_with_header(f, h, &options.read, options.nonfinite)))
             .collect();
-        for (k, (source, l)) in group.iter().zip(loaded).enumerate() {
-            let warming = g * chunk + k < warm;
+        for (source, l) in sources.iter().zip(loaded) {
+            let warming = index < warm;
+            index += 1;
             let result = match l {
                 Err(e) => Err(FailedFrame::new(source, &e)),
                 Ok(loaded) => {
@@ -279,6 +327,7 @@ fn with_sources<T: Send>(
         .enumerate()
         .map(|(k, f)| (k, f.frame, by_frame.get(&f.frame).copied()))
         .collect();
+    let gate = Gate::new(read.max_memory);
     let results: Vec<Result<T>> = wanted
         .par_iter()
         .progress_with(progress.clone())
@@ -288,7 +337,10 @@ fn with_sources<T: Send>(
                     "frame {frame} of the lights file is not among the source frames"
                 ))
             })?;
-            let loaded = load_frame(src, read, nonfinite)
+            let header = read_header(&src.path, read)
+                .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
+            let _held = gate.reserve(header.memory);
+            let loaded = load_with_header(src, header, read, nonfinite)
                 .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
             Ok(each(k, &loaded))
         })

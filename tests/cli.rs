@@ -278,26 +278,26 @@ fn missing_and_broken_frames_are_listed_and_the_rest_written() {
     );
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
+    // Frames without a file are counted, not read; a file that cannot be read fails.
     assert!(
-        err.contains("frame 1003 failed") && err.contains("no such file"),
+        err.contains("2 frames (1003, 1006) of the 6 named have no file"),
         "{err}"
     );
     assert!(
         err.contains("frame 1005 failed") && err.contains("cannot decode"),
         "{err}"
     );
-    assert!(
-        err.contains("3 of 6 frames failed: 1003, 1005-1006"),
-        "{err}"
-    );
+    assert!(err.contains("1 of 6 frames failed: 1005"), "{err}");
     let file = LightsFile::load(&dir.path().join("out.json")).unwrap();
     assert_eq!(
         file.frames.iter().map(|f| f.frame).collect::<Vec<_>>(),
         vec![1001, 1002, 1004]
     );
+    assert_eq!(file.missing.count, 2);
+    assert_eq!(file.missing.first, vec![1003, 1006]);
     assert_eq!(
         file.failed.iter().map(|f| f.frame).collect::<Vec<_>>(),
-        vec![1003, 1005, 1006]
+        vec![1005]
     );
 }
 

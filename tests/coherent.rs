@@ -212,7 +212,8 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
         &[common::fixture("sun/sun.####.exr").display().to_string()],
         None,
     )
-    .unwrap();
+    .unwrap()
+    .frames;
     let exact: Vec<ExactFrame> = frames
         .iter()
         .map(|f| {

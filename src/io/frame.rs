@@ -4,6 +4,7 @@
 
 use crate::colour::{Primaries, Weights};
 use crate::error::{Error, Result};
+use crate::io::memory;
 use crate::mapping::{self, Mapping};
 use crate::probe::{feed_rows, NoSink, Probe, RowSink};
 use std::io::{BufReader, Read};
@@ -23,6 +24,9 @@ pub struct ReadOptions {
     pub yaw_degrees: f64,
     /// How the luminance weights are chosen.
     pub weights: Weights,
+    /// A frame whose working memory (decoded frame plus tables, see
+    /// [`Header::memory`]) would exceed this many bytes is refused before decoding.
+    pub max_memory: u64,
 }
 
 impl Default for ReadOptions {
@@ -33,6 +37,7 @@ impl Default for ReadOptions {
             mapping: None,
             yaw_degrees: 0.0,
             weights: Weights::FromFile,
+            max_memory: crate::io::memory::default_budget(),
         }
     }
 }
@@ -70,15 +75,36 @@ pub fn read_frame(path: &Path, options: &ReadOptions) -> Result<Probe> {
     read_frame_into(path, options, &mut NoSink)
 }
 
-/// Reads a frame and hands each of its rows to `sink`, top to bottom. Scanline EXR files
-/// stored in increasing line order stream each row to the sink as soon as it is decoded
-/// (while it is in cache); other layouts, and frames that are resampled (another mapping,
-/// or a yaw), hand the rows over once the lat-long is complete.
+/// Reads a frame and hands each of its rows to `sink` (see [`read_frame_with_header`]).
 pub fn read_frame_into(
     path: &Path,
     options: &ReadOptions,
     sink: &mut dyn RowSink,
 ) -> Result<Probe> {
+    let header = read_header(path, options)?;
+    read_frame_with_header(path, header, options, sink)
+}
+
+/// A frame's header, read and checked before any pixel is: its size, what it declares,
+/// and the memory reading and cutting it will take.
+pub struct Header {
+    width: usize,
+    height: usize,
+    declared: Declared,
+    source: HeaderSource,
+    /// Bytes the frame needs at most: decoded pixels, the lat-long it is resampled into
+    /// (another mapping, or a yaw), and the cut's tables.
+    pub memory: u64,
+}
+
+enum HeaderSource {
+    Exr(Box<exr::meta::MetaData>),
+    Hdr(image::codecs::hdr::HdrDecoder<BufReader<std::fs::File>>),
+}
+
+/// Reads a frame's header and refuses what cannot be read as it declares, or would not
+/// fit: more pixels than `max_pixels`, more working memory than `max_memory`.
+pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
     let format = sniff(path)?;
     if format == Format::Hdr && options.layer.is_some() {
         return Err(Error::Input {
@@ -86,15 +112,112 @@ pub fn read_frame_into(
             message: "a Radiance .hdr file has no layers; --layer is for OpenEXR".into(),
         });
     }
-    // An EXR's header is read once: checked and interpreted here, then handed to the decoder.
-    let (declared, meta) = match format {
+    let (width, height, declared, source, decoded) = match format {
         Format::Exr => {
             let meta =
                 exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
-            (exr_declared(path, &meta, options)?, Some(meta))
+            let declared = exr_declared(path, &meta, options)?;
+            // Every chunk has an 8-byte offset and at least a 4-byte coordinate and an
+            // 4-byte size: a file shorter than that is cut off, however large it claims to be.
+            let chunks: u64 = meta.headers.iter().map(|h| h.chunk_count as u64).sum();
+            let length = std::fs::metadata(path)
+                .map_err(|source| io_err(path, source))?
+                .len();
+            if length < chunks.saturating_mul(16) {
+                return Err(Error::Decode {
+                    path: path.to_path_buf(),
+                    format: "OpenEXR",
+                    message: format!(
+                        "truncated or corrupt: its header declares {chunks} chunks of pixels, \
+                         which cannot fit in its {length} bytes"
+                    ),
+                });
+            }
+            let first = meta.headers.first().ok_or_else(|| Error::Decode {
+                path: path.to_path_buf(),
+                format: "OpenEXR",
+                message: "the header holds no part".into(),
+            })?;
+            let (w, h) = (first.layer_size.width(), first.layer_size.height());
+            // --layer decodes every part's channels as f32 before one is kept.
+            let decoded = match options.layer {
+                Some(_) => meta
+                    .headers
+                    .iter()
+                    .map(|h| h.layer_size.area() as u64 * h.channels.list.len() as u64 * 4)
+                    .sum::<u64>(),
+                None => 0,
+            };
+            (w, h, declared, HeaderSource::Exr(Box::new(meta)), decoded)
         }
-        Format::Hdr => (Declared::default(), None),
+        Format::Hdr => {
+            use image::ImageDecoder;
+            let decoder = image::codecs::hdr::HdrDecoder::new(BufReader::new(open(path)?))
+                .map_err(|e| hdr_err(path, e))?;
+            let (w, h) = decoder.dimensions();
+            check_size(path, w as usize, h as usize, options.max_pixels)?;
+            // image decodes into a buffer of its own before the frame is filled.
+            let decoded = w as u64 * h as u64 * memory::FRAME_BYTES_PER_PIXEL;
+            let d = Declared::default();
+            (
+                w as usize,
+                h as usize,
+                d,
+                HeaderSource::Hdr(decoder),
+                decoded,
+            )
+        }
     };
+    let mapping = options.mapping.or(declared.mapping).unwrap_or_default();
+    let pixels = width as u64 * height as u64;
+    let resampled = match mapping {
+        Mapping::Latlong if options.yaw_degrees == 0.0 => 0,
+        // The turned copy.
+        Mapping::Latlong => pixels * memory::FRAME_BYTES_PER_PIXEL,
+        // The f64 lat-long the disc is splatted into, then its f32 copy.
+        _ => {
+            let h = mapping::latlong_height(width) as u64;
+            2 * h * h * (24 + memory::FRAME_BYTES_PER_PIXEL)
+        }
+    };
+    let cut_pixels = match mapping {
+        Mapping::Latlong => pixels,
+        _ => 2 * (mapping::latlong_height(width) as u64).pow(2),
+    };
+    let memory = decoded
+        + pixels * memory::FRAME_BYTES_PER_PIXEL
+        + resampled
+        + cut_pixels * memory::TABLE_BYTES_PER_PIXEL;
+    if memory > options.max_memory {
+        return Err(Error::OverBudget {
+            path: path.to_path_buf(),
+            width,
+            height,
+            needed: memory::human(memory),
+            budget: memory::human(options.max_memory),
+        });
+    }
+    Ok(Header {
+        width,
+        height,
+        declared,
+        source,
+        memory,
+    })
+}
+
+/// Reads a frame whose header [`read_header`] has read, handing each of its rows to `sink`,
+/// top to bottom. Scanline EXR files stored in increasing line order stream each row to
+/// the sink as soon as it is decoded (while it is in cache); other layouts, and frames that
+/// are resampled (another mapping, or a yaw), hand the rows over once the lat-long is
+/// complete.
+pub fn read_frame_with_header(
+    path: &Path,
+    header: Header,
+    options: &ReadOptions,
+    sink: &mut dyn RowSink,
+) -> Result<Probe> {
+    let declared = header.declared;
     let mapping = options.mapping.or(declared.mapping).unwrap_or_default();
     let luminance = options
         .weights
@@ -103,39 +226,50 @@ pub fn read_frame_into(
             path: path.to_path_buf(),
             message: format!("{message}; give --primaries or --luminance-weights"),
         })?;
+    let shape_ok = match mapping {
+        Mapping::Latlong => header.width >= 2 && header.width == 2 * header.height,
+        Mapping::Angular | Mapping::Mirrorball => {
+            header.width >= 2 && header.width == header.height
+        }
+    };
+    if !shape_ok {
+        return Err(match mapping {
+            Mapping::Latlong => Error::NotLatLong {
+                path: path.to_path_buf(),
+                width: header.width,
+                height: header.height,
+            },
+            _ => Error::Input {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{}×{} is not square, as an angular or mirror-ball probe is (--mapping {})",
+                    header.width,
+                    header.height,
+                    mapping.name()
+                ),
+            },
+        });
+    }
     let direct = mapping == Mapping::Latlong && options.yaw_degrees == 0.0;
     let mut none = NoSink;
     let decode_sink: &mut dyn RowSink = if direct { sink } else { &mut none };
-    let mut probe = match &meta {
-        Some(meta) => read_exr(path, meta, options, luminance, decode_sink)?,
-        None => {
-            let mut p = read_hdr(path, options)?;
+    let mut probe = match header.source {
+        HeaderSource::Exr(meta) => read_exr(path, &meta, options, luminance, decode_sink)?,
+        HeaderSource::Hdr(decoder) => {
+            let mut p = read_hdr(path, decoder)?;
             decode_sink.begin(p.width, p.height, luminance);
             feed_rows(&mut p, 0, decode_sink);
             p
         }
     };
     probe.luminance = luminance;
-    let shape_ok = match mapping {
-        Mapping::Latlong => probe.width >= 2 && probe.width == 2 * probe.height,
-        Mapping::Angular | Mapping::Mirrorball => probe.width >= 2 && probe.width == probe.height,
-    };
-    if !shape_ok {
-        return Err(match mapping {
-            Mapping::Latlong => Error::NotLatLong {
-                path: path.to_path_buf(),
-                width: probe.width,
-                height: probe.height,
-            },
-            _ => Error::Input {
-                path: path.to_path_buf(),
-                message: format!(
-                    "{}×{} is not square, as an angular or mirror-ball probe is (--mapping {})",
-                    probe.width,
-                    probe.height,
-                    mapping.name()
-                ),
-            },
+    if (probe.width, probe.height) != (header.width, header.height) {
+        return Err(Error::Input {
+            path: path.to_path_buf(),
+            message: format!(
+                "the pixels decoded are {}×{}, its header declares {}×{}",
+                probe.width, probe.height, header.width, header.height
+            ),
         });
     }
     if direct {
@@ -274,6 +408,11 @@ fn exr_err(path: &Path, e: exr::error::Error) -> Error {
                 message: "file ends early (truncated?)".into(),
             }
         }
+        exr::error::Error::Invalid(why) => Error::Decode {
+            path: path.to_path_buf(),
+            format: "OpenEXR",
+            message: format!("truncated or corrupt ({why})"),
+        },
         other => Error::Decode {
             path: path.to_path_buf(),
             format: "OpenEXR",
@@ -292,13 +431,18 @@ struct Pixels<'s> {
     rows_out: usize,
     /// False once a row completed out of order: the rest are handed over after decoding.
     in_order: bool,
+    /// The frame's memory could not be had: nothing is stored, and the read fails.
+    out_of_memory: bool,
 }
 
 impl Pixels<'_> {
     #[inline]
     fn set(&mut self, x: usize, y: usize, rgb: [f32; 3]) {
         let w = self.width;
-        self.rgb[y * w + x] = rgb;
+        let Some(p) = self.rgb.get_mut(y * w + x) else {
+            return;
+        };
+        *p = rgb;
         if x + 1 == w {
             if self.in_order && y == self.rows_out {
                 if let Some(sink) = self.sink.as_mut() {
@@ -341,12 +485,20 @@ fn read_exr(
                 if let Some(s) = sink.as_mut() {
                     s.begin(size.width(), size.height(), luminance);
                 }
+                // An allocation that fails is an error of this frame, not an abort.
+                let n = size.width() * size.height();
+                let mut rgb = Vec::new();
+                let out_of_memory = rgb.try_reserve_exact(n).is_err();
+                if !out_of_memory {
+                    rgb.resize(n, [0.0; 3]);
+                }
                 Pixels {
                     width: size.width(),
-                    rgb: vec![[0.0; 3]; size.width() * size.height()],
-                    sink,
+                    rgb,
+                    sink: if out_of_memory { None } else { sink },
                     rows_out: 0,
                     in_order: true,
+                    out_of_memory,
                 }
             },
             |px: &mut Pixels, pos: Vec2<usize>, (r, g, b): (f32, f32, f32)| {
@@ -369,6 +521,17 @@ fn read_exr(
         })?;
     let pixels = image.layer_data.channel_data.pixels;
     let size = image.layer_data.size;
+    if pixels.out_of_memory {
+        return Err(crate::error::Error::Input {
+            path: path.to_path_buf(),
+            message: format!(
+                "cannot allocate {} for its {}×{} pixels",
+                memory::human(size.area() as u64 * memory::FRAME_BYTES_PER_PIXEL),
+                size.width(),
+                size.height()
+            ),
+        });
+    }
     let mut probe = Probe::new(size.width(), size.height(), pixels.rgb);
     if let Some(sink) = pixels.sink {
         feed_rows(&mut probe, pixels.rows_out, sink);
@@ -463,23 +626,27 @@ fn read_exr_layer(path: &Path, meta: &exr::meta::MetaData, name: &str) -> Result
     Ok(Probe::new(w, h, rgb))
 }
 
-fn read_hdr(path: &Path, options: &ReadOptions) -> Result<Probe> {
-    use image::ImageDecoder;
-    let decode_err = |e: image::ImageError| Error::Decode {
+fn hdr_err(path: &Path, e: image::ImageError) -> Error {
+    Error::Decode {
         path: path.to_path_buf(),
         format: "Radiance HDR",
         message: e.to_string(),
-    };
-    let file = BufReader::new(open(path)?);
-    let mut decoder = image::codecs::hdr::HdrDecoder::new(file).map_err(decode_err)?;
+    }
+}
+
+/// Decodes a Radiance .hdr file whose header [`read_header`] has checked.
+fn read_hdr(
+    path: &Path,
+    mut decoder: image::codecs::hdr::HdrDecoder<BufReader<std::fs::File>>,
+) -> Result<Probe> {
+    use image::ImageDecoder;
     let (w, h) = decoder.dimensions();
-    check_size(path, w as usize, h as usize, options.max_pixels)?;
-    // Our own limit has been applied; image's default 512 MiB cap would refuse 16k probes.
+    // Our own limits have been applied; image's default 512 MiB cap would refuse 16k probes.
     decoder
         .set_limits(image::Limits::no_limits())
-        .map_err(decode_err)?;
+        .map_err(|e| hdr_err(path, e))?;
     let img = image::DynamicImage::from_decoder(decoder)
-        .map_err(decode_err)?
+        .map_err(|e| hdr_err(path, e))?
         .into_rgb32f();
     let rgb = img.pixels().map(|p| p.0).collect();
     Ok(Probe::new(w as usize, h as usize, rgb))

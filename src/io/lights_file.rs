@@ -8,6 +8,7 @@
 
 use crate::cut::{Light, Placement, Region, Split};
 use crate::error::{Error, Result};
+use crate::io::sequence::Missing;
 use crate::measure::flicker::TrackedFrame;
 use crate::probe::NonFinite;
 use crate::temporal::smooth::SmoothSettings;
@@ -177,6 +178,9 @@ pub struct LightsFile {
     pub smoothing: Option<SmoothSettings>,
     pub frames: Vec<FrameRecord>,
     pub failed: Vec<FailedFrame>,
+    /// Frames `--frames` named that have no file: counted, with the first few numbers.
+    #[serde(default, skip_serializing_if = "Missing::is_empty")]
+    pub missing: Missing,
 }
 
 /// Output formats of a lights file.
@@ -388,6 +392,7 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
     let mut owner: std::collections::BTreeMap<i64, &PathBuf> = Default::default();
     let mut frames = Vec::new();
     let mut failed = Vec::new();
+    let mut missing = Missing::default();
     let without_warmup = |s: &Settings| Settings {
         warmup: None,
         ..s.clone()
@@ -427,6 +432,7 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
             f
         }));
         failed.extend(file.failed.iter().cloned());
+        missing = missing.join(&file.missing);
     }
     frames.sort_by_key(|f| f.frame);
     failed.sort_by_key(|f| f.frame);
@@ -440,5 +446,6 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
         smoothing: None,
         frames,
         failed,
+        missing,
     })
 }

@@ -2,6 +2,7 @@
 
 pub mod frame;
 pub mod lights_file;
+pub mod memory;
 pub mod sequence;
 pub mod usda;
 

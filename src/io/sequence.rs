@@ -113,15 +113,81 @@ impl FrameSet {
 
     /// Every frame named, in increasing order, each once.
     pub fn frames(&self) -> Vec<i64> {
-        let mut all: Vec<i64> = self
-            .spans
-            .iter()
-            .flat_map(|s| (s.first..=s.last).step_by(s.step as usize))
-            .collect();
-        all.sort_unstable();
-        all.dedup();
-        all
+        self.iter().collect()
     }
+
+    /// Every frame named, in increasing order, each once, produced lazily: a merge of the
+    /// spans, each of which is already in order.
+    pub fn iter(&self) -> impl Iterator<Item = i64> + '_ {
+        let mut next: Vec<Option<i64>> = self.spans.iter().map(|s| Some(s.first)).collect();
+        std::iter::from_fn(move || {
+            let least = next.iter().flatten().min().copied()?;
+            for (n, s) in next.iter_mut().zip(&self.spans) {
+                if *n == Some(least) {
+                    *n = least.checked_add(s.step).filter(|&f| f <= s.last);
+                }
+            }
+            Some(least)
+        })
+    }
+}
+
+/// The frames a range names that have no file: how many, and the first few.
+#[derive(Debug, Clone, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+pub struct Missing {
+    pub count: u64,
+    /// The first [`Missing::SHOWN`] missing frames, in order.
+    pub first: Vec<i64>,
+}
+
+impl Missing {
+    /// How many missing frame numbers are kept to be shown.
+    pub const SHOWN: usize = 10;
+
+    fn add(&mut self, frame: i64) {
+        self.count += 1;
+        if self.first.len() < Self::SHOWN {
+            self.first.push(frame);
+        }
+    }
+
+    /// True when no frame is missing (the lights file then leaves the field out).
+    pub fn is_empty(&self) -> bool {
+        self.count == 0
+    }
+
+    /// The missing frames of two disjoint ranges together.
+    pub fn join(&self, other: &Missing) -> Missing {
+        let mut first: Vec<i64> = self.first.iter().chain(&other.first).copied().collect();
+        first.sort_unstable();
+        first.truncate(Self::SHOWN);
+        Missing {
+            count: self.count + other.count,
+            first,
+        }
+    }
+}
+
+impl std::fmt::Display for Missing {
+    /// `3 frames (1003, 1007, 1008)` or `999997 frames (1, 2, …, 10 and 999987 more)`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let shown: Vec<String> = self.first.iter().map(i64::to_string).collect();
+        let more = self.count.saturating_sub(self.first.len() as u64);
+        let noun = if self.count == 1 { "frame" } else { "frames" };
+        write!(f, "{} {noun} ({}", self.count, shown.join(", "))?;
+        if more > 0 {
+            write!(f, " and {more} more")?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// The frames a command line names: those with a file, and those a range names that have
+/// none.
+#[derive(Debug, Clone, Default)]
+pub struct Resolved {
+    pub frames: Vec<FrameSource>,
+    pub missing: Missing,
 }
 
 impl std::fmt::Display for FrameSet {
@@ -282,13 +348,14 @@ impl Pattern {
 
 /// The frames a command line names, in frame order.
 ///
-/// - One pattern: every matching file on disk, or with `range` every frame of the range
-///   (missing ones included, so they are reported by number).
+/// - One pattern: every matching file on disk, or with `range` those of the range's frames
+///   that have a file; the others are counted in [`Resolved::missing`], never expanded, so
+///   a wide range costs only the files that exist.
 /// - One directory: its .exr and .hdr files, which must form one numbered sequence.
 /// - Files: numbered by the last run of digits in their names when every name has one and
 ///   the numbers differ (sorted by number), otherwise 0, 1, 2 … in the order given.
-pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSource>> {
-    let frames = match inputs {
+pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> {
+    let resolved = match inputs {
         [] => {
             return Err(Error::Sequence(
                 "no input: give a pattern, a directory or files".into(),
@@ -299,7 +366,10 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameS
             None if Path::new(one).is_dir() => {
                 from_pattern(&directory_pattern(Path::new(one))?, range)?
             }
-            None => from_files(inputs, range)?,
+            None => Resolved {
+                frames: from_files(inputs, range)?,
+                missing: Missing::default(),
+            },
         },
         many => {
             for i in many {
@@ -309,20 +379,27 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameS
                     )));
                 }
             }
-            from_files(many, range)?
+            Resolved {
+                frames: from_files(many, range)?,
+                missing: Missing::default(),
+            }
         }
     };
-    if frames.is_empty() {
+    if resolved.frames.is_empty() {
         let what = inputs.join(" ");
         return Err(Error::Sequence(match range {
+            Some(r) if resolved.missing.count > 0 => format!(
+                "{what}: none of the frames --frames {r} names has a file ({} missing)",
+                resolved.missing
+            ),
             Some(r) => format!("{what}: no frame in --frames {r}"),
             None => format!("{what}: no frames found"),
         }));
     }
-    Ok(frames)
+    Ok(resolved)
 }
 
-fn from_pattern(p: &Pattern, range: Option<&FrameSet>) -> Result<Vec<FrameSource>> {
+fn from_pattern(p: &Pattern, range: Option<&FrameSet>) -> Result<Resolved> {
     if !p.dir.is_dir() {
         return Err(Error::Sequence(format!(
             "pattern {}: the directory {} does not exist",
@@ -339,17 +416,23 @@ fn from_pattern(p: &Pattern, range: Option<&FrameSet>) -> Result<Vec<FrameSource
             summary(&p.dir)
         )));
     }
-    Ok(match range {
-        Some(r) => r
-            .frames()
-            .into_iter()
-            .map(|frame| FrameSource {
-                frame,
-                path: p.path(frame),
-            })
-            .collect(),
-        None => on_disk,
-    })
+    let Some(range) = range else {
+        return Ok(Resolved {
+            frames: on_disk,
+            missing: Missing::default(),
+        });
+    };
+    // Both are in frame order: walk them together.
+    let mut resolved = Resolved::default();
+    let mut disk = on_disk.into_iter().peekable();
+    for frame in range.iter() {
+        while disk.next_if(|f| f.frame < frame).is_some() {}
+        match disk.next_if(|f| f.frame == frame) {
+            Some(found) => resolved.frames.push(found),
+            None => resolved.missing.add(frame),
+        }
+    }
+    Ok(resolved)
 }
 
 /// What a directory holds, for an error message: its numbered sequences as patterns with
@@ -500,21 +583,23 @@ fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSou
 }
 
 /// Frame numbers between the first and last of `frames` that are absent, assuming the
-/// sequence's step is the smallest gap between its frames.
-pub fn gaps(frames: &[FrameSource]) -> Vec<i64> {
+/// sequence's step is the smallest gap between its frames; counted, not listed, so that
+/// frames 1 and 1000000000 cost nothing.
+pub fn gaps(frames: &[FrameSource]) -> Missing {
     let step = frames
         .windows(2)
-        .map(|w| w[1].frame - w[0].frame)
+        .map(|w| w[1].frame.saturating_sub(w[0].frame))
         .min()
         .unwrap_or(1)
         .max(1);
-    let mut missing = Vec::new();
+    let mut missing = Missing::default();
     for w in frames.windows(2) {
-        let mut f = w[0].frame + step;
-        while f < w[1].frame {
-            missing.push(f);
-            f += step;
+        let absent = (w[1].frame as i128 - w[0].frame as i128) / step as i128 - 1;
+        let room = (Missing::SHOWN - missing.first.len()) as i128;
+        for k in 1..=absent.min(room) {
+            missing.first.push(w[0].frame + k as i64 * step);
         }
+        missing.count += absent.max(0) as u64;
     }
     missing
 }
@@ -609,8 +694,16 @@ mod tests {
                 })
                 .collect::<Vec<_>>()
         };
-        assert_eq!(gaps(&f(&[1, 2, 3, 6])), vec![4, 5]);
-        assert_eq!(gaps(&f(&[2, 4, 8])), vec![6]);
-        assert!(gaps(&f(&[5])).is_empty());
+        assert_eq!(gaps(&f(&[1, 2, 3, 6])).first, vec![4, 5]);
+        assert_eq!(gaps(&f(&[2, 4, 8])).first, vec![6]);
+        assert_eq!(gaps(&f(&[5])).count, 0);
+        // Far-apart frames are counted, not listed.
+        let wide = gaps(&f(&[1, 2, 1_000_000_000]));
+        assert_eq!(wide.count, 999_999_997);
+        assert_eq!(wide.first, (3..13).collect::<Vec<_>>());
+        assert_eq!(
+            wide.to_string(),
+            "999999997 frames (3, 4, 5, 6, 7, 8, 9, 10, 11, 12 and 999999987 more)"
+        );
     }
 }

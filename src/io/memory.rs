@@ -1,0 +1,213 @@
+//! The memory budget: what a frame will need before it is decoded, the default budget the
+//! machine allows, and a gate that keeps the frames in flight within it.
+//!
+//! A frame whose estimate exceeds the budget fails alone, before anything is allocated
+//! (see [`crate::io::frame::read_header`]). Frames that fit wait at the gate until the
+//! frames already in flight leave room, so the budget holds for any thread count and the
+//! output does not depend on it.
+
+use std::sync::Mutex;
+
+/// Bytes per pixel of the cut's tables: f64 energy and u32 count of the summed-area table.
+pub const TABLE_BYTES_PER_PIXEL: u64 = 12;
+/// Bytes per pixel of a decoded RGB f32 frame.
+pub const FRAME_BYTES_PER_PIXEL: u64 = 12;
+
+/// The default budget: three quarters of the physical memory, or of the process's address
+/// space or data limit (`ulimit -v`, `ulimit -d`) when one is lower. The quarter left is for
+/// the program, its threads and the allocator's slack.
+pub fn default_budget() -> u64 {
+    let mut least = physical_memory().unwrap_or(8 << 30);
+    for limit in process_limits().into_iter().flatten() {
+        least = least.min(limit);
+    }
+    least / 4 * 3
+}
+
+#[cfg(unix)]
+fn physical_memory() -> Option<u64> {
+    // SAFETY: sysconf takes no pointers and only reads configuration.
+    let (pages, size) = unsafe {
+        (
+            libc::sysconf(libc::_SC_PHYS_PAGES),
+            libc::sysconf(libc::_SC_PAGESIZE),
+        )
+    };
+    (pages > 0 && size > 0).then(|| pages as u64 * size as u64)
+}
+
+#[cfg(not(unix))]
+fn physical_memory() -> Option<u64> {
+    None
+}
+
+#[cfg(unix)]
+fn process_limits() -> [Option<u64>; 2] {
+    let get = |resource| {
+        let mut limit = libc::rlimit {
+            rlim_cur: 0,
+            rlim_max: 0,
+        };
+        // SAFETY: getrlimit writes only the struct it is given.
+        let ok = unsafe { libc::getrlimit(resource, &mut limit) } == 0;
+        // rlim_t is u64 on Linux and macOS, but not by definition.
+        #[allow(clippy::unnecessary_cast)]
+        (ok && limit.rlim_cur != libc::RLIM_INFINITY).then_some(limit.rlim_cur as u64)
+    };
+    [get(libc::RLIMIT_AS), get(libc::RLIMIT_DATA)]
+}
+
+#[cfg(not(unix))]
+fn process_limits() -> [Option<u64>; 2] {
+    [None, None]
+}
+
+/// Bytes as the messages print them: KiB below 1 MiB, MiB below 10 GiB, else GiB.
+pub fn human(bytes: u64) -> String {
+    const MIB: f64 = (1u64 << 20) as f64;
+    if bytes < 1 << 20 {
+        format!("{:.0} KiB", bytes as f64 / 1024.0)
+    } else if bytes < 10 << 30 {
+        format!("{:.0} MiB", bytes as f64 / MIB)
+    } else {
+        format!("{:.1} GiB", bytes as f64 / MIB / 1024.0)
+    }
+}
+
+/// Parses a `--max-memory` value: a number with an optional K, M, G or T suffix (powers of
+/// 1024, an optional trailing `B` or `iB`), e.g. `512M`, `8G`, `1.5GiB`.
+pub fn parse_bytes(text: &str) -> Result<u64, String> {
+    let t = text.trim();
+    let t = t
+        .strip_suffix("iB")
+        .or_else(|| t.strip_suffix('B'))
+        .unwrap_or(t);
+    let (number, shift) = match t.char_indices().last() {
+        Some((i, c)) if c.is_ascii_alphabetic() => {
+            let shift = match c.to_ascii_uppercase() {
+                'K' => 10,
+                'M' => 20,
+                'G' => 30,
+                'T' => 40,
+                _ => return Err(format!("{text:?}: unknown unit {c:?}; use K, M, G or T")),
+            };
+            (&t[..i], shift)
+        }
+        _ => (t, 0),
+    };
+    let value: f64 = number
+        .trim()
+        .parse()
+        .map_err(|_| format!("{text:?} is not a size; write e.g. 512M or 8G"))?;
+    let bytes = value * (1u64 << shift) as f64;
+    if !bytes.is_finite() || bytes < 1.0 || bytes > u64::MAX as f64 {
+        return Err(format!("{text:?}: a memory budget must be a positive size"));
+    }
+    Ok(bytes as u64)
+}
+
+/// Keeps the memory reserved by frames in flight within a total. Waiting is by running
+/// other pending work (rayon's `yield_now`), never by blocking a worker thread; a thread
+/// that already holds a reservation (work it picked up while waiting inside a frame) is
+/// let through, since the frame beneath it cannot finish until it does.
+#[derive(Debug)]
+pub struct Gate {
+    total: u64,
+    used: Mutex<u64>,
+}
+
+thread_local! {
+    /// Reservations this thread holds now.
+    static HELD: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+impl Gate {
+    pub fn new(total: u64) -> Self {
+        Gate {
+            total,
+            used: Mutex::new(0),
+        }
+    }
+
+    /// Reserves `bytes`, waiting until the frames in flight leave room. A request larger
+    /// than the whole budget is granted only when nothing else is reserved (the reader
+    /// refuses such frames before they get here).
+    pub fn reserve(&self, bytes: u64) -> Reservation<'_> {
+        loop {
+            if let Some(r) = self.try_reserve(bytes) {
+                return r;
+            }
+            match rayon::yield_now() {
+                Some(rayon::Yield::Executed) => {}
+                _ => std::thread::sleep(std::time::Duration::from_millis(1)),
+            }
+        }
+    }
+
+    fn try_reserve(&self, bytes: u64) -> Option<Reservation<'_>> {
+        let mut used = self.used.lock().unwrap_or_else(|e| e.into_inner());
+        let nested = HELD.get() > 0;
+        if *used == 0 || nested || used.saturating_add(bytes) <= self.total {
+            *used = used.saturating_add(bytes);
+            HELD.set(HELD.get() + 1);
+            Some(Reservation { gate: self, bytes })
+        } else {
+            None
+        }
+    }
+
+    /// Bytes reserved now.
+    pub fn used(&self) -> u64 {
+        *self.used.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// Memory held for one frame; released when dropped.
+#[derive(Debug)]
+pub struct Reservation<'g> {
+    gate: &'g Gate,
+    bytes: u64,
+}
+
+impl Drop for Reservation<'_> {
+    fn drop(&mut self) {
+        let mut used = self.gate.used.lock().unwrap_or_else(|e| e.into_inner());
+        *used = used.saturating_sub(self.bytes);
+        HELD.set(HELD.get().saturating_sub(1));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sizes_parse() {
+        assert_eq!(parse_bytes("512M"), Ok(512 << 20));
+        assert_eq!(parse_bytes("8G"), Ok(8 << 30));
+        assert_eq!(parse_bytes("8GiB"), Ok(8 << 30));
+        assert_eq!(parse_bytes("1.5g"), Ok(3 << 29));
+        assert_eq!(parse_bytes("4096"), Ok(4096));
+        for bad in ["", "x", "-1G", "0", "8Q", "nanG", "1e30T"] {
+            assert!(parse_bytes(bad).is_err(), "{bad}");
+        }
+    }
+
+    #[test]
+    fn the_gate_keeps_reservations_within_the_total() {
+        let gate = Gate::new(100);
+        let a = gate.try_reserve(60);
+        assert!(a.is_some());
+        // Another thread may not pass 100 while 60 are held...
+        std::thread::scope(|s| {
+            s.spawn(|| assert!(gate.try_reserve(50).is_none()));
+        });
+        drop(a);
+        // ... and may once they are released; alone, even an oversized request passes.
+        std::thread::scope(|s| {
+            s.spawn(|| assert!(gate.try_reserve(150).is_some()));
+        });
+        assert_eq!(gate.used(), 0);
+        assert!(default_budget() > 0);
+    }
+}
