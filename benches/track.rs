@@ -34,13 +34,13 @@ fn track(c: &mut Criterion) {
     let settings = MatchSettings::default();
     let mut g = c.benchmark_group("track");
     g.bench_function("pair_256", |b| {
-        b.iter(|| match_frames(&base, &next, &settings))
+        b.iter(|| match_frames(&base, &next, &settings).expect("matched"))
     });
     let frames: Vec<Vec<Light>> = (0..1000).map(|f| turned(&base, 0.25 * f as f64)).collect();
     let refs: Vec<&[Light]> = frames.iter().map(|f| f.as_slice()).collect();
     g.sample_size(10);
     g.bench_function("sequence_1000x256", |b| {
-        b.iter(|| track_ids(&refs, &settings))
+        b.iter(|| track_ids(&refs, &settings).expect("tracked"))
     });
     g.finish();
 }

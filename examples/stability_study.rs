@@ -25,7 +25,7 @@ const FRAMES: i64 = 24;
 
 fn tracked(lights: Vec<Vec<Light>>) -> Vec<TrackedFrame> {
     let refs: Vec<&[Light]> = lights.iter().map(Vec::as_slice).collect();
-    let (ids, _) = track_ids(&refs, &MatchSettings::default());
+    let (ids, _) = track_ids(&refs, &MatchSettings::default()).expect("tracked");
     lights
         .into_iter()
         .zip(ids)

@@ -650,7 +650,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         eprintln!("probecut: --format usda on a sequence: tracking the lights (one DistantLight per track)");
     }
     if args.track || args.smooth || usda_needs_tracks {
-        pipeline::track(&mut file, &matching);
+        pipeline::track(&mut file, &matching)?;
     }
     if args.smooth {
         pipeline::smooth(
@@ -733,7 +733,7 @@ fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
     }
     let mut file = LightsFile::load(&args.lights)?;
     let format = args.out.format()?;
-    pipeline::track(&mut file, &settings);
+    pipeline::track(&mut file, &settings)?;
     file.save(args.out.output.as_deref(), format)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -790,7 +790,7 @@ fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
             "probecut: {} has no track ids; tracking it with the default matching",
             args.tracks.display()
         );
-        pipeline::track(&mut file, &MatchSettings::default());
+        pipeline::track(&mut file, &MatchSettings::default())?;
     }
     let settings = SmoothSettings {
         radius: args.radius,

@@ -287,10 +287,11 @@ fn extract_coherent(
 }
 
 /// Gives every light of a lights file a track id (see [`crate::temporal::track`]).
-pub fn track(file: &mut LightsFile, settings: &MatchSettings) {
+pub fn track(file: &mut LightsFile, settings: &MatchSettings) -> Result<()> {
     let frames = file.tracked_frames();
     let lights: Vec<&[crate::cut::Light]> = frames.iter().map(|f| f.lights.as_slice()).collect();
-    let (ids, _) = track_ids(&lights, settings);
+    let (ids, _) = track_ids(&lights, settings)
+        .map_err(|e| Error::Settings(e.message(frames[e.pair].frame, frames[e.pair + 1].frame)))?;
     let tracked: Vec<TrackedFrame> = frames
         .into_iter()
         .zip(ids)
@@ -298,6 +299,7 @@ pub fn track(file: &mut LightsFile, settings: &MatchSettings) {
         .collect();
     file.set_tracked_frames(&tracked);
     file.tracking = Some(*settings);
+    Ok(())
 }
 
 /// Smooths a tracked lights file along its tracks (see [`crate::temporal::smooth`]).

@@ -239,7 +239,7 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
         };
         let mut file =
             pipeline::extract(&frames, &options, &indicatif::ProgressBar::hidden()).unwrap();
-        pipeline::track(&mut file, &Default::default());
+        pipeline::track(&mut file, &Default::default()).unwrap();
         measure(&file.tracked_frames(), Some(&exact)).summary
     };
     for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {

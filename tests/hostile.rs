@@ -37,6 +37,21 @@ fn exr_declaring(w: i32, h: i32) -> Vec<u8> {
     bytes
 }
 
+/// Runs probecut in `dir` under `ulimit -v kib`.
+fn probecut_limited(kib: u64, args: &[&str], dir: &Path) -> Output {
+    let script = format!(
+        "ulimit -v {kib} && exec {} {}",
+        env!("CARGO_BIN_EXE_probecut"),
+        args.join(" ")
+    );
+    std::process::Command::new("sh")
+        .arg("-c")
+        .arg(&script)
+        .current_dir(dir)
+        .output()
+        .unwrap()
+}
+
 fn copy_sun(dir: &Path, frames: &[i64]) {
     for f in frames {
         std::fs::copy(
@@ -60,17 +75,7 @@ fn a_frame_that_claims_to_be_huge_fails_alone() {
         if coherent {
             args.push("--coherent");
         }
-        let script = format!(
-            "ulimit -v 4194304 && exec {} {}",
-            env!("CARGO_BIN_EXE_probecut"),
-            args.join(" ")
-        );
-        let o = std::process::Command::new("sh")
-            .arg("-c")
-            .arg(&script)
-            .current_dir(dir.path())
-            .output()
-            .unwrap();
+        let o = probecut_limited(4194304, &args, dir.path());
         let err = stderr(&o);
         assert_eq!(code(&o), Some(1), "{err}");
         assert!(err.contains("frame 1004 failed"), "{err}");
@@ -215,4 +220,47 @@ fn a_run_where_every_frame_fails_writes_nothing() {
         std::fs::read(dir.path().join("out.json")).unwrap(),
         b"previous"
     );
+}
+
+/// Tracking 16384 lights per frame needs memory for the pairs within the gate, not for
+/// every pair: it runs under a 1 GiB address-space limit, which the dense 16384² cost
+/// matrix (2 GiB) alone would exceed. And a gate so wide that nearly every pair is within
+/// it is refused with a message, not attempted.
+#[test]
+fn tracking_many_lights_is_sparse() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001, 1002, 1003]);
+    let o = probecut_limited(
+        1048576,
+        &[
+            "extract",
+            "'p.####.exr'",
+            "-n",
+            "16384",
+            "--track",
+            "-o",
+            "out.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let file = LightsFile::load(&dir.path().join("out.json")).unwrap();
+    let tracks: std::collections::BTreeSet<u64> = file
+        .frames
+        .iter()
+        .flat_map(|f| f.lights.iter().filter_map(|l| l.track))
+        .collect();
+    // The sun moves a little: most lights keep their track.
+    assert!(tracks.len() < 16384 * 3 / 2, "{} tracks", tracks.len());
+    let o = probecut(
+        &["track", "out.json", "--gate", "180", "-o", "wide.json"],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("give a smaller --gate"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.path().join("wide.json").exists());
 }

@@ -177,11 +177,11 @@ fn a_far_jump_is_beyond_the_gate() {
         ..Default::default()
     };
     assert_eq!(
-        match_frames(&a, &b, &gate(30.0)),
+        match_frames(&a, &b, &gate(30.0)).unwrap(),
         vec![None],
         "40° is beyond a 30° gate"
     );
-    assert_eq!(match_frames(&a, &b, &gate(45.0)), vec![Some(0)]);
+    assert_eq!(match_frames(&a, &b, &gate(45.0)).unwrap(), vec![Some(0)]);
 }
 
 #[test]
@@ -190,7 +190,7 @@ fn nan_lights_never_reach_the_solver() {
     let b = a.clone();
     a[3].rgb = [f64::NAN; 3];
     a[4].direction = DVec3::NAN;
-    let m = match_frames(&a, &b, &MatchSettings::default());
+    let m = match_frames(&a, &b, &MatchSettings::default()).unwrap();
     assert_eq!(m[3], None);
     assert_eq!(m[4], None);
     assert_eq!(m.iter().flatten().count(), 6);

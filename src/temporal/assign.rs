@@ -18,12 +18,21 @@ pub fn assign(cost: &[f64], rows: usize, cols: usize) -> Vec<Option<usize>> {
     if rows == 0 || cols == 0 || cost.len() != rows * cols {
         return vec![None; rows];
     }
-    let allowed = |c: f64| c.is_finite() && c >= 0.0;
     let max = cost
         .iter()
         .copied()
         .filter(|&c| allowed(c))
         .fold(0.0f64, f64::max);
+    assign_quantised(cost, rows, cols, max)
+}
+
+/// A cost that may be paid: finite and not negative.
+fn allowed(c: f64) -> bool {
+    c.is_finite() && c >= 0.0
+}
+
+/// [`assign`] with costs quantised so that `max` is [`STEPS`] steps.
+fn assign_quantised(cost: &[f64], rows: usize, cols: usize, max: f64) -> Vec<Option<usize>> {
     if !cost.iter().any(|&c| allowed(c)) {
         return vec![None; rows];
     }
@@ -68,6 +77,172 @@ pub fn assign(cost: &[f64], rows: usize, cols: usize) -> Vec<Option<usize>> {
     out
 }
 
+/// The most allowed pairs a sparse assignment takes: 33.5 million, about 400 MB.
+pub const MAX_PAIRS: usize = 1 << 25;
+
+/// A sparse cost: for each row, its allowed columns with their costs (the other pairs are
+/// forbidden), rows stored one after the other.
+#[derive(Debug, Clone, Default)]
+pub struct SparseCost {
+    cols: usize,
+    starts: Vec<usize>,
+    entries: Vec<(u32, f64)>,
+}
+
+impl SparseCost {
+    /// An empty cost over `cols` columns; add rows in order with [`SparseCost::push_row`].
+    pub fn new(cols: usize) -> Self {
+        SparseCost {
+            cols,
+            starts: vec![0],
+            entries: Vec::new(),
+        }
+    }
+
+    /// Adds the next row: its allowed (column, cost) pairs. Costs that are not finite or
+    /// are negative are left out (forbidden). Err once more than [`MAX_PAIRS`] are held.
+    pub fn push_row(&mut self, pairs: impl IntoIterator<Item = (usize, f64)>) -> Result<(), usize> {
+        for (j, c) in pairs {
+            if j < self.cols && allowed(c) {
+                self.entries.push((j as u32, c));
+            }
+        }
+        if self.entries.len() > MAX_PAIRS {
+            return Err(self.entries.len());
+        }
+        self.starts.push(self.entries.len());
+        Ok(())
+    }
+
+    pub fn rows(&self) -> usize {
+        self.starts.len() - 1
+    }
+
+    fn row(&self, i: usize) -> &[(u32, f64)] {
+        &self.entries[self.starts[i]..self.starts[i + 1]]
+    }
+}
+
+/// [`assign`] of a sparse cost, by shortest augmenting paths (Jonker–Volgenant, with
+/// Dijkstra over the allowed pairs only): memory is O(rows + columns + allowed pairs), not
+/// O(rows × columns). Each row also has a private "unmatched" column at the forbidden
+/// cost, so the result is the dense one's: as many allowed pairs as possible, then the
+/// least total cost, in the same quantised arithmetic. Ties are broken by column index,
+/// so the result is deterministic.
+pub fn assign_sparse(cost: &SparseCost) -> Vec<Option<usize>> {
+    let (rows, cols) = (cost.rows(), cost.cols);
+    let max = cost.entries.iter().map(|e| e.1).fold(0.0f64, f64::max);
+    let scale = if max > 0.0 { STEPS as f64 / max } else { 0.0 };
+    let forbidden = STEPS * (rows.min(cols) as i64 + 1);
+    // Columns 0..cols are real, cols + i is row i's "unmatched" column.
+    let n_cols = cols + rows;
+    let edges = |i: usize| {
+        cost.row(i)
+            .iter()
+            .map(move |&(j, c)| (j as usize, (c * scale).round() as i64))
+            .chain(std::iter::once((cols + i, forbidden)))
+    };
+    let mut v = vec![0i64; n_cols];
+    let mut row_of: Vec<Option<usize>> = vec![None; n_cols];
+    let mut col_of: Vec<usize> = vec![usize::MAX; rows];
+    let mut search = Search {
+        dist: vec![i64::MAX; n_cols],
+        pred: vec![usize::MAX; n_cols],
+        done: vec![false; n_cols],
+        touched: Vec::new(),
+        heap: std::collections::BinaryHeap::new(),
+    };
+    for r in 0..rows {
+        // Dijkstra from row r over reduced costs c(i, j) − u_i − v_j ≥ 0, where a matched
+        // row's u_i makes its own pair tight.
+        search.relax(edges(r), r, 0, 0, &v);
+        let mut scanned: Vec<usize> = Vec::new();
+        let sink = loop {
+            let Some(std::cmp::Reverse((d, j))) = search.heap.pop() else {
+                break None;
+            };
+            if search.done[j] || d > search.dist[j] {
+                continue;
+            }
+            search.done[j] = true;
+            scanned.push(j);
+            match row_of[j] {
+                None => break Some(j),
+                Some(i) => {
+                    let own = col_of[i];
+                    let u = edges(i).find(|e| e.0 == own).map_or(0, |e| e.1) - v[own];
+                    search.relax(edges(i), i, d, u, &v);
+                }
+            }
+        };
+        // Row r's own "unmatched" column is always reachable, so a sink is found.
+        if let Some(sink) = sink {
+            let d_sink = search.dist[sink];
+            for &j in &scanned {
+                v[j] += search.dist[j] - d_sink;
+            }
+            let mut j = sink;
+            loop {
+                let i = search.pred[j];
+                row_of[j] = Some(i);
+                let previous = std::mem::replace(&mut col_of[i], j);
+                if i == r {
+                    break;
+                }
+                j = previous;
+            }
+        }
+        search.reset();
+    }
+    col_of
+        .into_iter()
+        .map(|j| (j < cols).then_some(j))
+        .collect()
+}
+
+/// Dijkstra's state over the columns, reset after each row by what it touched.
+struct Search {
+    dist: Vec<i64>,
+    pred: Vec<usize>,
+    done: Vec<bool>,
+    touched: Vec<usize>,
+    heap: std::collections::BinaryHeap<std::cmp::Reverse<(i64, usize)>>,
+}
+
+impl Search {
+    /// Offers the columns of row `i`'s `edges`, reached at distance `base` through a row
+    /// whose dual is `u`.
+    fn relax(
+        &mut self,
+        edges: impl Iterator<Item = (usize, i64)>,
+        i: usize,
+        base: i64,
+        u: i64,
+        v: &[i64],
+    ) {
+        for (j, c) in edges {
+            let d = base + c - u - v[j];
+            if !self.done[j] && d < self.dist[j] {
+                if self.dist[j] == i64::MAX {
+                    self.touched.push(j);
+                }
+                self.dist[j] = d;
+                self.pred[j] = i;
+                self.heap.push(std::cmp::Reverse((d, j)));
+            }
+        }
+    }
+
+    fn reset(&mut self) {
+        for &j in &self.touched {
+            self.dist[j] = i64::MAX;
+            self.done[j] = false;
+        }
+        self.touched.clear();
+        self.heap.clear();
+    }
+}
+
 /// Total cost of the allowed pairs of an assignment, and how many there are.
 pub fn assignment_cost(cost: &[f64], cols: usize, assignment: &[Option<usize>]) -> (usize, f64) {
     assignment
@@ -80,6 +255,16 @@ pub fn assignment_cost(cost: &[f64], cols: usize, assignment: &[Option<usize>]) 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Uniform numbers in [0, 1) from a xorshift generator.
+    fn uniform(mut state: u64) -> impl FnMut() -> f64 {
+        move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
 
     /// Best (most allowed pairs, then least cost) over every injective map of the smaller
     /// side into the larger one.
@@ -128,13 +313,7 @@ mod tests {
 
     #[test]
     fn matches_brute_force_on_random_matrices() {
-        let mut state = 0x2545F4914F6CDD1Du64;
-        let mut rnd = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(0x2545F4914F6CDD1D);
         for trial in 0..300 {
             let rows = 1 + trial % 6;
             let cols = 1 + (trial / 6) % 6;
@@ -165,6 +344,50 @@ mod tests {
                 "trial {trial}: {total} vs {btotal}"
             );
         }
+    }
+
+    /// The sparse solve equals the dense one: the same number of allowed pairs and the
+    /// same total, over sparse and dense random costs, square and rectangular.
+    #[test]
+    fn sparse_gives_the_dense_optimum() {
+        let mut rnd = uniform(0x9E3779B97F4A7C15);
+        for trial in 0..400 {
+            let (rows, cols) = (1 + trial % 23, 1 + (trial * 7) % 19);
+            let density = [0.05, 0.15, 0.5, 1.0][trial % 4];
+            let cost: Vec<f64> = (0..rows * cols)
+                .map(|_| {
+                    let v = rnd();
+                    if v > density {
+                        f64::INFINITY
+                    } else {
+                        // Few distinct values, so that ties occur.
+                        (v * 40.0).round() / 4.0
+                    }
+                })
+                .collect();
+            let mut sparse = SparseCost::new(cols);
+            for i in 0..rows {
+                sparse
+                    .push_row((0..cols).map(|j| (j, cost[i * cols + j])))
+                    .unwrap();
+            }
+            let dense = assign(&cost, rows, cols);
+            let fast = assign_sparse(&sparse);
+            let mut seen = vec![false; cols];
+            for j in fast.iter().flatten() {
+                assert!(!seen[*j], "a column used twice");
+                seen[*j] = true;
+            }
+            let (dn, dt) = assignment_cost(&cost, cols, &dense);
+            let (sn, st) = assignment_cost(&cost, cols, &fast);
+            assert_eq!(dn, sn, "trial {trial}: {rows}×{cols}");
+            assert!((dt - st).abs() < 1e-9, "trial {trial}: {dt} vs {st}");
+        }
+        // A row whose only column is better given to another row stays unmatched.
+        let mut c = SparseCost::new(1);
+        c.push_row([(0, 10.0)]).unwrap();
+        c.push_row([(0, 1.0)]).unwrap();
+        assert_eq!(assign_sparse(&c), vec![None, Some(0)]);
     }
 
     #[test]

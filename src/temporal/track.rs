@@ -16,7 +16,7 @@
 //! track and a new one begins. The default gate is the mean spacing of N lights on the
 //! sphere, √(4π/N) radians (N the larger count of the two frames): 25.4° at 64 lights.
 
-use super::assign::assign;
+use super::assign::{assign_sparse, SparseCost, MAX_PAIRS};
 use crate::cut::Light;
 use crate::sphere::angle_between;
 use serde::{Deserialize, Serialize};
@@ -101,40 +101,116 @@ fn canonical_order(lights: &[Light]) -> Vec<usize> {
     idx
 }
 
+/// Lights of `b` bucketed by a grid of cubes whose side is the gate's chord: a light of
+/// `b` within the gate of a direction lies in one of the 27 cubes around it.
+struct Neighbours {
+    chord: f64,
+    grid: std::collections::HashMap<[i64; 3], Vec<usize>>,
+}
+
+impl Neighbours {
+    fn new(b: &[Light], gate: f64) -> Self {
+        let chord = 2.0 * (gate.min(std::f64::consts::PI) / 2.0).sin() * 1.01 + 1e-9;
+        let mut n = Neighbours {
+            chord,
+            grid: Default::default(),
+        };
+        for (j, l) in b.iter().enumerate() {
+            if l.direction.is_finite() {
+                n.grid.entry(n.cell(l.direction)).or_default().push(j);
+            }
+        }
+        n
+    }
+
+    fn cell(&self, d: glam::DVec3) -> [i64; 3] {
+        (d / self.chord).floor().as_i64vec3().to_array()
+    }
+
+    /// Indices of the lights that may lie within the gate of `d`, in increasing order.
+    fn near(&self, d: glam::DVec3) -> Vec<usize> {
+        if !d.is_finite() {
+            return Vec::new();
+        }
+        let [x, y, z] = self.cell(d);
+        let mut out = Vec::new();
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(js) = self.grid.get(&[x + dx, y + dy, z + dz]) {
+                        out.extend_from_slice(js);
+                    }
+                }
+            }
+        }
+        out.sort_unstable();
+        out
+    }
+}
+
 /// For each light of `a`, the light of `b` it continues as (optimal assignment on
-/// [`match_cost`]), or None.
-pub fn match_frames(a: &[Light], b: &[Light], settings: &MatchSettings) -> Vec<Option<usize>> {
+/// [`match_cost`]), or None. Only the pairs within the gate are built and solved (see
+/// [`assign_sparse`]), so memory grows with the lights, not with their square. Err when
+/// more than [`MAX_PAIRS`] pairs lie within the gate (a gate far wider than the lights'
+/// spacing), with their count.
+pub fn match_frames(
+    a: &[Light],
+    b: &[Light],
+    settings: &MatchSettings,
+) -> Result<Vec<Option<usize>>, usize> {
     let gate = settings.gate(a.len().max(b.len()));
     let (oa, ob) = (canonical_order(a), canonical_order(b));
-    let cost: Vec<f64> = oa
-        .iter()
-        .flat_map(|&i| ob.iter().map(move |&j| (i, j)))
-        .map(|(i, j)| match_cost(&a[i], &b[j], gate, settings.energy_weight))
-        .collect();
-    let m = assign(&cost, oa.len(), ob.len());
+    let cb: Vec<Light> = ob.iter().map(|&j| b[j]).collect();
+    let neighbours = Neighbours::new(&cb, gate);
+    let mut cost = SparseCost::new(cb.len());
+    for &i in &oa {
+        let near = neighbours.near(a[i].direction);
+        cost.push_row(
+            near.into_iter()
+                .map(|j| (j, match_cost(&a[i], &cb[j], gate, settings.energy_weight))),
+        )?;
+    }
+    let m = assign_sparse(&cost);
     let mut out = vec![None; a.len()];
     for (ci, cj) in m.iter().enumerate() {
         if let Some(cj) = cj {
             out[oa[ci]] = Some(ob[*cj]);
         }
     }
-    out
+    Ok(out)
+}
+
+/// Frames that could not be matched: the pair (`pair`, `pair` + 1) has `pairs` pairs of
+/// lights within the gate, too many to solve.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TooCrowded {
+    pub pair: usize,
+    pub pairs: usize,
+}
+
+impl TooCrowded {
+    /// The message, with the frames' numbers.
+    pub fn message(&self, first: i64, second: i64) -> String {
+        format!(
+            "cannot track frames {first} and {second}: more than {} pairs of their lights \
+             lie within the gate of each other (at most {MAX_PAIRS}); give a smaller --gate",
+            self.pairs
+        )
+    }
 }
 
 /// A track id for every light of every frame. Ids are given in frame order, and within a
 /// frame to the lights that begin a track in canonical order, so they are deterministic.
 /// Also returns each pair's matches (for light i of frame f, its index in frame f + 1).
-pub fn track_ids(
-    frames: &[&[Light]],
-    settings: &MatchSettings,
-) -> (Vec<Vec<u64>>, Vec<Vec<Option<usize>>>) {
+pub fn track_ids(frames: &[&[Light]], settings: &MatchSettings) -> Result<TrackIds, TooCrowded> {
     let mut next = 0u64;
     let mut ids: Vec<Vec<u64>> = Vec::with_capacity(frames.len());
     let mut matches = Vec::with_capacity(frames.len().saturating_sub(1));
     for (f, lights) in frames.iter().enumerate() {
         let mut here: Vec<Option<u64>> = vec![None; lights.len()];
         if f > 0 {
-            let m = match_frames(frames[f - 1], lights, settings);
+            let m = match_frames(frames[f - 1], lights, settings)
+                .map_err(|pairs| TooCrowded { pair: f - 1, pairs })?;
             for (i, j) in m.iter().enumerate() {
                 if let Some(j) = j {
                     here[*j] = Some(ids[f - 1][i]);
@@ -150,5 +226,9 @@ pub fn track_ids(
         }
         ids.push(here.into_iter().map(|id| id.unwrap_or_default()).collect());
     }
-    (ids, matches)
+    Ok((ids, matches))
 }
+
+/// Every frame's track ids, and each pair's matches (for light i of frame f, its index in
+/// frame f + 1).
+pub type TrackIds = (Vec<Vec<u64>>, Vec<Vec<Option<usize>>>);

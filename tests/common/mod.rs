@@ -76,7 +76,7 @@ pub fn tracked(
     settings: &probecut::temporal::track::MatchSettings,
 ) -> Vec<probecut::measure::flicker::TrackedFrame> {
     let refs: Vec<&[probecut::cut::Light]> = frames.iter().map(|f| f.as_slice()).collect();
-    let (ids, _) = probecut::temporal::track::track_ids(&refs, settings);
+    let (ids, _) = probecut::temporal::track::track_ids(&refs, settings).expect("tracked");
     frames
         .into_iter()
         .zip(ids)
