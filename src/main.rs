@@ -125,7 +125,7 @@ struct PreviewArgs {
     #[command(flatten)]
     source: PictureInputs,
     /// Lights per frame
-    #[arg(short = 'n', long, default_value_t = 64)]
+    #[arg(short = 'n', long, default_value_t = 64, allow_negative_numbers = true, value_parser = count)]
     lights: usize,
     /// Draw the lights of this tracked lights file (by frame number), coloured by track,
     /// instead of cutting
@@ -150,7 +150,7 @@ struct RenderArgs {
     #[command(flatten)]
     source: PictureInputs,
     /// Light counts, one column each, comma separated
-    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [16usize, 64, 256])]
+    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [16usize, 64, 256], allow_negative_numbers = true, value_parser = count)]
     lights: Vec<usize>,
     /// Sphere diameter in pixels
     #[arg(long, default_value_t = 128)]
@@ -169,7 +169,7 @@ struct EvalArgs {
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     frames: Option<String>,
     /// Light counts, comma separated
-    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [4usize, 16, 64, 256, 1024])]
+    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [4usize, 16, 64, 256, 1024], allow_negative_numbers = true, value_parser = count)]
     lights: Vec<usize>,
     /// Methods, comma separated: median-centroid, median-center, variance, sh9, sampled
     #[arg(
@@ -179,10 +179,10 @@ struct EvalArgs {
     )]
     methods: Vec<String>,
     /// Timed runs per measurement (the median is reported)
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = 7, allow_negative_numbers = true, value_parser = small_count)]
     repeats: usize,
     /// Seeds the sampled baseline's errors are averaged over
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true, value_parser = small_count_u64)]
     seeds: u64,
     /// Output directory for eval.md, eval.csv, eval.svg
     #[arg(short = 'o', long, default_value = "eval")]
@@ -197,10 +197,10 @@ struct EvalArgs {
 #[derive(clap::Args, Clone)]
 struct MatchArgs {
     /// Largest angle (degrees) a light may move and keep its track [default: √(4π/N) rad]
-    #[arg(long, value_name = "DEGREES")]
+    #[arg(long, value_name = "DEGREES", allow_negative_numbers = true, value_parser = gate_degrees)]
     gate: Option<f64>,
     /// Weight λ of |Δ ln E| in the matching cost x + x² + λ|Δ ln E|, x = θ/gate
-    #[arg(long, default_value_t = 0.25)]
+    #[arg(long, default_value_t = 0.25, allow_negative_numbers = true, value_parser = non_negative)]
     energy_weight: f64,
 }
 
@@ -270,7 +270,7 @@ struct SmoothArgs {
     #[command(flatten)]
     sources: SourceArgs,
     /// Window radius in frames (the window is 2r + 1 frames)
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = radius)]
     radius: usize,
     #[command(flatten)]
     out: OutputArgs,
@@ -287,25 +287,25 @@ struct CheckArgs {
     #[arg(long, default_value = "5%")]
     tolerance: String,
     /// Largest allowed jitter (degrees)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_jitter: Option<f64>,
     /// Largest allowed energy flicker
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_energy_flicker: Option<f64>,
     /// Largest allowed churn (tracks ended + begun per frame pair)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_churn: Option<f64>,
     /// Largest allowed diffuse total-variation ratio (needs a report made with --frames)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_diffuse_tv: Option<f64>,
     /// Largest allowed glossy total-variation ratio (needs a report made with --frames)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_glossy_tv: Option<f64>,
     /// Largest allowed diffuse excess flicker (needs a report made with --frames)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_diffuse_excess: Option<f64>,
     /// Largest allowed glossy excess flicker (needs a report made with --frames)
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     max_glossy_excess: Option<f64>,
 }
 
@@ -328,7 +328,7 @@ struct ExtractArgs {
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     frames: Option<String>,
     /// Lights per frame (any count, not only powers of two)
-    #[arg(short = 'n', long, default_value_t = 64)]
+    #[arg(short = 'n', long, default_value_t = 64, allow_negative_numbers = true, value_parser = count)]
     lights: usize,
     /// Where each light sits in its region
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
@@ -342,7 +342,7 @@ struct ExtractArgs {
     #[arg(long, value_name = "ERROR")]
     max_error: Option<String>,
     /// The most lights --max-error may use per frame
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = count)]
     max_lights: usize,
     /// Merge lights holding less than this share of their frame's energy (0.1% or 0.001)
     /// into their nearest neighbour
@@ -356,10 +356,10 @@ struct ExtractArgs {
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
     nonfinite: NonFiniteArg,
     /// Refuse frames whose header declares more pixels than this (checked before decoding)
-    #[arg(long, default_value_t = 1 << 28)]
+    #[arg(long, default_value_t = 1 << 28, allow_negative_numbers = true, value_parser = pixels)]
     max_pixels: u64,
     /// Worker threads (default: one per core); the output is identical for any count
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = threads)]
     threads: Option<usize>,
     /// No progress bar
     #[arg(short, long)]
@@ -386,7 +386,7 @@ struct ExtractArgs {
     #[arg(long)]
     smooth: bool,
     /// Smoothing window radius in frames
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = radius)]
     radius: usize,
 }
 
@@ -605,10 +605,7 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         }
     };
     if let Some(out) = &args.out.output {
-        probecut::io::check_output_is_not_an_input(
-            out,
-            frames.iter().chain(&warmup).map(|f| f.path.as_path()),
-        )?;
+        probecut::io::check_output(out, frames.iter().chain(&warmup).map(|f| f.path.as_path()))?;
     }
     if !warmup.is_empty() && !args.coherent {
         eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
@@ -640,6 +637,11 @@ fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if options.budget.max_error.is_some_and(|e| e <= 0.0) || args.max_lights == 0 {
         return Err(probecut::Error::Settings(
             "--max-error needs a target above 0 and --max-lights at least 1".into(),
+        ));
+    }
+    if options.budget.min_share.is_some_and(|s| s > 1.0) {
+        return Err(probecut::Error::Settings(
+            "--min-share is a share of the frame's energy: give at most 100% (1.0)".into(),
         ));
     }
     let matching = args.matching.settings()?;
@@ -729,7 +731,7 @@ fn nonfinite(n: NonFiniteArg) -> NonFinite {
 fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
     let settings = args.matching.settings()?;
     if let Some(out) = &args.out.output {
-        probecut::io::check_output_is_not_an_input(out, [args.lights.as_path()])?;
+        probecut::io::check_output(out, [args.lights.as_path()])?;
     }
     let mut file = LightsFile::load(&args.lights)?;
     let format = args.out.format()?;
@@ -753,9 +755,9 @@ fn exact_for(
 }
 
 fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
-    let (page, json) = Report::paths(&args.output);
+    let (page, json) = Report::make_dir(&args.output)?;
     for out in [&page, &json] {
-        probecut::io::check_output_is_not_an_input(out, [args.tracks.as_path()])?;
+        probecut::io::check_output(out, [args.tracks.as_path()])?;
     }
     let file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
@@ -782,7 +784,7 @@ fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
 fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
     let format = args.out.format()?;
     if let Some(out) = &args.out.output {
-        probecut::io::check_output_is_not_an_input(out, [args.tracks.as_path()])?;
+        probecut::io::check_output(out, [args.tracks.as_path()])?;
     }
     let mut file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
@@ -838,6 +840,64 @@ fn check_count(name: &str, n: usize) -> Result<(), probecut::Error> {
         Err(probecut::Error::Settings(format!(
             "{name} {n}: give a count from 1 to {MAX_LIGHTS}"
         )))
+    }
+}
+
+/// A whole number from `low` to `high`, as an option's value.
+fn whole(text: &str, low: u64, high: u64) -> Result<u64, String> {
+    match text.trim().parse::<i128>() {
+        Ok(n) if n >= low as i128 && n <= high as i128 => Ok(n as u64),
+        Ok(_) => Err(format!("must be a whole number from {low} to {high}")),
+        Err(_) => Err(format!(
+            "{text:?} is not a whole number (from {low} to {high})"
+        )),
+    }
+}
+
+/// A light count: 1 to [`MAX_LIGHTS`].
+fn count(text: &str) -> Result<usize, String> {
+    whole(text, 1, MAX_LIGHTS as u64).map(|n| n as usize)
+}
+
+/// A small positive count (repeats).
+fn small_count(text: &str) -> Result<usize, String> {
+    whole(text, 1, 10_000).map(|n| n as usize)
+}
+
+/// A small positive count (seeds).
+fn small_count_u64(text: &str) -> Result<u64, String> {
+    whole(text, 1, 10_000)
+}
+
+/// Worker threads: 1 to 4096.
+fn threads(text: &str) -> Result<usize, String> {
+    whole(text, 1, 4096).map(|n| n as usize)
+}
+
+/// A smoothing radius in frames: 0 to 100000.
+fn radius(text: &str) -> Result<usize, String> {
+    whole(text, 0, 100_000).map(|n| n as usize)
+}
+
+/// A pixel limit: at least 1, at most 2^40.
+fn pixels(text: &str) -> Result<u64, String> {
+    whole(text, 1, 1 << 40)
+}
+
+/// A finite number ≥ 0.
+fn non_negative(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err("must be a finite number ≥ 0".into()),
+        Err(_) => Err(format!("{text:?} is not a number")),
+    }
+}
+
+/// A gate angle in degrees: above 0, at most 180.
+fn gate_degrees(text: &str) -> Result<f64, String> {
+    match non_negative(text) {
+        Ok(v) if v > 0.0 && v <= 180.0 => Ok(v),
+        _ => Err("must be an angle in degrees above 0 and at most 180".into()),
     }
 }
 
@@ -918,7 +978,7 @@ fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
 fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
     let format = args.out.format()?;
     if let Some(out) = &args.out.output {
-        probecut::io::check_output_is_not_an_input(out, args.parts.iter().map(|p| p.as_path()))?;
+        probecut::io::check_output(out, args.parts.iter().map(|p| p.as_path()))?;
     }
     let files = args
         .parts
@@ -1010,7 +1070,7 @@ fn picture_paths(
     frames: &[sequence::FrameSource],
 ) -> Result<Vec<PathBuf>, probecut::Error> {
     if frames.len() == 1 {
-        probecut::io::check_output_is_not_an_input(output, [frames[0].path.as_path()])?;
+        probecut::io::check_output(output, [frames[0].path.as_path()])?;
         return Ok(vec![output.to_path_buf()]);
     }
     if output
@@ -1116,6 +1176,7 @@ fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
                                 .unwrap_or_default()
                         ))
                     })?;
+                record.check_source(&f.path, &loaded.probe)?;
                 let lights: Vec<_> = record.lights.iter().map(|l| l.light()).collect();
                 let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
                 (lights, ids)

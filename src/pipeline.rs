@@ -344,6 +344,7 @@ fn with_sources<T: Send>(
             let _held = gate.reserve(header.memory);
             let loaded = load_with_header(src, header, read, nonfinite)
                 .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
+            file.frames[k].check_source(&src.path, &loaded.probe)?;
             Ok(each(k, &loaded))
         })
         .collect();

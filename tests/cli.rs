@@ -175,7 +175,11 @@ fn picture_and_eval_sizes_are_checked() {
     ] {
         let o = probecut(args, repo());
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
-        assert!(stderr(&o).contains("error: --"), "{args:?}: {}", stderr(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains("error: --") || err.contains("invalid value") && err.contains("from 1 to"),
+            "{args:?}: {err}"
+        );
     }
 }
 

@@ -52,6 +52,16 @@ fn probecut_limited(kib: u64, args: &[&str], dir: &Path) -> Output {
         .unwrap()
 }
 
+/// A directory holding sun frames 1001 and 1002 and their tracked 8-light cut `out`.
+fn tracked_pair(out: &str) -> common::tempdir::TempDir {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001, 1002]);
+    let args = ["extract", "p.####.exr", "-n", "8", "--track", "-o", out];
+    let o = probecut(&args, dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    dir
+}
+
 fn copy_sun(dir: &Path, frames: &[i64]) {
     for f in frames {
         std::fs::copy(
@@ -263,4 +273,246 @@ fn tracking_many_lights_is_sparse() {
         stderr(&o)
     );
     assert!(!dir.path().join("wide.json").exists());
+}
+
+/// A FIFO named like a frame, in directory mode and given by name, fails that frame at
+/// once (it is never opened, so nothing blocks); a dangling link is named as one.
+#[test]
+fn fifos_and_dangling_links_are_refused_without_blocking() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    let fifo = dir.path().join("p.1002.exr");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap();
+    assert!(made.success());
+    for input in [".", "p.1002.exr"] {
+        let o = probecut(&["extract", input, "-n", "4", "-o", "out.json"], dir.path());
+        let err = stderr(&o);
+        assert!(
+            err.contains("is a FIFO (named pipe), not a regular file"),
+            "{err}"
+        );
+        assert!(matches!(code(&o), Some(1) | Some(2)), "{err}");
+    }
+    std::os::unix::fs::symlink("nowhere.exr", dir.path().join("dangling.exr")).unwrap();
+    let o = probecut(&["extract", "dangling.exr", "-o", "out.json"], dir.path());
+    assert!(
+        stderr(&o).contains("dangling symbolic link (to nowhere.exr"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// An output that cannot be written is refused before any frame is read.
+#[test]
+fn an_unwritable_output_is_refused_before_the_work() {
+    let dir = common::tempdir::TempDir::new();
+    std::fs::write(dir.path().join("p.1001.exr"), b"junk").unwrap();
+    let o = probecut(
+        &["extract", "p.####.exr", "-o", "missing/dir/out.json"],
+        dir.path(),
+    );
+    let err = stderr(&o);
+    assert_eq!(code(&o), Some(2), "{err}");
+    assert!(err.contains("cannot write missing/dir/out.json"), "{err}");
+    // The junk frame was never read: its error does not appear.
+    assert!(!err.contains("unrecognised first bytes"), "{err}");
+}
+
+/// A lights file whose values lie is refused, naming the file, the frame and the light:
+/// a direction that is not a unit vector, a region outside its frame (the ~60 s preview
+/// hang), a track id twice in one frame; and frames of another size than the file's.
+#[test]
+fn lights_files_that_lie_are_refused() {
+    let dir = tracked_pair("good.json");
+    let text = std::fs::read_to_string(dir.path().join("good.json")).unwrap();
+    let edits: [(&str, serde_json::Value, &str); 4] = [
+        (
+            "direction",
+            serde_json::json!([0.0, 0.0, 2.0]),
+            "not a unit vector",
+        ),
+        (
+            "region",
+            serde_json::json!([0, 0, 4294967295u64, 4294967295u64]),
+            "reaches outside the 256×128 frame",
+        ),
+        (
+            "region",
+            serde_json::json!([300, 0, 301, 1]),
+            "reaches outside",
+        ),
+        ("track", serde_json::json!(0), "is also another light's"),
+    ];
+    for (field, value, want) in edits {
+        let mut doc: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let lights = &mut doc["frames"][0]["lights"];
+        if field == "track" {
+            let first = lights[0]["track"].clone();
+            lights[1]["track"] = first;
+        } else {
+            lights[1][field] = value;
+        }
+        std::fs::write(dir.path().join("bad.json"), doc.to_string()).unwrap();
+        for args in [
+            &["track", "bad.json", "-o", "t.json"][..],
+            &["report", "bad.json", "-o", "r.html"],
+            &[
+                "preview",
+                "p.1001.exr",
+                "--tracks",
+                "bad.json",
+                "-o",
+                "p.png",
+            ],
+        ] {
+            let o = probecut(args, dir.path());
+            let err = stderr(&o);
+            assert_eq!(code(&o), Some(2), "{args:?} {field}: {err}");
+            assert!(
+                err.contains("bad.json")
+                    && err.contains("frame 1001, light 1")
+                    && err.contains(want),
+                "{args:?} {field}: {err}"
+            );
+        }
+    }
+    // Source frames of another size than the file's frames.
+    std::fs::create_dir(dir.path().join("other")).unwrap();
+    for f in [1001, 1002] {
+        std::fs::copy(
+            fixture("probes/courtyard.exr"),
+            dir.path().join(format!("other/p.{f}.exr")),
+        )
+        .unwrap();
+    }
+    for (command, out) in [("report", "r.html"), ("smooth", "s.json")] {
+        let o = probecut(
+            &[
+                command,
+                "good.json",
+                "--frames",
+                "other/p.####.exr",
+                "-o",
+                out,
+            ],
+            dir.path(),
+        );
+        let err = stderr(&o);
+        assert_eq!(code(&o), Some(2), "{command}: {err}");
+        assert!(
+            err.contains("is 1024×512") && err.contains("was cut from 256×128"),
+            "{command}: {err}"
+        );
+    }
+}
+
+/// `check` limits must be numbers ≥ 0; `track` given a report names the mix-up; count,
+/// thread, radius and share options say what they take, negative values included.
+#[test]
+fn option_values_are_checked_with_plain_messages() {
+    let dir = tracked_pair("t.json");
+    let o = probecut(&["report", "t.json", "-o", "r.html"], dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let cases: [(&[&str], &str); 9] = [
+        (
+            &["check", "report.json", "--max-jitter", "nan"],
+            "finite number ≥ 0",
+        ),
+        (
+            &["check", "report.json", "--max-churn", "-1"],
+            "finite number ≥ 0",
+        ),
+        (
+            &["track", "report.json", "-o", "x.json"],
+            "a probecut report; a lights file",
+        ),
+        (&["extract", "p.1001.exr", "--lights", "-1"], "from 1 to"),
+        (
+            &["extract", "p.1001.exr", "--threads", "0"],
+            "from 1 to 4096",
+        ),
+        (
+            &["extract", "p.1001.exr", "--min-share", "2"],
+            "at most 100%",
+        ),
+        (
+            &["smooth", "t.json", "--radius", "18446744073709551615"],
+            "from 0 to 100000",
+        ),
+        (
+            &["track", "t.json", "--gate", "-5"],
+            "above 0 and at most 180",
+        ),
+        (&["extract", "p.%065536d.exr"], "the most is 32"),
+    ];
+    for (args, want) in cases {
+        let o = probecut(args, dir.path());
+        let err = stderr(&o);
+        assert_eq!(code(&o), Some(2), "{args:?}: {err}");
+        assert!(err.contains(want), "{args:?}: {err}");
+        assert!(!err.contains("use '-- "), "{args:?}: {err}");
+    }
+}
+
+/// A temporary file a killed run left beside an output is removed by the next run that
+/// writes that output; one of a running process is left alone.
+#[test]
+fn stale_temporaries_are_removed() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    // No process has pid 2^22 + 1 (above Linux's pid_max by default).
+    let stale = dir.path().join(".out.json.probecut-4194305-0.tmp");
+    let live = dir
+        .path()
+        .join(format!(".out.json.probecut-{}-0.tmp", std::process::id()));
+    std::fs::write(&stale, b"partial").unwrap();
+    std::fs::write(&live, b"partial").unwrap();
+    let o = probecut(
+        &["extract", "p.1001.exr", "-n", "4", "-o", "out.json"],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    assert!(!stale.exists());
+    assert!(live.exists());
+}
+
+/// `--layer` with a name no part has lists the parts by name, as text.
+#[test]
+fn a_missing_layer_lists_the_parts_by_name() {
+    use exr::prelude::*;
+    let dir = common::tempdir::TempDir::new();
+    let path = dir.path().join("parts.exr");
+    let part = |name: &str| {
+        Layer::new(
+            (4, 2),
+            LayerAttributes::named(name),
+            Encoding::FAST_LOSSLESS,
+            SpecificChannels::rgb(|_: Vec2<usize>| (1.0f32, 1.0f32, 1.0f32)),
+        )
+    };
+    Image::from_layers(
+        ImageAttributes::new(IntegerBounds::from_dimensions((4, 2))),
+        vec![part("beauty"), part("depth")],
+    )
+    .write()
+    .to_file(&path)
+    .unwrap();
+    let o = probecut(
+        &["extract", "parts.exr", "--layer", "normals", "-o", "x.json"],
+        dir.path(),
+    );
+    let err = stderr(&o);
+    assert!(
+        err.contains("part \"beauty\": B,G,R; part \"depth\": B,G,R"),
+        "{err}"
+    );
+    assert!(!err.contains("Text("), "{err}");
+    let o = probecut(
+        &["extract", "parts.exr", "--layer", "depth", "-o", "x.json"],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
 }

@@ -154,7 +154,7 @@ fn bad_inputs_give_clear_errors() {
         ("hard/huge_header.exr", "more than --max-pixels"),
         ("hard/does_not_exist.exr", "no such file"),
         ("codecs/source.f32", "not an OpenEXR or Radiance"),
-        ("hard", "cannot read"),
+        ("hard", "is a directory, not a regular file"),
     ];
     for (rel, want) in cases {
         let err = read_frame(&fixture(rel), &ReadOptions::default())

@@ -355,16 +355,58 @@ fn exr_declared(
     Ok(declared)
 }
 
+/// Opens a frame for reading. Only a regular file (or a link to one) is opened: a FIFO
+/// would block until something writes to it, and a device or directory is no frame.
 fn open(path: &Path) -> Result<std::fs::File> {
-    std::fs::File::open(path).map_err(|source| {
-        if source.kind() == std::io::ErrorKind::NotFound {
-            Error::Missing {
-                path: path.to_path_buf(),
-            }
-        } else {
-            io_err(path, source)
+    let meta = std::fs::metadata(path).map_err(|source| {
+        if source.kind() != std::io::ErrorKind::NotFound {
+            return io_err(path, source);
         }
-    })
+        match std::fs::read_link(path) {
+            Ok(target) => Error::Input {
+                path: path.to_path_buf(),
+                message: format!(
+                    "is a dangling symbolic link (to {}, which does not exist)",
+                    target.display()
+                ),
+            },
+            Err(_) => Error::Missing {
+                path: path.to_path_buf(),
+            },
+        }
+    })?;
+    if !meta.is_file() {
+        let what = if meta.is_dir() {
+            "a directory"
+        } else {
+            special_kind(&meta)
+        };
+        return Err(Error::Input {
+            path: path.to_path_buf(),
+            message: format!("is {what}, not a regular file; a frame must be a file"),
+        });
+    }
+    std::fs::File::open(path).map_err(|source| io_err(path, source))
+}
+
+#[cfg(unix)]
+fn special_kind(meta: &std::fs::Metadata) -> &'static str {
+    use std::os::unix::fs::FileTypeExt;
+    let t = meta.file_type();
+    if t.is_fifo() {
+        "a FIFO (named pipe)"
+    } else if t.is_socket() {
+        "a socket"
+    } else if t.is_char_device() || t.is_block_device() {
+        "a device"
+    } else {
+        "not a file"
+    }
+}
+
+#[cfg(not(unix))]
+fn special_kind(_: &std::fs::Metadata) -> &'static str {
+    "not a file"
 }
 
 fn io_err(path: &Path, source: std::io::Error) -> Error {
@@ -546,7 +588,7 @@ fn channel_summary(meta: &exr::meta::MetaData) -> String {
         .map(|h| {
             let names: Vec<String> = h.channels.list.iter().map(|c| c.name.to_string()).collect();
             match &h.own_attributes.layer_name {
-                Some(n) => format!("part {n:?}: {}", names.join(",")),
+                Some(n) => format!("part \"{n}\": {}", names.join(",")),
                 None => names.join(","),
             }
         })

@@ -146,6 +146,24 @@ pub struct FrameRecord {
     pub lights: Vec<LightRecord>,
 }
 
+impl FrameRecord {
+    /// Refuses a source frame of another size than the lat-long this frame was cut from:
+    /// its regions and exact values would not correspond.
+    pub fn check_source(&self, source: &Path, probe: &crate::probe::Probe) -> Result<()> {
+        if (probe.width, probe.height) == (self.width, self.height) {
+            return Ok(());
+        }
+        Err(Error::Input {
+            path: source.to_path_buf(),
+            message: format!(
+                "is {}×{} (as read), but frame {} of the lights file was cut from {}×{}; \
+                 give the frames the file was cut from, read the same way",
+                probe.width, probe.height, self.frame, self.width, self.height
+            ),
+        })
+    }
+}
+
 /// A frame that could not be cut.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FailedFrame {
@@ -277,12 +295,7 @@ impl LightsFile {
     /// A version 1 file is converted to version 2: its directions are turned 180° about +Y
     /// into OpenEXR's lat-long convention.
     pub fn load(path: &Path) -> Result<Self> {
-        let mut file: LightsFile = super::load_json(
-            path,
-            "lights file",
-            &[FORMAT, FORMAT_V1],
-            |f: &LightsFile| &f.format,
-        )?;
+        let mut file: LightsFile = super::load_json(path, "lights file", &[FORMAT, FORMAT_V1])?;
         if file.format == FORMAT_V1 {
             for l in file.frames.iter_mut().flat_map(|f| f.lights.iter_mut()) {
                 l.direction = [-l.direction[0], l.direction[1], -l.direction[2]];
@@ -290,24 +303,46 @@ impl LightsFile {
             file.format = FORMAT.to_string();
         }
         for f in &file.frames {
+            let refuse = |message: String| Error::Input {
+                path: path.to_path_buf(),
+                message,
+            };
+            if f.width == 0 || f.height == 0 || f.width as u64 * f.height as u64 > 1 << 34 {
+                return Err(refuse(format!(
+                    "frame {}: a {}×{} frame cannot have been cut",
+                    f.frame, f.width, f.height
+                )));
+            }
+            let mut ids = std::collections::HashSet::new();
             for (i, l) in f.lights.iter().enumerate() {
                 let d = DVec3::from_array(l.direction);
                 let r = l.region;
-                let problem = if !d.is_finite() || d.length() == 0.0 {
-                    Some("direction is not a finite non-zero vector")
+                let problem = if !d.is_finite() || (d.length() - 1.0).abs() > 1e-6 {
+                    format!("direction {:?} is not a unit vector", l.direction)
                 } else if !l.rgb.iter().all(|c| c.is_finite()) {
-                    Some("rgb is not finite")
+                    "rgb is not finite".into()
                 } else if r.x0 > r.x1 || r.y0 > r.y1 {
-                    Some("region has x0 > x1 or y0 > y1")
+                    "region has x0 > x1 or y0 > y1".into()
+                } else if r.x0 as usize >= f.width.max(1)
+                    || r.x1 as usize > r.x0 as usize + f.width
+                    || r.y1 as usize > f.height
+                {
+                    // x1 may pass the width by less than a turn: the region wraps the seam.
+                    format!(
+                        "region {:?} reaches outside the {}×{} frame",
+                        <[u32; 4]>::from(r),
+                        f.width,
+                        f.height
+                    )
+                } else if l.track.is_some_and(|t| !ids.insert(t)) {
+                    format!(
+                        "track id {} is also another light's in this frame",
+                        l.track.unwrap_or_default()
+                    )
                 } else {
-                    None
+                    continue;
                 };
-                if let Some(problem) = problem {
-                    return Err(Error::Input {
-                        path: path.to_path_buf(),
-                        message: format!("frame {}, light {i}: {problem}", f.frame),
-                    });
-                }
+                return Err(refuse(format!("frame {}, light {i}: {problem}", f.frame)));
             }
         }
         Ok(file)

@@ -23,13 +23,46 @@ fn resolved(path: &Path) -> Option<std::path::PathBuf> {
     Some(dir.canonicalize().ok()?.join(path.file_name()?))
 }
 
-/// Refuses an output that is one of the inputs: the same canonical path (through any
-/// symlink or `..`), or, on Unix, the same file by device and inode (a hard link). Writing
-/// it would replace the input with the output.
-pub fn check_output_is_not_an_input<'a>(
-    output: &Path,
-    inputs: impl IntoIterator<Item = &'a Path>,
-) -> Result<()> {
+/// Checks an output before any work is done: it must not be one of the inputs (the same
+/// canonical path through any symlink or `..`, or on Unix the same file by device and
+/// inode, a hard link), since writing it would replace the input; and its directory must
+/// take a new file (tried with an empty one, removed at once). `-`, devices and FIFOs are
+/// written as they are and need no new file.
+pub fn check_output<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
+    check_not_an_input(output, inputs)?;
+    check_writable(output)
+}
+
+/// Refuses an output whose directory cannot take a new file.
+fn check_writable(output: &Path) -> Result<()> {
+    if output.as_os_str() == "-"
+        || std::fs::metadata(output).is_ok_and(|m| !m.is_file() && !m.is_dir())
+    {
+        return Ok(());
+    }
+    let target = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
+    let dir = if target.is_dir() {
+        target.as_path()
+    } else {
+        match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        }
+    };
+    let probe = dir.join(format!(".probecut-{}-check.tmp", std::process::id()));
+    match std::fs::File::create_new(&probe) {
+        Ok(_) => {
+            let _ = std::fs::remove_file(&probe);
+            Ok(())
+        }
+        Err(source) => Err(Error::Write {
+            path: output.to_path_buf(),
+            source,
+        }),
+    }
+}
+
+fn check_not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
     let Some(out) = resolved(output) else {
         return Ok(());
     };
@@ -105,6 +138,7 @@ pub fn write_atomic(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    remove_stale_temporaries(dir, &name);
     let tmp = dir.join(format!(
         ".{name}.probecut-{}-{}.tmp",
         std::process::id(),
@@ -124,28 +158,85 @@ pub fn write_atomic(
     result.map_err(err)
 }
 
-/// Reads a JSON file of type `T` whose `format` field (given by `format_of`) must be one of
+/// Removes the temporary files a killed run left for the output `name` in `dir`: those
+/// named `.NAME.probecut-PID-K.tmp` whose process no longer runs (on Unix; elsewhere none
+/// is touched).
+fn remove_stale_temporaries(dir: &Path, name: &str) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    let prefix = format!(".{name}.probecut-");
+    for entry in entries.flatten() {
+        let file = entry.file_name();
+        let Some(rest) = file
+            .to_str()
+            .and_then(|f| f.strip_prefix(&prefix))
+            .and_then(|f| f.strip_suffix(".tmp"))
+        else {
+            continue;
+        };
+        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+        if pid.is_some_and(|pid| pid != std::process::id() && !process_runs(pid)) {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+#[cfg(unix)]
+fn process_runs(pid: u32) -> bool {
+    let Ok(pid) = libc::pid_t::try_from(pid) else {
+        return true;
+    };
+    // SAFETY: signal 0 only asks whether the process exists; nothing is sent.
+    let r = unsafe { libc::kill(pid, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() != Some(libc::ESRCH)
+}
+
+#[cfg(not(unix))]
+fn process_runs(_pid: u32) -> bool {
+    true
+}
+
+/// Reads a JSON file of type `T` whose `format` field must be one of
 /// `expected`; `what` names the kind of file in the error ("lights file", "report").
 pub fn load_json<T: serde::de::DeserializeOwned>(
     path: &Path,
     what: &str,
     expected: &[&str],
-    format_of: impl Fn(&T) -> &str,
 ) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|source| Error::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    let value: T = serde_json::from_str(&text).map_err(|e| Error::Input {
+    let refuse = |message: String| Error::Input {
         path: path.to_path_buf(),
-        message: format!("not a probecut {what}: {e}"),
-    })?;
-    let found = format_of(&value);
-    if !expected.contains(&found) {
-        return Err(Error::Input {
-            path: path.to_path_buf(),
-            message: format!("format is {found:?}, expected {:?}", expected[0]),
-        });
+        message,
+    };
+    let json: serde_json::Value = serde_json::from_str(&text)
+        .map_err(|e| refuse(format!("not a probecut {what}: not JSON ({e})")))?;
+    // The format is looked at first, so a file of another kind is named as such.
+    match json.get("format").and_then(|f| f.as_str()) {
+        Some(found) if !expected.contains(&found) => {
+            let kind = if found.starts_with("probecut.report") {
+                "a probecut report"
+            } else if found.starts_with("probecut.lights") {
+                "a probecut lights file"
+            } else {
+                "of another kind"
+            };
+            return Err(refuse(format!(
+                "its format is {found:?}, {kind}; a {what} ({:?}) is needed here",
+                expected[0]
+            )));
+        }
+        Some(_) => {}
+        None => {
+            return Err(refuse(format!(
+                "not a probecut {what}: it has no \"format\" field"
+            )))
+        }
     }
+    let value: T = serde_json::from_value(json)
+        .map_err(|e| refuse(format!("not a valid probecut {what}: {e}")))?;
     Ok(value)
 }

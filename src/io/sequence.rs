@@ -215,6 +215,9 @@ pub struct Pattern {
     pub suffix: String,
 }
 
+/// The widest padding a pattern may ask for.
+pub const MAX_PADDING: usize = 32;
+
 /// The placeholder of a file name: (start, length in bytes, padding), if any.
 fn placeholder(name: &str) -> std::result::Result<Option<(usize, usize, usize)>, &'static str> {
     let run = |c: char| {
@@ -278,6 +281,14 @@ impl Pattern {
         };
         let found =
             placeholder(name).map_err(|why| Error::Sequence(format!("pattern {text:?}: {why}")))?;
+        if let Some((_, _, padding)) = found {
+            if padding > MAX_PADDING {
+                return Err(Error::Sequence(format!(
+                    "pattern {text:?}: a frame number padded to {padding} digits; the most is \
+                     {MAX_PADDING} (a 64-bit frame number has at most 19)"
+                )));
+            }
+        }
         Ok(found.map(|(start, len, padding)| Pattern {
             dir,
             prefix: name[..start].to_string(),
@@ -679,6 +690,16 @@ mod tests {
             assert_eq!(n.frame_of("p.-12345.exr"), Some(-12345), "{text}");
         }
         assert!(Pattern::parse("a%x.exr").is_err());
+        // Absurd paddings are refused, not allocated.
+        for wide in [
+            "a.%065536d.exr",
+            "a.$F99999999999999999999.exr",
+            "a.%099999999999999999999d.exr",
+        ] {
+            assert!(Pattern::parse(wide).is_err(), "{wide}");
+        }
+        assert!(Pattern::parse(&format!("a.{}.exr", "#".repeat(40))).is_err());
+        assert!(Pattern::parse("a.%032d.exr").unwrap().is_some());
         assert_eq!(Pattern::parse("plain.exr").unwrap(), None);
     }
 

@@ -150,9 +150,8 @@ impl Report {
         }
     }
 
-    /// Writes the page and the JSON where [`Report::paths`] says (a directory is created if
-    /// needed), each atomically. Returns the page's path.
-    pub fn save(&self, out: &Path) -> Result<PathBuf> {
+    /// Creates the directory the page and the JSON go into, if needed; returns their paths.
+    pub fn make_dir(out: &Path) -> Result<(PathBuf, PathBuf)> {
         let (html_path, json_path) = Self::paths(out);
         if let Some(dir) = html_path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| Error::Write {
@@ -160,6 +159,13 @@ impl Report {
                 source,
             })?;
         }
+        Ok((html_path, json_path))
+    }
+
+    /// Writes the page and the JSON where [`Report::paths`] says (a directory is created if
+    /// needed), each atomically. Returns the page's path.
+    pub fn save(&self, out: &Path) -> Result<PathBuf> {
+        let (html_path, json_path) = Self::make_dir(out)?;
         crate::io::write_atomic(&json_path, |out| {
             serde_json::to_writer_pretty(&mut *out, self)?;
             out.write_all(b"\n")
@@ -171,6 +177,6 @@ impl Report {
 
     /// Reads a report.json, checking its schema name.
     pub fn load(path: &Path) -> Result<Self> {
-        crate::io::load_json(path, "report", &[FORMAT], |r: &Report| &r.format)
+        crate::io::load_json(path, "report", &[FORMAT])
     }
 }
