@@ -516,3 +516,172 @@ fn a_missing_layer_lists_the_parts_by_name() {
     );
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
 }
+
+/// Runs probecut in `dir` and waits at most 30 s: a run that takes longer is a hang.
+fn probecut_bounded(args: &[&str], dir: &Path) -> Output {
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_probecut"))
+        .args(args)
+        .current_dir(dir)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let deadline = std::time::Instant::now() + std::time::Duration::from_secs(30);
+    while child.try_wait().unwrap().is_none() {
+        if std::time::Instant::now() > deadline {
+            let _ = child.kill();
+            panic!("probecut {args:?} ran past 30 s");
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// A run on hostile input ends with a documented exit code and a message, never a panic
+/// or a signal.
+fn assert_clean(o: &Output, what: &str) {
+    let err = stderr(o);
+    assert!(
+        matches!(code(o), Some(0..=2)),
+        "{what}: exit {:?}: {err}",
+        o.status
+    );
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    if code(o) != Some(0) {
+        assert!(
+            err.contains("probecut") || err.contains("error:"),
+            "{what}: {err}"
+        );
+    }
+}
+
+/// Seeded fuzzing of the whole tool: 240 mutated frames (EXR of four codecs and .hdr:
+/// bytes flipped, runs overwritten, files cut short) through `extract`, and 120 mutated
+/// lights files (bytes flipped, numbers replaced by extreme values) through `track`,
+/// `report` and `preview --tracks`. Every run ends cleanly, in bounded time.
+#[test]
+fn seeded_fuzz_of_frames_and_lights_files_ends_cleanly() {
+    let dir = common::tempdir::TempDir::new();
+    let mut state = 0xD1B54A32D192ED03u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let sources: Vec<(Vec<u8>, &str)> = [
+        ("sun/sun.1001.exr", "exr"),
+        ("codecs/half_piz.exr", "exr"),
+        ("codecs/half_dwab.exr", "exr"),
+        ("codecs/half_zip.exr", "exr"),
+        ("codecs/radiance.hdr", "hdr"),
+    ]
+    .iter()
+    .map(|(rel, ext)| (std::fs::read(fixture(rel)).unwrap(), *ext))
+    .collect();
+    for i in 0..240 {
+        let (src, ext) = &sources[i % sources.len()];
+        let mut bytes = src.clone();
+        match next() % 3 {
+            0 => {
+                for _ in 0..1 + next() % 8 {
+                    let at = next() as usize % bytes.len();
+                    bytes[at] = next() as u8;
+                }
+            }
+            1 => {
+                let at = next() as usize % bytes.len();
+                let run = (1 + next() as usize % 16).min(bytes.len() - at);
+                let value = [0u8, 0xff, 0x7f, 0x80][next() as usize % 4];
+                bytes[at..at + run].fill(value);
+            }
+            _ => bytes.truncate(next() as usize % bytes.len()),
+        }
+        let name = format!("f{i}.{ext}");
+        std::fs::write(dir.path().join(&name), &bytes).unwrap();
+        let o = probecut_bounded(
+            &["extract", &name, "-n", "8", "-q", "-o", "out.json"],
+            dir.path(),
+        );
+        assert_clean(&o, &name);
+    }
+
+    copy_sun(dir.path(), &[1001, 1002]);
+    let o = probecut(
+        &[
+            "extract",
+            "p.####.exr",
+            "-n",
+            "8",
+            "--track",
+            "-o",
+            "good.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let good = std::fs::read_to_string(dir.path().join("good.json")).unwrap();
+    let numbers: Vec<(usize, usize)> = {
+        let b = good.as_bytes();
+        let mut spans = Vec::new();
+        let mut k = 0;
+        while k < b.len() {
+            if b[k].is_ascii_digit() && (k == 0 || !b[k - 1].is_ascii_alphanumeric()) {
+                let start = if k > 0 && b[k - 1] == b'-' { k - 1 } else { k };
+                let mut end = k;
+                while end < b.len() && (b[end].is_ascii_digit() || b".eE+-".contains(&b[end])) {
+                    end += 1;
+                }
+                spans.push((start, end));
+                k = end;
+            } else {
+                k += 1;
+            }
+        }
+        spans
+    };
+    let extremes = [
+        "1e308",
+        "-1e308",
+        "0",
+        "-0.0",
+        "4294967295",
+        "18446744073709551615",
+        "-1",
+        "1e-320",
+        "0.5",
+        "3",
+    ];
+    for i in 0..120 {
+        let text = if i % 2 == 0 {
+            let mut t = good.clone();
+            for _ in 0..1 + next() % 3 {
+                let (s, e) = numbers[next() as usize % numbers.len()];
+                let with = extremes[next() as usize % extremes.len()];
+                // Same-length edits keep the other spans valid.
+                let padded = format!("{with:<width$}", width = e - s);
+                if padded.len() == e - s {
+                    t.replace_range(s..e, &padded);
+                }
+            }
+            t
+        } else {
+            let mut b = good.clone().into_bytes();
+            for _ in 0..1 + next() % 4 {
+                let at = next() as usize % b.len();
+                b[at] = b" 0123456789.-e,[]{}\"x"[next() as usize % 21];
+            }
+            String::from_utf8_lossy(&b).into_owned()
+        };
+        let name = format!("l{i}.json");
+        std::fs::write(dir.path().join(&name), text).unwrap();
+        for args in [
+            &["track", &name, "-o", "t.json"][..],
+            &["report", &name, "-o", "r.html"],
+            &["preview", "p.1001.exr", "--tracks", &name, "-o", "p.png"],
+        ] {
+            let o = probecut_bounded(args, dir.path());
+            assert_clean(&o, &format!("{args:?}"));
+        }
+    }
+}

@@ -243,8 +243,8 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             from: a.frame,
             to: b.frame,
             matched,
-            ended: a.lights.len() - matched,
-            begun: b.lights.len() - matched,
+            ended: a.lights.len().saturating_sub(matched),
+            begun: b.lights.len().saturating_sub(matched),
             jitter_deg: weighted_mean(&pair_moves, |m| m.0),
             jitter_p95_deg: weighted_quantile(
                 pair_moves.iter().map(|m| (m.0, m.2)).collect(),

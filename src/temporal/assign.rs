@@ -1,80 +1,21 @@
-//! Optimal assignment between two sets (Kuhn–Munkres, the `pathfinding` crate), with
-//! forbidden pairs.
+//! Optimal assignment between two sets with forbidden pairs, over the allowed pairs only.
 //!
 //! Costs are quantised to integers before the solver sees them, so it works in exact
 //! arithmetic (deterministic, and no NaN or infinity can reach it: those are forbidden
 //! pairs). A forbidden pair costs more than every allowed pair of any assignment together,
 //! so the result first has as many allowed pairs as possible, then the least total cost.
-
-use pathfinding::prelude::{kuhn_munkres_min, Matrix};
+//!
+//! The solver is shortest augmenting paths (Jonker–Volgenant) with Dijkstra over a sparse
+//! cost, written here: the crates at hand (`pathfinding`'s Kuhn–Munkres, `lsap`) take a
+//! dense matrix, which at 16384 lights per frame is 2 GiB. The tests check it against
+//! `pathfinding`'s dense Kuhn–Munkres and against brute force.
 
 /// Quantisation steps for the largest allowed cost.
 const STEPS: i64 = 1_000_000;
 
-/// For each row of the `rows × cols` row-major `cost`, the column it is assigned to, or
-/// None. A pair whose cost is not finite (use `f64::INFINITY`) is forbidden, and so are
-/// negative costs (costs are distances).
-pub fn assign(cost: &[f64], rows: usize, cols: usize) -> Vec<Option<usize>> {
-    if rows == 0 || cols == 0 || cost.len() != rows * cols {
-        return vec![None; rows];
-    }
-    let max = cost
-        .iter()
-        .copied()
-        .filter(|&c| allowed(c))
-        .fold(0.0f64, f64::max);
-    assign_quantised(cost, rows, cols, max)
-}
-
 /// A cost that may be paid: finite and not negative.
 fn allowed(c: f64) -> bool {
     c.is_finite() && c >= 0.0
-}
-
-/// [`assign`] with costs quantised so that `max` is [`STEPS`] steps.
-fn assign_quantised(cost: &[f64], rows: usize, cols: usize, max: f64) -> Vec<Option<usize>> {
-    if !cost.iter().any(|&c| allowed(c)) {
-        return vec![None; rows];
-    }
-    let scale = if max > 0.0 { STEPS as f64 / max } else { 0.0 };
-    let n = rows.min(cols) as i64;
-    let forbidden = STEPS * (n + 1);
-    let q = |c: f64| -> i64 {
-        if allowed(c) {
-            (c * scale).round() as i64
-        } else {
-            forbidden
-        }
-    };
-    // The solver wants rows ≤ columns: transpose otherwise.
-    let transpose = rows > cols;
-    let (r, c) = if transpose {
-        (cols, rows)
-    } else {
-        (rows, cols)
-    };
-    let values: Vec<i64> = (0..r)
-        .flat_map(|i| (0..c).map(move |j| (i, j)))
-        .map(|(i, j)| {
-            if transpose {
-                q(cost[j * cols + i])
-            } else {
-                q(cost[i * cols + j])
-            }
-        })
-        .collect();
-    let Ok(matrix) = Matrix::from_vec(r, c, values) else {
-        return vec![None; rows];
-    };
-    let (_, columns) = kuhn_munkres_min(&matrix);
-    let mut out = vec![None; rows];
-    for (i, &j) in columns.iter().enumerate() {
-        let (row, col) = if transpose { (j, i) } else { (i, j) };
-        if allowed(cost[row * cols + col]) {
-            out[row] = Some(col);
-        }
-    }
-    out
 }
 
 /// The most allowed pairs a sparse assignment takes: 33.5 million, about 400 MB.
@@ -255,6 +196,68 @@ pub fn assignment_cost(cost: &[f64], cols: usize, assignment: &[Option<usize>]) 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use pathfinding::prelude::{kuhn_munkres_min, Matrix};
+
+    /// For each row of the `rows × cols` row-major `cost`, the column it is assigned to, or
+    /// None. A pair whose cost is not finite (use `f64::INFINITY`) is forbidden, and so are
+    /// negative costs (costs are distances).
+    pub fn assign(cost: &[f64], rows: usize, cols: usize) -> Vec<Option<usize>> {
+        if rows == 0 || cols == 0 || cost.len() != rows * cols {
+            return vec![None; rows];
+        }
+        let max = cost
+            .iter()
+            .copied()
+            .filter(|&c| allowed(c))
+            .fold(0.0f64, f64::max);
+        assign_quantised(cost, rows, cols, max)
+    }
+
+    /// [`assign`] with costs quantised so that `max` is [`STEPS`] steps.
+    fn assign_quantised(cost: &[f64], rows: usize, cols: usize, max: f64) -> Vec<Option<usize>> {
+        if !cost.iter().any(|&c| allowed(c)) {
+            return vec![None; rows];
+        }
+        let scale = if max > 0.0 { STEPS as f64 / max } else { 0.0 };
+        let n = rows.min(cols) as i64;
+        let forbidden = STEPS * (n + 1);
+        let q = |c: f64| -> i64 {
+            if allowed(c) {
+                (c * scale).round() as i64
+            } else {
+                forbidden
+            }
+        };
+        // The solver wants rows ≤ columns: transpose otherwise.
+        let transpose = rows > cols;
+        let (r, c) = if transpose {
+            (cols, rows)
+        } else {
+            (rows, cols)
+        };
+        let values: Vec<i64> = (0..r)
+            .flat_map(|i| (0..c).map(move |j| (i, j)))
+            .map(|(i, j)| {
+                if transpose {
+                    q(cost[j * cols + i])
+                } else {
+                    q(cost[i * cols + j])
+                }
+            })
+            .collect();
+        let Ok(matrix) = Matrix::from_vec(r, c, values) else {
+            return vec![None; rows];
+        };
+        let (_, columns) = kuhn_munkres_min(&matrix);
+        let mut out = vec![None; rows];
+        for (i, &j) in columns.iter().enumerate() {
+            let (row, col) = if transpose { (j, i) } else { (i, j) };
+            if allowed(cost[row * cols + col]) {
+                out[row] = Some(col);
+            }
+        }
+        out
+    }
 
     /// Uniform numbers in [0, 1) from a xorshift generator.
     fn uniform(mut state: u64) -> impl FnMut() -> f64 {
