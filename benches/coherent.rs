@@ -5,6 +5,7 @@
 //! state of a still shot) and, as the pipeline does, rebuilds the energy table first.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use probecut::cut::coherent::CoherentCut;
 use probecut::cut::{CutSettings, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::probe::NonFinite;
@@ -30,13 +31,11 @@ fn coherent(c: &mut Criterion) {
             g.bench_function(BenchmarkId::new("per-frame", &label), |b| {
                 b.iter(|| ws.cut(black_box(&probe), &settings))
             });
-            ws.table_mut().rebuild(&probe);
-            let (_, tree) = ws.coherent_tabled(&probe, 64, split, None);
+            // An unchanged frame gives the same tree, so every iteration follows one tree.
+            let mut coherent = CoherentCut::new(64, split);
+            coherent.cut(&probe);
             g.bench_function(BenchmarkId::new("coherent", &label), |b| {
-                b.iter(|| {
-                    ws.table_mut().rebuild(black_box(&probe));
-                    ws.coherent_tabled(&probe, 64, split, Some(&tree))
-                })
+                b.iter(|| coherent.cut(black_box(&probe)))
             });
         }
         g.finish();

@@ -12,6 +12,7 @@
 #[path = "../tests/common/motions.rs"]
 mod motions;
 
+use probecut::cut::coherent::CoherentCut;
 use probecut::cut::{CutSettings, Light, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, Measures, TrackedFrame};
@@ -69,16 +70,8 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
         let mut ws = Workspace::default();
         let per_frame: Vec<Vec<Light>> =
             frames.iter().map(|p| ws.cut(p, &settings).lights).collect();
-        let mut tree = None;
-        let coherent: Vec<Vec<Light>> = frames
-            .iter()
-            .map(|p| {
-                ws.table_mut().rebuild(p);
-                let (cut, t) = ws.coherent_tabled(p, LIGHTS, split, tree.as_ref());
-                tree = Some(t);
-                cut.lights
-            })
-            .collect();
+        let mut cut = CoherentCut::new(LIGHTS, split);
+        let coherent: Vec<Vec<Light>> = frames.iter().map(|p| cut.cut(p).lights).collect();
         let counts = coherent
             .iter()
             .map(Vec::len)

@@ -2,7 +2,7 @@
 //! at most one decoded frame per thread is alive. It wires stages; it computes nothing.
 
 use crate::cut::adaptive::Budget;
-use crate::cut::coherent::CutTree;
+use crate::cut::coherent::CoherentCut;
 use crate::cut::sat::SanitizingSink;
 use crate::cut::{self, CutSettings, FrameCut, Workspace};
 use crate::error::{Error, Result};
@@ -230,8 +230,7 @@ fn extract_coherent(
     progress: &ProgressBar,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
     let chunk = 2 * rayon::current_num_threads().max(1);
-    let mut workspace = Workspace::default();
-    let mut tree: Option<CutTree> = None;
+    let mut coherent = CoherentCut::new(options.cut.lights, options.cut.split);
     let mut out = Vec::with_capacity(frames.len());
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();
@@ -263,16 +262,7 @@ fn extract_coherent(
             let result = match l {
                 Err(e) => Err(FailedFrame::new(source, &e)),
                 Ok(loaded) => {
-                    workspace.table_mut().rebuild(&loaded.probe);
-                    let (cut, next) = workspace.coherent_tabled(
-                        &loaded.probe,
-                        options.cut.lights,
-                        options.cut.split,
-                        tree.as_ref(),
-                    );
-                    if !cut.lights.is_empty() {
-                        tree = Some(next);
-                    }
+                    let cut = coherent.cut(&loaded.probe);
                     Ok(frame_record(source, &loaded, &cut))
                 }
             };

@@ -3,7 +3,9 @@
 
 mod common;
 
-use probecut::cut::coherent::{coherent_regions, frac_energy, place_frac, sources, FracRegion};
+use probecut::cut::coherent::{
+    coherent_regions, frac_energy, place_frac, sources, CoherentCut, FracRegion,
+};
 use probecut::cut::sat::EnergyTable;
 use probecut::cut::{total_rgb, CutSettings, Light, Placement, Workspace};
 use probecut::probe::Probe;
@@ -14,10 +16,13 @@ fn coherent(
     n: usize,
     prev: Option<&probecut::cut::coherent::CutTree>,
 ) -> (Vec<Light>, probecut::cut::coherent::CutTree) {
-    let mut ws = Workspace::default();
-    ws.table_mut().rebuild(p);
-    let (cut, tree) = ws.coherent_tabled(p, n, probecut::cut::Split::Median, prev);
-    (cut.lights, tree)
+    let split = probecut::cut::Split::Median;
+    let mut c = match prev {
+        Some(t) => CoherentCut::resume(n, split, t.clone()),
+        None => CoherentCut::new(n, split),
+    };
+    let cut = c.cut(p);
+    (cut.lights, c.tree().cloned().unwrap_or_default())
 }
 
 #[test]
@@ -113,18 +118,19 @@ fn an_unchanged_frame_gives_the_same_lights_and_tree() {
     assert_eq!(tree, tree2);
 }
 
-/// Cutting out a frame's sources leaves the workspace's table of the frame as it was: a
-/// second cut from the same workspace, without a rebuild, gives the same lights.
+/// Cutting out a frame's sources leaves nothing behind: the same frame cut again from no
+/// history gives the same lights.
 #[test]
-fn the_frame_table_survives_a_cut_with_sources() {
+fn a_cut_with_sources_leaves_nothing_behind() {
     let p = common::load("probes/sunrise.exr");
-    let mut ws = Workspace::default();
-    ws.table_mut().rebuild(&p);
     for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
-        let (a, tree) = ws.coherent_tabled(&p, 64, split, None);
+        let mut c = CoherentCut::new(64, split);
+        let a = c.cut(&p);
         // The variance rule's kept greedy tree takes no sources (see `cut::greedy`).
-        assert_eq!(tree.sources > 0, split == probecut::cut::Split::Median);
-        let (b, _) = ws.coherent_tabled(&p, 64, split, None);
+        let sources = c.tree().map_or(0, |t| t.sources);
+        assert_eq!(sources > 0, split == probecut::cut::Split::Median);
+        c.restart();
+        let b = c.cut(&p);
         assert_eq!(a.lights, b.lights, "{split:?}");
     }
 }
@@ -290,14 +296,11 @@ fn a_one_pixel_sun_is_one_light_that_moves_with_it() {
     };
     let d_omega = probecut::sphere::row_solid_angles(w, h);
     for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
-        let mut ws = Workspace::default();
-        let mut tree = None;
+        let mut c = CoherentCut::new(16, split);
         let mut sky_before: Option<Vec<Light>> = None;
         for x in [40usize, 41] {
             let p = frame(x);
-            ws.table_mut().rebuild(&p);
-            let (cut, next) = ws.coherent_tabled(&p, 16, split, tree.as_ref());
-            tree = Some(next);
+            let cut = c.cut(&p);
             let centre =
                 probecut::sphere::direction_from_uv((x as f64 + 0.5) / w as f64, 20.5 / h as f64);
             let want = [5.0e4, 4.0e4, 3.0e4].map(|c: f64| c * d_omega[20]);
@@ -409,8 +412,7 @@ fn a_lamp_switching_on_is_followed_without_lag() {
         (3000.0, probecut::cut::Split::Median),
         (3000.0, probecut::cut::Split::Variance),
     ] {
-        let mut ws = Workspace::default();
-        let mut tree = None;
+        let mut cc = CoherentCut::new(64, split);
         let (mut coherent, mut exact) = (vec![], vec![]);
         for f in 0..9i64 {
             let mut p = base.clone();
@@ -421,11 +423,10 @@ fn a_lamp_switching_on_is_followed_without_lag() {
                     }
                 }
             }
-            ws.table_mut().rebuild(&p);
-            let previous = if f < 8 { tree.as_ref() } else { None };
-            let (c, t) = ws.coherent_tabled(&p, 64, split, previous);
-            tree = Some(t);
-            coherent.push(c.lights);
+            if f == 8 {
+                cc.restart();
+            }
+            coherent.push(cc.cut(&p).lights);
             exact.push(ExactFrame::of(&p));
         }
         let frames: Vec<TrackedFrame> = coherent
@@ -457,15 +458,11 @@ fn a_lamp_switching_on_is_followed_without_lag() {
 #[test]
 fn noise_keeps_the_source_slots() {
     let base = common::load("probes/sunrise.exr");
-    let mut ws = Workspace::default();
-    let mut tree: Option<probecut::cut::coherent::CutTree> = None;
+    let mut c = CoherentCut::new(64, probecut::cut::Split::Median);
     let mut slots = Vec::new();
     for f in 0..6 {
-        let p = noise(&base, f);
-        ws.table_mut().rebuild(&p);
-        let (_, next) = ws.coherent_tabled(&p, 64, probecut::cut::Split::Median, tree.as_ref());
-        slots.push(next.sources);
-        tree = Some(next);
+        c.cut(&noise(&base, f));
+        slots.push(c.tree().map_or(0, |t| t.sources));
     }
     assert!(slots[0] > 0, "the sunrise sun is a source: {slots:?}");
     assert!(slots.iter().all(|&s| s == slots[0]), "{slots:?}");
@@ -541,13 +538,11 @@ fn study(
     let mut ws = Workspace::default();
     let (mut per_frame, mut coherent, mut exact) = (vec![], vec![], vec![]);
     let (mut rigid, mut rigid_issue) = (vec![], vec![]);
-    let mut tree = None;
+    let mut cc = CoherentCut::new(64, split);
     for f in 0..24i64 {
         let p = frame(&base, f);
         per_frame.push(ws.cut(&p, &settings).lights);
-        let (c, t) = ws.coherent_tabled(&p, 64, split, tree.as_ref());
-        tree = Some(t);
-        coherent.push(c.lights);
+        coherent.push(cc.cut(&p).lights);
         exact.push(ExactFrame::of(&p));
         let turned = |first: &[Light]| -> Vec<Light> {
             first

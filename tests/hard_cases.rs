@@ -89,15 +89,12 @@ fn check_coherent(name: &str, p: &Probe, n: usize, count: Count) {
     for split in [Split::Median, Split::Variance] {
         let what = format!("{name} / coherent {split:?}");
         let mut p = p.clone();
-        let mut ws = Workspace::default();
-        ws.table_mut()
-            .rebuild_sanitizing(&mut p, NonFinite::Error)
+        p.sanitize(NonFinite::Error)
             .unwrap_or_else(|e| panic!("{what}: refused with {e} non-finite pixels"));
         let want = p.total_rgb();
-        let mut tree = None;
+        let mut coherent = probecut::cut::coherent::CoherentCut::new(n, split);
         for frame in 0..3 {
-            let (cut, next) = ws.coherent_tabled(&p, n, split, tree.as_ref());
-            tree = Some(next);
+            let cut = coherent.cut(&p);
             assert_energy(
                 &format!("{what} frame {frame}"),
                 total_rgb(&cut.lights),

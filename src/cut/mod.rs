@@ -135,12 +135,12 @@ pub fn cut_probe(probe: &Probe, settings: &CutSettings) -> FrameCut {
 /// sequence allocates it once per thread rather than once per frame.
 #[derive(Debug, Clone, Default)]
 pub struct Workspace {
-    table: Option<sat::EnergyTable>,
+    pub(crate) table: Option<sat::EnergyTable>,
     /// Moment tables, built only for [`Split::Variance`].
     moments: Option<variance::MomentTable>,
     /// The coherent cut's energy table of a frame without its sources, so that the
-    /// frame's own table stays as the caller built it.
-    rest: Option<sat::EnergyTable>,
+    /// frame's own table stays as it was built.
+    pub(crate) rest: Option<sat::EnergyTable>,
 }
 
 impl Workspace {
@@ -171,92 +171,8 @@ impl Workspace {
         self.table.get_or_insert_with(Default::default)
     }
 
-    /// The temporally coherent cut (see [`coherent`]) of a probe whose tables this
-    /// workspace holds, following the previous frame's tree; returns this frame's tree.
-    /// With [`Split::Variance`], splits balance the parts' spread per light instead of
-    /// their energy (see [`coherent`]).
-    pub fn coherent_tabled(
-        &mut self,
-        probe: &Probe,
-        lights: usize,
-        split: Split,
-        previous: Option<&coherent::CutTree>,
-    ) -> (FrameCut, coherent::CutTree) {
-        let energetic_pixels = self.table.as_ref().map_or(0, |t| t.count(t.full()));
-        let frame_cut = |lights| FrameCut {
-            lights,
-            energetic_pixels,
-            error_estimate: None,
-        };
-        let sources = match self.table.as_ref().filter(|_| energetic_pixels > 0) {
-            None => return (frame_cut(Vec::new()), coherent::CutTree::default()),
-            // The kept greedy variance tree isolates a compact sun by itself (a point has no
-            // spread); cutting sources out of it measured worse on every study sequence.
-            Some(_) if split == Split::Variance => coherent::Sources::default(),
-            Some(table) => coherent::sources(probe, table, lights, previous.map(|p| p.sources)),
-        };
-        if sources.slots == 0 {
-            self.prepare(probe, split);
-            let (out, tree) = match self.table.as_ref() {
-                Some(t) => coherent_lights(probe, t, self.moments_for(split), lights, previous),
-                None => (Vec::new(), coherent::CutTree::default()),
-            };
-            return (frame_cut(out), tree);
-        }
-        // The sources, each a light of (its weight of) its own pixel; the rest of the
-        // frame, without them, cut coherently for the lights left.
-        let w = probe.width;
-        let mut rest = probe.clone();
-        for &(i, weight) in &sources.pixels {
-            let keep = (1.0 - weight) as f32;
-            rest.rgb[i] = rest.rgb[i].map(|c| c * keep);
-        }
-        let mut rest_table = self.rest.take().unwrap_or_default();
-        rest_table.rebuild(&rest);
-        self.prepare(&rest, split);
-        let (mut out, mut tree) = coherent_lights(
-            &rest,
-            &rest_table,
-            self.moments_for(split),
-            lights - sources.slots,
-            previous,
-        );
-        self.rest = Some(rest_table);
-        tree.sources = sources.slots;
-        // What the rest lost of each source pixel, radiance × solid angle: rest and
-        // sources sum to the frame. (A weight too small to change the f32 pixel leaves
-        // nothing, and no light.)
-        let d_omega = crate::sphere::row_solid_angles(w, probe.height);
-        let (pixels, parts): (Vec<coherent::FracRegion>, Vec<[f64; 3]>) = sources
-            .pixels
-            .iter()
-            .filter_map(|&(i, _)| {
-                let (a, b) = (probe.rgb[i], rest.rgb[i]);
-                let part = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) * d_omega[i / w]);
-                let (x, y) = ((i % w) as f64, (i / w) as f64);
-                let pixel = coherent::FracRegion {
-                    x0: x,
-                    y0: y,
-                    x1: x + 1.0,
-                    y1: y + 1.0,
-                };
-                part.iter().any(|&c| c > 0.0).then_some((pixel, part))
-            })
-            .unzip();
-        // Each pixel holds energy (it is above the source threshold), so place_frac keeps
-        // every one, in order: its direction and region, with the part as its rgb.
-        let placed = coherent::place_frac(probe, &pixels);
-        out.extend(
-            placed
-                .into_iter()
-                .zip(parts)
-                .map(|(l, rgb)| Light { rgb, ..l }),
-        );
-        (frame_cut(out), tree)
-    }
-
     /// The moment tables a coherent cut with `split` balances spread by, if any.
-    fn moments_for(&self, split: Split) -> Option<&variance::MomentTable> {
+    pub(crate) fn moments_for(&self, split: Split) -> Option<&variance::MomentTable> {
         match split {
             Split::Variance => self.moments.as_ref(),
             Split::Median => None,
@@ -271,7 +187,7 @@ impl Workspace {
     }
 
     /// Builds the tables beyond the energy table that `split` needs.
-    fn prepare(&mut self, probe: &Probe, split: Split) {
+    pub(crate) fn prepare(&mut self, probe: &Probe, split: Split) {
         if split == Split::Variance {
             self.moments
                 .get_or_insert_with(Default::default)
@@ -364,33 +280,4 @@ pub fn total_rgb(lights: &[Light]) -> [f64; 3] {
         }
         t
     })
-}
-
-/// The coherent cut's lights of `probe`, from its energy table `table` and, for
-/// [`Split::Variance`], its moment tables `moments`.
-fn coherent_lights(
-    probe: &Probe,
-    table: &sat::EnergyTable,
-    moments: Option<&variance::MomentTable>,
-    lights: usize,
-    previous: Option<&coherent::CutTree>,
-) -> (Vec<Light>, coherent::CutTree) {
-    if moments.is_some() {
-        let (regions, greedy) = greedy::greedy_regions(
-            table,
-            moments,
-            lights,
-            previous.and_then(|p| p.greedy.as_ref()),
-        );
-        let tree = coherent::CutTree {
-            lights,
-            seam: greedy.seam,
-            width: greedy.width,
-            greedy: Some(greedy),
-            ..Default::default()
-        };
-        return (coherent::place_frac(probe, &regions), tree);
-    }
-    let (regions, tree) = coherent::coherent_regions(table, moments, lights, previous);
-    (coherent::place_frac(probe, &regions), tree)
 }

@@ -1,0 +1,171 @@
+//! Fractional summed-area geometry: energy and spread of regions with sub-pixel bounds,
+//! exact for a piecewise-constant image, and the split position that gives a part a
+//! target energy.
+
+use super::*;
+
+/// The grid cell of a W×H table's corners holding fractional (x, y), clamped to the table,
+/// and the position within it: (ix, iy, tx, ty) with (x, y) = (ix + tx, iy + ty).
+pub(super) fn cell(w: usize, h: usize, x: f64, y: f64) -> (usize, usize, f64, f64) {
+    let x = x.clamp(0.0, w as f64);
+    let y = y.clamp(0.0, h as f64);
+    let ix = (x.floor() as usize).min(w.saturating_sub(1));
+    let iy = (y.floor() as usize).min(h.saturating_sub(1));
+    (ix, iy, x - ix as f64, y - iy as f64)
+}
+
+/// Bilinear interpolation between a cell's corner values a (top left), b (top right),
+/// c (bottom left), d (bottom right).
+pub(super) fn bilinear(a: f64, b: f64, c: f64, d: f64, tx: f64, ty: f64) -> f64 {
+    let top = a * (1.0 - tx) + b * tx;
+    let bottom = c * (1.0 - tx) + d * tx;
+    top * (1.0 - ty) + bottom * ty
+}
+
+/// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
+/// piecewise-constant energy image. x may run on past W into the frame's second turn
+/// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
+pub(super) fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
+    let (w, h) = (t.width(), t.height());
+    if x > w as f64 && w > 0 {
+        return sat_at(t, x - w as f64, y) + sat_at(t, w as f64, y);
+    }
+    let (ix, iy, tx, ty) = cell(w, h, x, y);
+    let s = |xx: usize, yy: usize| t.prefix(xx, yy);
+    bilinear(
+        s(ix, iy),
+        s(ix + 1, iy),
+        s(ix, iy + 1),
+        s(ix + 1, iy + 1),
+        tx,
+        ty,
+    )
+}
+
+/// The moment table M(x, y) = (Σe·x, Σe·y, Σe·x², Σe·y²) over [0, x) × [0, y) at fractional
+/// (x, y), bilinear like [`sat_at`]; past x = W the second turn's pixels are counted at
+/// x + W, so a region across the seam has continuous coordinates.
+pub(super) fn moment_at(m: &MomentTable, t: &EnergyTable, x: f64, y: f64) -> [f64; 4] {
+    let (w, h) = (t.width(), t.height());
+    if x > w as f64 && w > 0 {
+        let wf = w as f64;
+        let (b, full, eb) = (
+            moment_at(m, t, x - wf, y),
+            moment_at(m, t, wf, y),
+            sat_at(t, x - wf, y),
+        );
+        return [
+            full[0] + b[0] + wf * eb,
+            full[1] + b[1],
+            full[2] + b[2] + 2.0 * wf * b[0] + wf * wf * eb,
+            full[3] + b[3],
+        ];
+    }
+    let (ix, iy, tx, ty) = cell(w, h, x, y);
+    let (a, b, c, d) = (
+        m.corner(ix, iy),
+        m.corner(ix + 1, iy),
+        m.corner(ix, iy + 1),
+        m.corner(ix + 1, iy + 1),
+    );
+    std::array::from_fn(|k| bilinear(a[k], b[k], c[k], d[k], tx, ty))
+}
+
+/// The spread Σ e·|p − p̄|² of a fractional region (pixel units, x × sin θ at its centre,
+/// as [`crate::cut::variance`]), 0 when it holds no energy.
+pub(crate) fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f64 {
+    let e = frac_energy(t, r);
+    if e.is_nan() || e <= 0.0 {
+        return 0.0;
+    }
+    let (a, b, c, d) = (
+        moment_at(m, t, r.x1, r.y1),
+        moment_at(m, t, r.x0, r.y1),
+        moment_at(m, t, r.x1, r.y0),
+        moment_at(m, t, r.x0, r.y0),
+    );
+    let [mx, my, mxx, myy]: [f64; 4] = std::array::from_fn(|k| (a[k] - b[k]) - (c[k] - d[k]));
+    let theta = PI * (r.y0 + r.y1) * 0.5 / t.height() as f64;
+    let s = theta.sin();
+    let vx = (mxx / e - (mx / e).powi(2)).max(0.0);
+    let vy = (myy / e - (my / e).powi(2)).max(0.0);
+    let v = e * (s * s * vx + vy);
+    if v.is_finite() {
+        v
+    } else {
+        0.0
+    }
+}
+
+/// Energy of a fractional region.
+pub fn frac_energy(t: &EnergyTable, r: FracRegion) -> f64 {
+    (sat_at(t, r.x1, r.y1) - sat_at(t, r.x0, r.y1))
+        - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))
+}
+
+pub(crate) fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {
+    match axis {
+        Axis::X => (FracRegion { x1: s, ..r }, FracRegion { x0: s, ..r }),
+        Axis::Y => (FracRegion { y1: s, ..r }, FracRegion { y0: s, ..r }),
+    }
+}
+
+/// The axis for a node: the longer side (width × sin θ at the centre row against height),
+/// but the previous frame's axis while the other side is less than `HYSTERESIS` × longer.
+pub(crate) fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) -> Axis {
+    let theta = PI * (r.y0 + r.y1) * 0.5 / height as f64;
+    let wx = (r.x1 - r.x0) * theta.sin();
+    let wy = r.y1 - r.y0;
+    match previous {
+        Some(Axis::X) if wy <= HYSTERESIS * wx => Axis::X,
+        Some(Axis::Y) if wx <= HYSTERESIS * wy => Axis::Y,
+        _ if wx >= wy => Axis::X,
+        _ => Axis::Y,
+    }
+}
+
+/// The position s along `axis` where the first part holds `fraction` of the region's
+/// energy: binary search over whole-pixel boundaries, then the exact linear solution
+/// within the pixel (energy is linear in s there).
+pub(crate) fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
+    let total = frac_energy(t, r);
+    let target = fraction * total;
+    let (start, end) = match axis {
+        Axis::X => (r.x0, r.x1),
+        Axis::Y => (r.y0, r.y1),
+    };
+    let before = |s: f64| frac_energy(t, halves(r, axis, s).0);
+    if total.is_nan() || total <= 0.0 {
+        return start + fraction * (end - start);
+    }
+    // Boundaries: start, the whole pixels inside, end.
+    let (mut lo, mut hi) = (start.ceil() as i64, end.floor() as i64);
+    let mut a = start;
+    let mut b = end;
+    // Find the smallest whole boundary with before ≥ target.
+    if lo <= hi {
+        let mut found = None;
+        while lo <= hi {
+            let mid = lo + (hi - lo) / 2;
+            if before(mid as f64) >= target {
+                found = Some(mid);
+                hi = mid - 1;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        match found {
+            Some(m) => {
+                b = m as f64;
+                a = ((m - 1) as f64).max(start);
+            }
+            None => a = (end.floor()).max(start),
+        }
+    }
+    let (ea, eb) = (before(a), before(b));
+    if eb > ea {
+        (a + (target - ea) / (eb - ea) * (b - a)).clamp(a, b)
+    } else {
+        a
+    }
+}

@@ -1,0 +1,145 @@
+//! Placement: one light per fractional region, its pixels weighted by coverage.
+
+use super::*;
+
+/// Coverage of pixel i by [lo, hi): the length of [i, i + 1) ∩ [lo, hi).
+pub(super) fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
+    ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
+}
+
+/// Σ over the pixels of `row` (frame columns `x0..`, `sin λ`/`cos λ` from `angles`) of
+/// weight × (R, G, B, Y, Y sin λ, Y cos λ), added to `acc`.
+pub(super) fn accumulate(
+    row: &[[f32; 3]],
+    x0: usize,
+    angles: &PixelAngles,
+    lum_w: &[f64; 3],
+    weight: f64,
+    acc: &mut [f64; 6],
+) {
+    let n = row.len();
+    let (sin, cos) = (&angles.sin_lon[x0..x0 + n], &angles.cos_lon[x0..x0 + n]);
+    // Four interleaved partial sums (pixel i into sum i mod 4), added in a fixed order:
+    // shorter dependency chains, and the same result every run.
+    let mut s = [[0.0f64; 6]; 4];
+    let add = |s: &mut [f64; 6], p: &[f32; 3], sp: f64, cp: f64| {
+        let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
+        let lum = (lum_w[0] * r + lum_w[1] * g + lum_w[2] * b).max(0.0);
+        s[0] += r;
+        s[1] += g;
+        s[2] += b;
+        s[3] += lum;
+        s[4] += lum * sp;
+        s[5] += lum * cp;
+    };
+    let quads = n / 4 * 4;
+    for ((p, sp), cp) in row[..quads]
+        .chunks_exact(4)
+        .zip(sin[..quads].chunks_exact(4))
+        .zip(cos[..quads].chunks_exact(4))
+    {
+        for j in 0..4 {
+            add(&mut s[j], &p[j], sp[j], cp[j]);
+        }
+    }
+    for j in quads..n {
+        add(&mut s[j - quads], &row[j], sin[j], cos[j]);
+    }
+    for (k, a) in acc.iter_mut().enumerate() {
+        *a += ((s[0][k] + s[1][k]) + (s[2][k] + s[3][k])) * weight;
+    }
+}
+
+/// One light per fractional region: Σ coverage · L · dΩ per channel, and the energy
+/// centroid on the sphere (the region's centre where the energy has no direction). Lights
+/// without energy are left out.
+pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
+    let (w, h) = (probe.width, probe.height);
+    let angles = PixelAngles::new(w, h);
+    let d_omega = sphere::row_solid_angles(w, h);
+    let mut out = Vec::with_capacity(regions.len());
+    for r in regions {
+        let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
+        let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(h);
+        // Columns in the cut's unrolled coordinates (past W after a moved seam): whole
+        // columns [full_start, full_end), and at most one partly covered column at either
+        // end (distinct: start < full_start ≤ full_end < end when both exist).
+        let end = (r.x1.ceil() as usize).min(2 * w);
+        let start = (r.x0.floor() as usize).min(end);
+        let full_start = (r.x0.ceil() as usize).clamp(start, end);
+        let full_end = (r.x1.floor() as usize).clamp(full_start, end);
+        let partial = (start..full_start).chain(full_end..end);
+        for y in ys {
+            let wy = coverage(y, r.y0, r.y1) * d_omega[y];
+            if wy == 0.0 {
+                continue;
+            }
+            let row = &probe.rgb[y * w..(y + 1) * w];
+            let mut acc = [0.0f64; 6];
+            // Whole columns, as at most two runs of frame columns (before and after W).
+            for (lo, hi) in [(full_start, full_end.min(w)), (full_start.max(w), full_end)] {
+                if lo < hi {
+                    let px = if lo < w { lo } else { lo - w };
+                    accumulate(
+                        &row[px..px + (hi - lo)],
+                        px,
+                        &angles,
+                        &probe.luminance,
+                        1.0,
+                        &mut acc,
+                    );
+                }
+            }
+            for x in partial.clone() {
+                let wx = coverage(x, r.x0, r.x1);
+                if wx > 0.0 {
+                    let px = if x < w { x } else { x - w };
+                    accumulate(
+                        &row[px..px + 1],
+                        px,
+                        &angles,
+                        &probe.luminance,
+                        wx,
+                        &mut acc,
+                    );
+                }
+            }
+            let [sr, sg, sb, sy, ssin, scos] = acc;
+            rgb[0] += sr * wy;
+            rgb[1] += sg * wy;
+            rgb[2] += sb * wy;
+            energy += sy * wy;
+            let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
+            dir += sphere::row_weighted_direction(st, ct, sy, ssin, scos) * wy;
+        }
+        if energy.is_nan() || energy <= 0.0 {
+            continue;
+        }
+        let len = dir.length();
+        let direction = if len > 1e-9 * energy && len.is_finite() {
+            dir / len
+        } else {
+            sphere::direction_from_uv(
+                ((r.x0 + r.x1) * 0.5 / probe.width as f64).rem_euclid(1.0),
+                (r.y0 + r.y1) * 0.5 / probe.height as f64,
+            )
+        };
+        // Reported in frame columns: a region that crosses the frame's edge has x1 > W.
+        let shift = if r.x0 >= probe.width as f64 {
+            probe.width as f64
+        } else {
+            0.0
+        };
+        out.push(Light {
+            direction,
+            rgb,
+            region: crate::cut::Region::new(
+                (r.x0 - shift).floor() as u32,
+                r.y0.floor() as u32,
+                (r.x1 - shift).ceil() as u32,
+                r.y1.ceil() as u32,
+            ),
+        });
+    }
+    out
+}
