@@ -13,6 +13,7 @@ pub mod cut;
 pub mod error;
 pub mod eval;
 pub mod io;
+pub mod light;
 pub mod mapping;
 pub mod measure;
 pub mod picture;

@@ -9,7 +9,8 @@ use probecut::cut::adaptive::Budget;
 use probecut::cut::{CutSettings, Placement, Split};
 use probecut::eval::{EvalSettings, Method};
 use probecut::io::frame::ReadOptions;
-use probecut::io::lights_file::{self, LightsFile, OutputFormat};
+use probecut::io::lights_file::{self, LightsFile};
+use probecut::io::output::OutputFormat;
 use probecut::io::sequence::{self, FrameSet};
 use probecut::io::usda::UsdOptions;
 use probecut::mapping::Mapping;
@@ -1057,7 +1058,7 @@ fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
             &settings,
         ));
     }
-    probecut::report::eval::save(&rows, &args.output)?;
+    probecut::report::eval_outputs::save(&rows, &args.output)?;
     eprintln!("probecut: wrote {}", args.output.join("eval.md").display());
     Ok(ExitCode::SUCCESS)
 }

@@ -10,10 +10,11 @@ use crate::io::frame::{read_frame, read_frame_with_header, read_header, Header, 
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
 use crate::io::memory::Gate;
 use crate::io::sequence::FrameSource;
-use crate::measure::flicker::{ExactFrame, TrackedFrame};
+use crate::measure::flicker::ExactFrame;
 use crate::probe::{NoSink, NonFinite, PixelCounts, Probe};
 use crate::temporal::smooth::SmoothSettings;
 use crate::temporal::track::{track_ids, MatchSettings};
+use crate::temporal::TrackedFrame;
 use indicatif::{ParallelProgressIterator, ProgressBar};
 use rayon::prelude::*;
 

@@ -1,7 +1,7 @@
 //! Lights only where a scene needs them.
 //!
 //! - [`Budget::max_error`]: per frame, the smallest N whose diffuse irradiance error meets a
-//!   target. The error of a cut is its RMS over [`NORMALS`] Fibonacci normals, relative to
+//!   target. The error of a cut is its RMS over [`ERROR_NORMALS`] Fibonacci normals, relative to
 //!   the mean, against exact irradiance integrated over a copy of the frame downsampled to
 //!   at most [`COARSE_WIDTH`] blocks across that keeps its energy ([`downsample`]); diffuse
 //!   irradiance is smooth, so the coarse reference costs little accuracy (a test compares it
@@ -23,7 +23,7 @@ use glam::DVec3;
 /// Columns of the coarse copy the error is measured against.
 pub const COARSE_WIDTH: usize = 256;
 /// Fibonacci normals the error is measured on.
-pub const NORMALS: usize = 256;
+pub const ERROR_NORMALS: usize = 256;
 
 /// How many lights a frame gets beyond the fixed count.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -83,7 +83,7 @@ impl ErrorReference {
     /// The reference for a sanitised frame.
     pub fn new(probe: &Probe) -> Self {
         let coarse = downsample(probe, coarse_factor(probe.width));
-        let normals = sphere::fibonacci_sphere(NORMALS);
+        let normals = sphere::fibonacci_sphere(ERROR_NORMALS);
         let exact = lights_irradiance(&coarse, &normals);
         ErrorReference { normals, exact }
     }

@@ -9,10 +9,10 @@
 use crate::cut::{Light, Placement, Region, Split};
 use crate::error::{Error, Result};
 use crate::io::sequence::Missing;
-use crate::measure::flicker::TrackedFrame;
 use crate::probe::NonFinite;
 use crate::temporal::smooth::SmoothSettings;
 use crate::temporal::track::MatchSettings;
+use crate::temporal::TrackedFrame;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
@@ -201,42 +201,6 @@ pub struct LightsFile {
     pub missing: Missing,
 }
 
-/// Output formats of a lights file.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum OutputFormat {
-    Json,
-    Csv,
-    /// A USD text layer (see [`super::usda`]).
-    Usda(super::usda::UsdOptions),
-}
-
-impl OutputFormat {
-    /// The format an output file's extension names: `.json`, `.csv` or `.usda` (any case).
-    /// None for no extension; Err for another one, naming the extensions known (binary
-    /// `.usd`/`.usdc` get a message of their own: only the text layer is written).
-    pub fn from_extension(path: &Path, usd: super::usda::UsdOptions) -> Result<Option<Self>> {
-        let Some(ext) = path.extension().and_then(|e| e.to_str()) else {
-            return Ok(None);
-        };
-        let bad = |message: String| Error::Output {
-            path: path.to_path_buf(),
-            message,
-        };
-        match ext.to_ascii_lowercase().as_str() {
-            "json" => Ok(Some(OutputFormat::Json)),
-            "csv" => Ok(Some(OutputFormat::Csv)),
-            "usda" => Ok(Some(OutputFormat::Usda(usd))),
-            "usd" | "usdc" | "usdz" => Err(bad(format!(
-                "probecut writes USD as a text layer only: name the file .usda (binary .{ext} \
-                 can be made from it with `usdcat in.usda -o out.{ext}`)"
-            ))),
-            _ => Err(bad(format!(
-                "unknown extension .{ext}: use .json, .csv or .usda, or name the format"
-            ))),
-        }
-    }
-}
-
 impl LightsFile {
     /// Writes the file as pretty JSON.
     pub fn write_json(&self, out: &mut dyn Write) -> std::io::Result<()> {
@@ -268,29 +232,10 @@ impl LightsFile {
         Ok(())
     }
 
-    /// Writes to `path` atomically, or to stdout when `path` is None.
-    pub fn save(&self, path: Option<&Path>, format: OutputFormat) -> Result<()> {
-        let write = |out: &mut dyn Write| match format {
-            OutputFormat::Json => self.write_json(out),
-            OutputFormat::Csv => self.write_csv(out),
-            OutputFormat::Usda(options) => super::usda::write_usda(self, &options, out),
-        };
-        match path {
-            Some(p) => super::write_atomic(p, write),
-            None => {
-                let stdout = std::io::stdout();
-                let mut lock = stdout.lock();
-                write(&mut lock).map_err(|source| Error::Write {
-                    path: "<stdout>".into(),
-                    source,
-                })
-            }
-        }
-    }
-
     /// Reads a lights file, checking its schema name and that every light is usable: a
-    /// finite, non-zero direction, finite rgb, and a region with x0 ≤ x1 and y0 ≤ y1
-    /// (a hand-edited file may hold anything).
+    /// finite unit direction, finite rgb, a region inside its frame (x1 may pass the width
+    /// by less than a turn: the region wraps the seam), and one track id per light in a
+    /// frame (a hand-edited file may hold anything).
     ///
     /// A version 1 file is converted to version 2: its directions are turned 180° about +Y
     /// into OpenEXR's lat-long convention.

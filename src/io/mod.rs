@@ -3,6 +3,7 @@
 pub mod frame;
 pub mod lights_file;
 pub mod memory;
+pub mod output;
 pub mod sequence;
 pub mod usda;
 

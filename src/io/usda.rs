@@ -27,8 +27,8 @@
 //!   composes the lights.
 //! - `probecut:track` (custom int) holds the track id.
 
-use crate::cut::Region;
 use crate::io::lights_file::{FrameRecord, LightRecord, LightsFile};
+use crate::light::Region;
 use glam::{DQuat, DVec3};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;

@@ -21,27 +21,19 @@
 //!   over frames and normals: the flicker the sampling added.
 //! - error: per frame √(mean_n (L − T)²) / mean_n T; the summary is the mean over frames.
 
-use crate::cut::Light;
 use crate::measure::irradiance::{lights_lobe, luminance3, Lobe, GLOSSY_EXPONENT};
 use crate::sphere::{angle_between, fibonacci_sphere};
+pub use crate::temporal::TrackedFrame;
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// Number of fixed Fibonacci normals the flicker measures use.
-pub const NORMALS: usize = 64;
+pub const MEASURE_NORMALS: usize = 64;
 
 /// The normals (and glossy lobe axes) of every measure.
 pub fn measure_normals() -> Vec<DVec3> {
-    fibonacci_sphere(NORMALS)
-}
-
-/// One frame's lights with their track ids.
-#[derive(Debug, Clone)]
-pub struct TrackedFrame {
-    pub frame: i64,
-    pub lights: Vec<Light>,
-    pub tracks: Vec<u64>,
+    fibonacci_sphere(MEASURE_NORMALS)
 }
 
 /// The exact diffuse and glossy values of a frame on [`measure_normals`].
@@ -282,7 +274,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             );
             g_against.add(&glossy[f - 1], &glossy[f], &e[f - 1].glossy, &e[f].glossy);
         }
-        let count = (frames.len() * NORMALS).max(1) as f64;
+        let count = (frames.len() * MEASURE_NORMALS).max(1) as f64;
         d_mean = Some(
             e.iter()
                 .flat_map(|x| x.diffuse.iter().map(luminance3))

@@ -6,7 +6,7 @@
 //! "Exact" integrates over every pixel of the frame; from lights, each light is a point:
 //! Σ rgb · lobe(n·d).
 
-use crate::cut::Light;
+use crate::light::Light;
 use crate::probe::{Probe, LUMINANCE};
 use crate::sphere::{self, PixelAngles};
 use glam::DVec3;

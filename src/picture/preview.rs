@@ -3,7 +3,7 @@
 //! frame's energy.
 
 use super::{blend, srgb8, text, text_width, track_colour};
-use crate::cut::Light;
+use crate::light::Light;
 use crate::probe::Probe;
 use image::{Rgb, RgbImage};
 

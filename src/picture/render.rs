@@ -9,7 +9,7 @@
 //! visible half of the sphere faces the middle half of the probe.
 
 use super::{srgb8, text, text_width};
-use crate::cut::Light;
+use crate::light::Light;
 use crate::measure::irradiance::{exact_lobe, lights_lobe, luminance3, Lobe, GLOSSY_EXPONENT};
 use crate::probe::Probe;
 use glam::DVec3;

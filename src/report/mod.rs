@@ -2,12 +2,12 @@
 //! definitions) and a self-contained `report.html`; and the comparison `check` makes.
 
 pub mod check;
-pub mod eval;
+pub mod eval_outputs;
 pub mod html;
 
 use crate::error::{Error, Result};
 use crate::measure::flicker::{
-    definitions, FrameMeasures, Measures, PairMeasures, Summary, NORMALS,
+    definitions, FrameMeasures, Measures, PairMeasures, Summary, MEASURE_NORMALS,
 };
 use crate::measure::irradiance::GLOSSY_EXPONENT;
 use serde::{Deserialize, Serialize};
@@ -112,7 +112,7 @@ impl Report {
             settings: ReportSettings {
                 tracks: tracks.into(),
                 lights: cut.lights,
-                normals: NORMALS,
+                normals: MEASURE_NORMALS,
                 glossy_exponent: GLOSSY_EXPONENT,
                 exact,
                 cut: if cut.coherent {

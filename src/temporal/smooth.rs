@@ -14,8 +14,8 @@
 //! Each light keeps its own colour, scaled to the smoothed energy; then each frame's
 //! lights are scaled per channel so that their Σ rgb is again that frame's ∫ L dΩ.
 
-use crate::cut::Light;
-use crate::measure::flicker::TrackedFrame;
+use super::TrackedFrame;
+use crate::light::Light;
 use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
@@ -137,7 +137,7 @@ pub fn smooth(
         }
     }
     for (fr, total) in out.iter_mut().zip(totals) {
-        let sum = crate::cut::total_rgb(&fr.lights);
+        let sum = crate::light::total_rgb(&fr.lights);
         for c in 0..3 {
             if sum[c] > 0.0 {
                 let k = total[c] / sum[c];

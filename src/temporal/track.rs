@@ -17,7 +17,7 @@
 //! sphere, √(4π/N) radians (N the larger count of the two frames): 25.4° at 64 lights.
 
 use super::assign::{assign_sparse, SparseCost, MAX_PAIRS};
-use crate::cut::Light;
+use crate::light::Light;
 use crate::sphere::angle_between;
 use serde::{Deserialize, Serialize};
 
