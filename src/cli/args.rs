@@ -1,0 +1,456 @@
+//! What several commands share: how frames are read, where output goes, how lights are
+//! matched, the checks on option values, and how failures are printed.
+
+use clap::ValueEnum;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use probecut::colour::{self, Weights};
+use probecut::cut::{CutSettings, Placement, Split};
+use probecut::io::frame::ReadOptions;
+use probecut::io::lights_file::LightsFile;
+use probecut::io::output::OutputFormat;
+use probecut::io::sequence::{self};
+use probecut::io::usda::UsdOptions;
+use probecut::mapping::Mapping;
+use probecut::measure::flicker::ExactFrame;
+use probecut::pipeline::{self};
+use probecut::probe::NonFinite;
+use probecut::temporal::track::MatchSettings;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub(crate) struct PictureInputs {
+    /// A probe, a pattern ('probe.####.exr'), a directory, or files
+    #[arg(required = true)]
+    pub(crate) inputs: Vec<String>,
+    /// Frames of a sequence: A-B, A-B:step or A-Bxstep, comma-separated (1-10,20)
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub(crate) frames: Option<String>,
+    /// How regions are cut
+    #[arg(long, value_enum, default_value_t = SplitArg::Median)]
+    pub(crate) split: SplitArg,
+    /// Where each light sits in its region
+    #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
+    pub(crate) place: PlaceArg,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    /// NaN and infinite pixels: refuse the frame, or count them as black
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    pub(crate) nonfinite: NonFiniteArg,
+}
+
+#[derive(clap::Args, Clone)]
+pub(crate) struct MatchArgs {
+    /// Largest angle (degrees) a light may move and keep its track [default: √(4π/N) rad]
+    #[arg(long, value_name = "DEGREES", allow_negative_numbers = true, value_parser = gate_degrees)]
+    pub(crate) gate: Option<f64>,
+    /// Weight λ of |Δ ln E| in the matching cost x + x² + λ|Δ ln E|, x = θ/gate
+    #[arg(long, default_value_t = 0.25, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) energy_weight: f64,
+}
+
+impl MatchArgs {
+    pub(crate) fn settings(&self) -> Result<MatchSettings, probecut::Error> {
+        if let Some(g) = self.gate {
+            if !(g > 0.0 && g <= 180.0) {
+                return Err(probecut::Error::Settings(format!(
+                    "--gate {g}: give an angle in (0, 180] degrees"
+                )));
+            }
+        }
+        if !(self.energy_weight >= 0.0 && self.energy_weight.is_finite()) {
+            return Err(probecut::Error::Settings(format!(
+                "--energy-weight {}: give a finite weight ≥ 0",
+                self.energy_weight
+            )));
+        }
+        Ok(MatchSettings {
+            gate_degrees: self.gate,
+            energy_weight: self.energy_weight,
+        })
+    }
+}
+
+#[derive(clap::Args)]
+pub(crate) struct SourceArgs {
+    /// The source frames (pattern, directory or files), for the exact comparisons
+    #[arg(long, value_name = "INPUT", num_args = 1..)]
+    pub(crate) frames: Vec<String>,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    /// NaN and infinite pixels of the source frames
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    pub(crate) nonfinite: NonFiniteArg,
+    /// No progress bar
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum PlaceArg {
+    /// Energy centroid on the sphere
+    Centroid,
+    /// Centre of the region
+    Center,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum SplitArg {
+    /// Equal energy across the longest side (the paper)
+    Median,
+    /// The cut that minimises the larger part's energy-weighted spatial variance
+    Variance,
+}
+
+/// How frames are read: layer, mapping, orientation and colour.
+#[derive(clap::Args, Clone)]
+pub(crate) struct ReadArgs {
+    /// EXR layer to read (channels NAME.R/G/B, or the part named NAME)
+    #[arg(long, value_name = "NAME")]
+    pub(crate) layer: Option<String>,
+    /// How pixels map to directions [default: the EXR envmap attribute, else latlong].
+    /// Angular and mirror-ball probes are square and are resampled to lat-long
+    #[arg(long, value_enum)]
+    pub(crate) mapping: Option<MappingArg>,
+    /// Turn the input by this many degrees about +Y (positive turns +Z towards +X)
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_negative_numbers = true
+    )]
+    pub(crate) yaw: f64,
+    /// RGB primaries of the input, overriding an EXR chromaticities attribute: the
+    /// luminance weights are the Y row of their RGB→XYZ matrix
+    #[arg(long, value_enum, conflicts_with = "luminance_weights")]
+    pub(crate) primaries: Option<PrimariesArg>,
+    /// Luminance weights R,G,B, overriding the primaries [default: from the EXR
+    /// chromaticities, else the paper's 0.2125,0.7154,0.0721]
+    #[arg(long, value_name = "R,G,B")]
+    pub(crate) luminance_weights: Option<String>,
+    /// Memory budget for the frames in flight (e.g. 8G, 512M). A frame whose decoded
+    /// pixels and tables would not fit fails alone, before it is decoded; frames that fit
+    /// wait for room [default: 3/4 of the physical memory or of `ulimit -v`, if lower]
+    #[arg(long, value_name = "SIZE", allow_hyphen_values = true)]
+    pub(crate) max_memory: Option<String>,
+}
+
+impl ReadArgs {
+    pub(crate) fn options(&self) -> Result<ReadOptions, probecut::Error> {
+        if !self.yaw.is_finite() {
+            return Err(probecut::Error::Settings(format!(
+                "--yaw {}: give a finite angle in degrees",
+                self.yaw
+            )));
+        }
+        let weights = match (&self.luminance_weights, self.primaries) {
+            (Some(w), _) => Weights::Fixed(
+                colour::parse_weights(w)
+                    .map_err(|e| probecut::Error::Settings(format!("--luminance-weights: {e}")))?,
+            ),
+            (None, Some(p)) => Weights::Primaries(p.primaries()),
+            (None, None) => Weights::FromFile,
+        };
+        let defaults = ReadOptions::default();
+        let max_memory = match &self.max_memory {
+            Some(t) => probecut::io::memory::parse_bytes(t)
+                .map_err(|e| probecut::Error::Settings(format!("--max-memory {e}")))?,
+            None => defaults.max_memory,
+        };
+        Ok(ReadOptions {
+            layer: self.layer.clone(),
+            mapping: self.mapping.map(MappingArg::mapping),
+            yaw_degrees: self.yaw,
+            weights,
+            max_memory,
+            ..defaults
+        })
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum MappingArg {
+    Latlong,
+    Angular,
+    Mirrorball,
+}
+
+impl MappingArg {
+    pub(crate) fn mapping(self) -> Mapping {
+        match self {
+            MappingArg::Latlong => Mapping::Latlong,
+            MappingArg::Angular => Mapping::Angular,
+            MappingArg::Mirrorball => Mapping::Mirrorball,
+        }
+    }
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum PrimariesArg {
+    Rec709,
+    Srgb,
+    Rec2020,
+    Acescg,
+    Aces2065,
+}
+
+impl PrimariesArg {
+    pub(crate) fn primaries(self) -> colour::Primaries {
+        match self {
+            PrimariesArg::Rec709 | PrimariesArg::Srgb => colour::REC709,
+            PrimariesArg::Rec2020 => colour::REC2020,
+            PrimariesArg::Acescg => colour::ACESCG,
+            PrimariesArg::Aces2065 => colour::ACES2065,
+        }
+    }
+}
+
+/// Where and how a lights file is written.
+#[derive(clap::Args)]
+pub(crate) struct OutputArgs {
+    /// Output file (written atomically); its extension picks the format (.json, .csv,
+    /// .usda). Stdout (JSON) when absent
+    #[arg(short = 'o', long)]
+    pub(crate) output: Option<PathBuf>,
+    /// Output format, overriding the extension of -o
+    #[arg(long, value_enum)]
+    pub(crate) format: Option<FormatArg>,
+    /// Frames per second of a USD layer (timeCodesPerSecond and framesPerSecond)
+    #[arg(long, default_value_t = 24.0)]
+    pub(crate) fps: f64,
+}
+
+impl OutputArgs {
+    /// The format: --format, else the extension of -o, else JSON.
+    pub(crate) fn format(&self) -> Result<OutputFormat, probecut::Error> {
+        if !(self.fps > 0.0 && self.fps.is_finite()) {
+            return Err(probecut::Error::Settings(format!(
+                "--fps {}: give a positive number of frames per second",
+                self.fps
+            )));
+        }
+        let usd = UsdOptions { fps: self.fps };
+        Ok(match self.format {
+            Some(FormatArg::Json) => OutputFormat::Json,
+            Some(FormatArg::Csv) => OutputFormat::Csv,
+            Some(FormatArg::Usda) => OutputFormat::Usda(usd),
+            None => match &self.output {
+                Some(p) => OutputFormat::from_extension(p, usd)?.unwrap_or(OutputFormat::Json),
+                None => OutputFormat::Json,
+            },
+        })
+    }
+}
+
+#[derive(Clone, Copy, PartialEq, ValueEnum)]
+pub(crate) enum FormatArg {
+    Json,
+    Csv,
+    /// A USD text layer: one DistantLight per track, animated per frame
+    Usda,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+pub(crate) enum NonFiniteArg {
+    Error,
+    Zero,
+}
+
+pub(crate) fn progress_bar(len: usize, quiet: bool) -> ProgressBar {
+    if quiet || len < 2 {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::with_draw_target(Some(len as u64), ProgressDrawTarget::stderr());
+    if let Ok(style) =
+        ProgressStyle::with_template("{bar:40} {pos}/{len} frames  {per_sec}  eta {eta}")
+    {
+        pb.set_style(style);
+    }
+    pb
+}
+
+/// Prints the frames that failed (the first [`SHOWN_FAILURES`] with their errors) and the
+/// frames that have no file, and gives the exit status: 0 when there are none, else 1.
+pub(crate) fn print_failures(
+    failed: &[(i64, &str)],
+    missing: &sequence::Missing,
+    named: u64,
+) -> ExitCode {
+    for (frame, error) in failed.iter().take(SHOWN_FAILURES) {
+        eprintln!("probecut: frame {frame} failed: {error}");
+    }
+    if failed.len() > SHOWN_FAILURES {
+        eprintln!(
+            "probecut: … and {} more failures (every one is listed in the output's \"failed\")",
+            failed.len() - SHOWN_FAILURES
+        );
+    }
+    if !missing.is_empty() {
+        eprintln!("probecut: {missing} of the {named} named have no file");
+    }
+    if failed.is_empty() && missing.is_empty() {
+        return ExitCode::SUCCESS;
+    }
+    if !failed.is_empty() {
+        let numbers: Vec<i64> = failed.iter().map(|f| f.0).collect();
+        let shown = list(&numbers[..numbers.len().min(SHOWN_FAILURES)]);
+        let more = if numbers.len() > SHOWN_FAILURES {
+            ", …"
+        } else {
+            ""
+        };
+        eprintln!(
+            "probecut: {} of {named} frames failed: {shown}{more}",
+            failed.len()
+        );
+    }
+    ExitCode::from(1)
+}
+
+/// How many failed frames are printed one per line; the rest are counted.
+pub(crate) const SHOWN_FAILURES: usize = 20;
+
+pub(crate) fn nonfinite(n: NonFiniteArg) -> NonFinite {
+    match n {
+        NonFiniteArg::Error => NonFinite::Error,
+        NonFiniteArg::Zero => NonFinite::Zero,
+    }
+}
+
+/// The exact values of the lights file's frames, when source frames are given.
+pub(crate) fn exact_for(
+    file: &LightsFile,
+    sources: &SourceArgs,
+) -> Result<Option<Vec<ExactFrame>>, probecut::Error> {
+    if sources.frames.is_empty() {
+        return Ok(None);
+    }
+    let found = sequence::resolve(&sources.frames, None)?.frames;
+    let read = sources.read.options()?;
+    let pb = progress_bar(file.frames.len(), sources.quiet);
+    pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &pb).map(Some)
+}
+
+/// The most lights any command makes per frame: more than the pixels of a 2K frame; beyond
+/// it a count is surely a typo, and would only exhaust memory.
+pub(crate) const MAX_LIGHTS: usize = 1 << 22;
+
+/// Checks a light count given to option `name`: 1 ≤ n ≤ [`MAX_LIGHTS`].
+pub(crate) fn check_count(name: &str, n: usize) -> Result<(), probecut::Error> {
+    if (1..=MAX_LIGHTS).contains(&n) {
+        Ok(())
+    } else {
+        Err(probecut::Error::Settings(format!(
+            "{name} {n}: give a count from 1 to {MAX_LIGHTS}"
+        )))
+    }
+}
+
+/// A whole number from `low` to `high`, as an option's value.
+pub(crate) fn whole(text: &str, low: u64, high: u64) -> Result<u64, String> {
+    match text.trim().parse::<i128>() {
+        Ok(n) if n >= low as i128 && n <= high as i128 => Ok(n as u64),
+        Ok(_) => Err(format!("must be a whole number from {low} to {high}")),
+        Err(_) => Err(format!(
+            "{text:?} is not a whole number (from {low} to {high})"
+        )),
+    }
+}
+
+/// A light count: 1 to [`MAX_LIGHTS`].
+pub(crate) fn count(text: &str) -> Result<usize, String> {
+    whole(text, 1, MAX_LIGHTS as u64).map(|n| n as usize)
+}
+
+/// A small positive count (repeats).
+pub(crate) fn small_count(text: &str) -> Result<usize, String> {
+    whole(text, 1, 10_000).map(|n| n as usize)
+}
+
+/// A small positive count (seeds).
+pub(crate) fn small_count_u64(text: &str) -> Result<u64, String> {
+    whole(text, 1, 10_000)
+}
+
+/// Worker threads: 1 to 4096.
+pub(crate) fn threads(text: &str) -> Result<usize, String> {
+    whole(text, 1, 4096).map(|n| n as usize)
+}
+
+/// A smoothing radius in frames: 0 to 100000.
+pub(crate) fn radius(text: &str) -> Result<usize, String> {
+    whole(text, 0, 100_000).map(|n| n as usize)
+}
+
+/// A pixel limit: at least 1, at most 2^40.
+pub(crate) fn pixels(text: &str) -> Result<u64, String> {
+    whole(text, 1, 1 << 40)
+}
+
+/// A finite number ≥ 0.
+pub(crate) fn non_negative(text: &str) -> Result<f64, String> {
+    match text.trim().parse::<f64>() {
+        Ok(v) if v.is_finite() && v >= 0.0 => Ok(v),
+        Ok(_) => Err("must be a finite number ≥ 0".into()),
+        Err(_) => Err(format!("{text:?} is not a number")),
+    }
+}
+
+/// A gate angle in degrees: above 0, at most 180.
+pub(crate) fn gate_degrees(text: &str) -> Result<f64, String> {
+    match non_negative(text) {
+        Ok(v) if v > 0.0 && v <= 180.0 => Ok(v),
+        _ => Err("must be an angle in degrees above 0 and at most 180".into()),
+    }
+}
+
+/// A percentage (5%) or a fraction (0.05), finite and ≥ 0, for the option `name`.
+pub(crate) fn parse_fraction(name: &str, t: &str) -> Result<f64, probecut::Error> {
+    let bad = || {
+        probecut::Error::Settings(format!(
+            "{name} {t:?}: give a percentage like 5% or a fraction like 0.05"
+        ))
+    };
+    let v = match t.strip_suffix('%') {
+        Some(p) => p.trim().parse::<f64>().map_err(|_| bad())? / 100.0,
+        None => t.trim().parse::<f64>().map_err(|_| bad())?,
+    };
+    if v.is_finite() && v >= 0.0 {
+        Ok(v)
+    } else {
+        Err(bad())
+    }
+}
+
+pub(crate) fn cut_settings(lights: usize, place: PlaceArg, split: SplitArg) -> CutSettings {
+    CutSettings {
+        lights,
+        placement: match place {
+            PlaceArg::Centroid => Placement::Centroid,
+            PlaceArg::Center => Placement::Center,
+        },
+        split: match split {
+            SplitArg::Median => Split::Median,
+            SplitArg::Variance => Split::Variance,
+        },
+    }
+}
+
+/// Frame numbers as a short list: 1001-1003, 1007.
+pub(crate) fn list(frames: &[i64]) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    let mut i = 0;
+    while i < frames.len() {
+        let mut j = i;
+        while j + 1 < frames.len() && frames[j + 1] == frames[j] + 1 {
+            j += 1;
+        }
+        parts.push(if j > i {
+            format!("{}-{}", frames[i], frames[j])
+        } else {
+            frames[i].to_string()
+        });
+        i = j + 1;
+    }
+    parts.join(", ")
+}

@@ -1,0 +1,98 @@
+//! `probecut eval`: speed against error for every method and count.
+
+use super::*;
+use probecut::eval::{EvalSettings, Method};
+use probecut::io::sequence::{self, FrameSet};
+use probecut::pipeline::{self};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub(crate) struct EvalArgs {
+    /// Probes: files, a pattern, or a directory (every frame is evaluated)
+    #[arg(required = true)]
+    pub(crate) inputs: Vec<String>,
+    /// Frames of a sequence to evaluate: A-B, A-B:step or A-Bxstep, comma-separated
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub(crate) frames: Option<String>,
+    /// Light counts, comma separated
+    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [4usize, 16, 64, 256, 1024], allow_negative_numbers = true, value_parser = count)]
+    pub(crate) lights: Vec<usize>,
+    /// Methods, comma separated: median-centroid, median-center, variance, sh9, sampled
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_value = "median-centroid,median-center,variance,sh9,sampled"
+    )]
+    pub(crate) methods: Vec<String>,
+    /// Timed runs per measurement (the median is reported)
+    #[arg(long, default_value_t = 7, allow_negative_numbers = true, value_parser = small_count)]
+    pub(crate) repeats: usize,
+    /// Seeds the sampled baseline's errors are averaged over
+    #[arg(long, default_value_t = 16, allow_negative_numbers = true, value_parser = small_count_u64)]
+    pub(crate) seeds: u64,
+    /// Output directory for eval.md, eval.csv, eval.svg
+    #[arg(short = 'o', long, default_value = "eval")]
+    pub(crate) output: PathBuf,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    /// NaN and infinite pixels: refuse the frame, or count them as black
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    pub(crate) nonfinite: NonFiniteArg,
+}
+
+pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
+    let methods = args
+        .methods
+        .iter()
+        .map(|m| {
+            Method::from_name(m.trim()).ok_or_else(|| {
+                probecut::Error::Settings(format!(
+                    "--methods: unknown method {m:?} (median-centroid, median-center, variance, sh9, sampled)"
+                ))
+            })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    if args.lights.is_empty() {
+        return Err(probecut::Error::Settings(
+            "--lights: give at least one count".into(),
+        ));
+    }
+    for &n in &args.lights {
+        check_count("--lights", n)?;
+    }
+    let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
+    let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
+    if !resolved.missing.is_empty() {
+        eprintln!("probecut: {} have no file", resolved.missing);
+    }
+    let frames = resolved.frames;
+    let settings = EvalSettings {
+        methods,
+        counts: args.lights,
+        repeats: args.repeats.max(1),
+        seeds: args.seeds.max(1),
+        ..EvalSettings::default()
+    };
+    let read = args.read.options()?;
+    let mut rows = Vec::new();
+    for source in &frames {
+        let name = source
+            .path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_else(|| source.path.display().to_string());
+        eprintln!("probecut eval: {name}");
+        let (loaded, decode_ms) =
+            pipeline::timed_load(source, &read, nonfinite(args.nonfinite), settings.repeats)?;
+        rows.extend(probecut::eval::evaluate(
+            &name,
+            &loaded.probe,
+            decode_ms,
+            &settings,
+        ));
+    }
+    probecut::report::eval_outputs::save(&rows, &args.output)?;
+    eprintln!("probecut: wrote {}", args.output.join("eval.md").display());
+    Ok(ExitCode::SUCCESS)
+}

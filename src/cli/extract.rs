@@ -1,0 +1,193 @@
+//! `probecut extract`: cut every frame of a sequence.
+
+use super::*;
+use probecut::cut::adaptive::Budget;
+use probecut::io::frame::ReadOptions;
+use probecut::io::output::OutputFormat;
+use probecut::io::sequence::{self, FrameSet};
+use probecut::pipeline::{self, ExtractOptions};
+use probecut::temporal::smooth::SmoothSettings;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub(crate) struct ExtractArgs {
+    /// A pattern ('probe.####.exr', 'probe.%04d.exr'), a directory, or one or more files
+    #[arg(required = true)]
+    pub(crate) inputs: Vec<String>,
+    /// Frames to cut: A-B, A-B:step or A-Bxstep, comma-separated (1001-1048x2,1100); frames
+    /// missing from the list are reported
+    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
+    pub(crate) frames: Option<String>,
+    /// Lights per frame (any count, not only powers of two)
+    #[arg(short = 'n', long, default_value_t = 64, allow_negative_numbers = true, value_parser = count)]
+    pub(crate) lights: usize,
+    /// Where each light sits in its region
+    #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
+    pub(crate) place: PlaceArg,
+    /// How regions are cut: Debevec's median cut, or variance minimisation (more accurate
+    /// for the same count, about 3× slower per frame)
+    #[arg(long, value_enum, default_value_t = SplitArg::Median)]
+    pub(crate) split: SplitArg,
+    /// Per frame, the fewest lights whose diffuse RMS error is at most this (1% or 0.01);
+    /// --lights is then ignored
+    #[arg(long, value_name = "ERROR")]
+    pub(crate) max_error: Option<String>,
+    /// The most lights --max-error may use per frame
+    #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = count)]
+    pub(crate) max_lights: usize,
+    /// Merge lights holding less than this share of their frame's energy (0.1% or 0.001)
+    /// into their nearest neighbour
+    #[arg(long, value_name = "SHARE")]
+    pub(crate) min_share: Option<String>,
+    #[command(flatten)]
+    pub(crate) out: OutputArgs,
+    #[command(flatten)]
+    pub(crate) read: ReadArgs,
+    /// NaN and infinite pixels: refuse the frame, or count them as black
+    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
+    pub(crate) nonfinite: NonFiniteArg,
+    /// Refuse frames whose header declares more pixels than this (checked before decoding)
+    #[arg(long, default_value_t = 1 << 28, allow_negative_numbers = true, value_parser = pixels)]
+    pub(crate) max_pixels: u64,
+    /// Worker threads (default: one per core); the output is identical for any count
+    #[arg(long, allow_negative_numbers = true, value_parser = threads)]
+    pub(crate) threads: Option<usize>,
+    /// No progress bar
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+    /// Temporally coherent cut: the split tree kept from frame to frame (axes and positions
+    /// with hysteresis, the seam turning with the lighting, sub-pixel split positions), so
+    /// lights move continuously; frames are cut in order. With `--split variance` it keeps
+    /// the per-frame greedy variance tree (exactly N lights, the variance cut's accuracy):
+    /// the recommended mode for sequences. With the median split a pixel holding about a
+    /// light's share of the energy is a light of its own, and a few of the N lights may be
+    /// held in reserve for a growing sun
+    #[arg(long)]
+    pub(crate) coherent: bool,
+    /// Cut the K frames before the first (by frame number, those that exist) without
+    /// writing them, so that a coherent chunk of a farm job starts from a settled tree
+    #[arg(long, value_name = "K", default_value_t = 0)]
+    pub(crate) warmup: usize,
+    /// Also give every light a track id (as `probecut track`)
+    #[arg(long)]
+    pub(crate) track: bool,
+    #[command(flatten)]
+    pub(crate) matching: MatchArgs,
+    /// Also smooth along the tracks (as `probecut smooth`; implies --track)
+    #[arg(long)]
+    pub(crate) smooth: bool,
+    /// Smoothing window radius in frames
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = radius)]
+    pub(crate) radius: usize,
+}
+
+pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
+    check_count("--lights", args.lights)?;
+    check_count("--max-lights", args.max_lights)?;
+    let format = args.out.format()?;
+    let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
+    let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
+    let frames = resolved.frames;
+    if range.is_none() {
+        let gaps = sequence::gaps(&frames);
+        if !gaps.is_empty() {
+            eprintln!(
+                "probecut: warning: the sequence has gaps: {gaps} (give --frames to treat them as failures)"
+            );
+        }
+    }
+    let warmup = match (args.warmup, frames.first()) {
+        (0, _) | (_, None) => Vec::new(),
+        (k, Some(first)) => {
+            let k = i64::try_from(k).unwrap_or(i64::MAX).min(1_000_000);
+            let before = FrameSet {
+                spans: vec![sequence::Span {
+                    first: first.frame.saturating_sub(k),
+                    last: first.frame.saturating_sub(1),
+                    step: 1,
+                }],
+            };
+            sequence::resolve(&args.inputs, Some(&before))
+                .map(|r| r.frames)
+                .unwrap_or_default()
+        }
+    };
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output(out, frames.iter().chain(&warmup).map(|f| f.path.as_path()))?;
+    }
+    if !warmup.is_empty() && !args.coherent {
+        eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
+    }
+    let options = ExtractOptions {
+        warmup,
+        cut: cut_settings(args.lights, args.place, args.split),
+        read: ReadOptions {
+            max_pixels: args.max_pixels,
+            ..args.read.options()?
+        },
+        nonfinite: nonfinite(args.nonfinite),
+        threads: args.threads,
+        coherent: args.coherent,
+        budget: Budget {
+            max_error: args
+                .max_error
+                .as_deref()
+                .map(|t| parse_fraction("--max-error", t))
+                .transpose()?,
+            max_lights: args.max_lights,
+            min_share: args
+                .min_share
+                .as_deref()
+                .map(|t| parse_fraction("--min-share", t))
+                .transpose()?,
+        },
+    };
+    if options.budget.max_error.is_some_and(|e| e <= 0.0) || args.max_lights == 0 {
+        return Err(probecut::Error::Settings(
+            "--max-error needs a target above 0 and --max-lights at least 1".into(),
+        ));
+    }
+    if options.budget.min_share.is_some_and(|s| s > 1.0) {
+        return Err(probecut::Error::Settings(
+            "--min-share is a share of the frame's energy: give at most 100% (1.0)".into(),
+        ));
+    }
+    let matching = args.matching.settings()?;
+    let pb = progress_bar(frames.len(), args.quiet);
+    let mut file = pipeline::extract(&frames, &options, &pb)?;
+    let usda_needs_tracks = matches!(format, OutputFormat::Usda(_)) && file.frames.len() > 1;
+    if usda_needs_tracks && !(args.track || args.smooth) {
+        eprintln!("probecut: --format usda on a sequence: tracking the lights (one DistantLight per track)");
+    }
+    if args.track || args.smooth || usda_needs_tracks {
+        pipeline::track(&mut file, &matching)?;
+    }
+    if args.smooth {
+        pipeline::smooth(
+            &mut file,
+            &SmoothSettings {
+                radius: args.radius,
+            },
+        );
+    }
+    file.missing = resolved.missing;
+    let failed: Vec<(i64, &str)> = file
+        .failed
+        .iter()
+        .map(|f| (f.frame, f.error.as_str()))
+        .collect();
+    let named = frames.len() as u64 + file.missing.count;
+    if file.frames.is_empty() {
+        // Nothing usable: an old output stays as it was.
+        print_failures(&failed, &file.missing, named);
+        return Err(probecut::Error::Sequence(format!(
+            "no frame could be cut, so nothing was written{}",
+            match &args.out.output {
+                Some(out) => format!(" to {}", out.display()),
+                None => String::new(),
+            }
+        )));
+    }
+    file.save(args.out.output.as_deref(), format)?;
+    Ok(print_failures(&failed, &file.missing, named))
+}

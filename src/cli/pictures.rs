@@ -1,0 +1,210 @@
+//! `probecut preview` and `probecut render`: pictures of frames and their lights.
+
+use super::*;
+use probecut::io::lights_file::LightsFile;
+use probecut::io::sequence::{self, FrameSet};
+use probecut::pipeline::{self};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub(crate) struct PreviewArgs {
+    #[command(flatten)]
+    pub(crate) source: PictureInputs,
+    /// Lights per frame
+    #[arg(short = 'n', long, default_value_t = 64, allow_negative_numbers = true, value_parser = count)]
+    pub(crate) lights: usize,
+    /// Draw the lights of this tracked lights file (by frame number), coloured by track,
+    /// instead of cutting
+    #[arg(long)]
+    pub(crate) tracks: Option<PathBuf>,
+    /// Exposure in stops: radiance × 2^EV [default: the frame's log-average at 18% grey]
+    #[arg(long, value_name = "EV", allow_negative_numbers = true)]
+    pub(crate) exposure: Option<f64>,
+    /// Picture width in pixels [default: the frame's, at least 512]
+    #[arg(long)]
+    pub(crate) width: Option<u32>,
+    /// Mark the axes: +Z at the centre, +X a quarter in, +Y at the top
+    #[arg(long)]
+    pub(crate) axes: bool,
+    /// Output PNG for one frame; a directory for several (preview.FRAME.png)
+    #[arg(short = 'o', long, default_value = "preview.png")]
+    pub(crate) output: PathBuf,
+}
+
+#[derive(clap::Args)]
+pub(crate) struct RenderArgs {
+    #[command(flatten)]
+    pub(crate) source: PictureInputs,
+    /// Light counts, one column each, comma separated
+    #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [16usize, 64, 256], allow_negative_numbers = true, value_parser = count)]
+    pub(crate) lights: Vec<usize>,
+    /// Sphere diameter in pixels
+    #[arg(long, default_value_t = 128)]
+    pub(crate) size: u32,
+    /// Output PNG for one frame; a directory for several (render.FRAME.png)
+    #[arg(short = 'o', long, default_value = "render.png")]
+    pub(crate) output: PathBuf,
+}
+
+/// Where each frame's picture goes: `output` itself for one frame, `output/NAME.FRAME.png`
+/// for several. Err when several frames are asked to go into one .png file.
+pub(crate) fn picture_paths(
+    output: &std::path::Path,
+    name: &str,
+    frames: &[sequence::FrameSource],
+) -> Result<Vec<PathBuf>, probecut::Error> {
+    if frames.len() == 1 {
+        probecut::io::check_output(output, [frames[0].path.as_path()])?;
+        return Ok(vec![output.to_path_buf()]);
+    }
+    if output
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+    {
+        return Err(probecut::Error::Settings(format!(
+            "{} frames cannot go into one file {}: give a directory with -o",
+            frames.len(),
+            output.display()
+        )));
+    }
+    std::fs::create_dir_all(output).map_err(|source| probecut::Error::Write {
+        path: output.to_path_buf(),
+        source,
+    })?;
+    Ok(frames
+        .iter()
+        .map(|f| output.join(format!("{name}.{}.png", f.frame)))
+        .collect())
+}
+
+/// Draws a picture of every frame with `draw`, which writes the frame's PNG to the path
+/// given; failures are listed and the other frames still drawn (exit 1), as in extract.
+pub(crate) fn pictures(
+    source: &PictureInputs,
+    output: &std::path::Path,
+    name: &str,
+    mut draw: impl FnMut(
+        &sequence::FrameSource,
+        &pipeline::LoadedFrame,
+        &std::path::Path,
+    ) -> Result<(), probecut::Error>,
+) -> Result<ExitCode, probecut::Error> {
+    let range = source.frames.as_deref().map(FrameSet::parse).transpose()?;
+    let resolved = sequence::resolve(&source.inputs, range.as_ref())?;
+    let frames = resolved.frames;
+    let paths = picture_paths(output, name, &frames)?;
+    let read = source.read.options()?;
+    let mut errors = Vec::new();
+    for (f, path) in frames.iter().zip(&paths) {
+        let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))
+            .and_then(|loaded| draw(f, &loaded, path));
+        match result {
+            Ok(()) => eprintln!("probecut: wrote {}", path.display()),
+            Err(e) if frames.len() == 1 && resolved.missing.is_empty() => return Err(e),
+            Err(e) => errors.push((f.frame, e.to_string())),
+        }
+    }
+    let failed: Vec<(i64, &str)> = errors.iter().map(|(f, e)| (*f, e.as_str())).collect();
+    let named = frames.len() as u64 + resolved.missing.count;
+    Ok(print_failures(&failed, &resolved.missing, named))
+}
+
+pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
+    use probecut::picture::preview::{preview, PreviewSettings};
+    if let Some(ev) = args.exposure {
+        if !ev.is_finite() {
+            return Err(probecut::Error::Settings(format!(
+                "--exposure {ev}: give a finite number of stops"
+            )));
+        }
+    }
+    check_count("--lights", args.lights)?;
+    if let Some(w) = args.width {
+        if !(16..=16384).contains(&w) {
+            return Err(probecut::Error::Settings(format!(
+                "--width {w}: give 16 to 16384 pixels"
+            )));
+        }
+    }
+    let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
+    let settings = cut_settings(args.lights, args.source.place, args.source.split);
+    let mut workspace = probecut::cut::Workspace::default();
+    pictures(&args.source, &args.output, "preview", |f, loaded, path| {
+        let (lights, ids) = match &tracks {
+            Some(file) => {
+                let record = file
+                    .frames
+                    .iter()
+                    .find(|r| r.frame == f.frame)
+                    .ok_or_else(|| {
+                        probecut::Error::Sequence(format!(
+                            "frame {} is not in {}",
+                            f.frame,
+                            args.tracks
+                                .as_deref()
+                                .map(|p| p.display().to_string())
+                                .unwrap_or_default()
+                        ))
+                    })?;
+                record.check_source(&f.path, &loaded.probe)?;
+                let lights: Vec<_> = record.lights.iter().map(|l| l.light()).collect();
+                let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
+                (lights, ids)
+            }
+            None => (workspace.cut(&loaded.probe, &settings).lights, None),
+        };
+        let picture = PreviewSettings {
+            width: args.width.unwrap_or((loaded.probe.width as u32).max(512)),
+            exposure: args.exposure.map(|ev| 2f64.powf(ev)),
+            axes: args.axes,
+        };
+        let (img, _) = preview(&loaded.probe, &lights, ids.as_deref(), &picture);
+        probecut::picture::save_png(&img, path)
+    })
+}
+
+pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
+    if args.lights.is_empty() {
+        return Err(probecut::Error::Settings(
+            "--lights: give at least one count".into(),
+        ));
+    }
+    for &n in &args.lights {
+        check_count("--lights", n)?;
+    }
+    if !(8..=2048).contains(&args.size) {
+        return Err(probecut::Error::Settings(format!(
+            "--size {}: give 8 to 2048 pixels",
+            args.size
+        )));
+    }
+    let mut workspace = probecut::cut::Workspace::default();
+    pictures(&args.source, &args.output, "render", |_, loaded, path| {
+        let sets: Vec<(usize, Vec<probecut::cut::Light>)> = args
+            .lights
+            .iter()
+            .map(|&n| {
+                (
+                    n,
+                    workspace
+                        .cut(
+                            &loaded.probe,
+                            &cut_settings(n, args.source.place, args.source.split),
+                        )
+                        .lights,
+                )
+            })
+            .collect();
+        let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
+        for e in &errors {
+            eprintln!(
+                "probecut: {} lights: diffuse RMS {:.3}%, glossy RMS {:.2}%",
+                e.lights,
+                e.diffuse_rms * 100.0,
+                e.glossy_rms * 100.0
+            );
+        }
+        probecut::picture::save_png(&img, path)
+    })
+}

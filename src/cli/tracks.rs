@@ -1,0 +1,262 @@
+//! The commands on lights files: `track`, `report`, `smooth`, `check`, `merge`.
+
+use super::*;
+use probecut::io::lights_file::{self, LightsFile};
+use probecut::io::sequence::{self};
+use probecut::measure::flicker::{self};
+use probecut::pipeline::{self};
+use probecut::report::{check, Report};
+use probecut::temporal::smooth::SmoothSettings;
+use probecut::temporal::track::MatchSettings;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(clap::Args)]
+pub(crate) struct TrackArgs {
+    /// A lights file from `extract`
+    pub(crate) lights: PathBuf,
+    #[command(flatten)]
+    pub(crate) matching: MatchArgs,
+    #[command(flatten)]
+    pub(crate) out: OutputArgs,
+}
+
+pub(crate) fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
+    let settings = args.matching.settings()?;
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output(out, [args.lights.as_path()])?;
+    }
+    let mut file = LightsFile::load(&args.lights)?;
+    let format = args.out.format()?;
+    pipeline::track(&mut file, &settings)?;
+    file.save(args.out.output.as_deref(), format)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(clap::Args)]
+pub(crate) struct ReportArgs {
+    /// A tracked lights file (from `track`, `smooth` or `extract --track`)
+    pub(crate) tracks: PathBuf,
+    #[command(flatten)]
+    pub(crate) sources: SourceArgs,
+    /// Output: a directory for report.html and report.json, or a page `NAME.html` (with
+    /// report.json beside it)
+    #[arg(short = 'o', long, default_value = "report")]
+    pub(crate) output: PathBuf,
+}
+
+pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
+    let (page, json) = Report::make_dir(&args.output)?;
+    for out in [&page, &json] {
+        probecut::io::check_output(out, [args.tracks.as_path()])?;
+    }
+    let file = LightsFile::load(&args.tracks)?;
+    if !file.is_tracked() {
+        return Err(probecut::Error::Input {
+            path: args.tracks.clone(),
+            message: "has no track ids; run `probecut track` on it first".into(),
+        });
+    }
+    let exact = exact_for(&file, &args.sources)?;
+    let tracked = file.tracked_frames();
+    let measures = flicker::measure(&tracked, exact.as_deref());
+    let report = Report::new(
+        &args.tracks.display().to_string(),
+        &file.settings,
+        exact.is_some(),
+        measures,
+        probecut::report::timelines(&tracked),
+    );
+    let page = report.save(&args.output)?;
+    eprintln!("probecut: wrote {}", page.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(clap::Args)]
+pub(crate) struct SmoothArgs {
+    /// A tracked lights file (an untracked one is tracked first, with default matching)
+    pub(crate) tracks: PathBuf,
+    #[command(flatten)]
+    pub(crate) sources: SourceArgs,
+    /// Window radius in frames (the window is 2r + 1 frames)
+    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = radius)]
+    pub(crate) radius: usize,
+    #[command(flatten)]
+    pub(crate) out: OutputArgs,
+}
+
+pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
+    let format = args.out.format()?;
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output(out, [args.tracks.as_path()])?;
+    }
+    let mut file = LightsFile::load(&args.tracks)?;
+    if !file.is_tracked() {
+        eprintln!(
+            "probecut: {} has no track ids; tracking it with the default matching",
+            args.tracks.display()
+        );
+        pipeline::track(&mut file, &MatchSettings::default())?;
+    }
+    let settings = SmoothSettings {
+        radius: args.radius,
+    };
+    let before_frames = file.tracked_frames();
+    // With the source frames, the smoothed directions get each frame's own energy; without
+    // them only the file's own lights can be blended.
+    let exact = if args.sources.frames.is_empty() {
+        pipeline::smooth(&mut file, &settings);
+        None
+    } else {
+        let found = sequence::resolve(&args.sources.frames, None)?.frames;
+        let read = args.sources.read.options()?;
+        let pb = progress_bar(file.frames.len(), args.sources.quiet);
+        let nf = nonfinite(args.sources.nonfinite);
+        Some(pipeline::smooth_with_frames(
+            &mut file, &settings, &found, &read, nf, &pb,
+        )?)
+    };
+    if exact.is_some() {
+        let before = flicker::measure(&before_frames, exact.as_deref()).summary;
+        let after = flicker::measure(&file.tracked_frames(), exact.as_deref()).summary;
+        eprintln!("{:<24} {:>12} {:>12}", "measure", "per-frame", "smoothed");
+        for ((name, b, _), (_, a, _)) in check::measures(&before)
+            .into_iter()
+            .zip(check::measures(&after))
+        {
+            let f = |v: Option<f64>| v.map(|v| format!("{v:.5}")).unwrap_or_else(|| "—".into());
+            eprintln!("{name:<24} {:>12} {:>12}", f(b), f(a));
+        }
+    }
+    file.save(args.out.output.as_deref(), format)?;
+    Ok(ExitCode::SUCCESS)
+}
+
+#[derive(clap::Args)]
+pub(crate) struct CheckArgs {
+    /// The report.json to check
+    pub(crate) report: PathBuf,
+    /// A baseline report.json to compare with
+    #[arg(long)]
+    pub(crate) baseline: Option<PathBuf>,
+    /// How much worse than the baseline a measure may get: 5% or 0.05
+    #[arg(long, default_value = "5%")]
+    pub(crate) tolerance: String,
+    /// Largest allowed jitter (degrees)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_jitter: Option<f64>,
+    /// Largest allowed energy flicker
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_energy_flicker: Option<f64>,
+    /// Largest allowed churn (tracks ended + begun per frame pair)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_churn: Option<f64>,
+    /// Largest allowed diffuse total-variation ratio (needs a report made with --frames)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_diffuse_tv: Option<f64>,
+    /// Largest allowed glossy total-variation ratio (needs a report made with --frames)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_glossy_tv: Option<f64>,
+    /// Largest allowed diffuse excess flicker (needs a report made with --frames)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_diffuse_excess: Option<f64>,
+    /// Largest allowed glossy excess flicker (needs a report made with --frames)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_glossy_excess: Option<f64>,
+}
+
+pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
+    let tolerance = parse_fraction("--tolerance", &args.tolerance)?;
+    let limits: Vec<(&'static str, f64)> = [
+        ("jitter_deg", args.max_jitter),
+        ("energy_flicker", args.max_energy_flicker),
+        ("churn", args.max_churn),
+        ("diffuse_tv_ratio", args.max_diffuse_tv),
+        ("glossy_tv_ratio", args.max_glossy_tv),
+        ("diffuse_excess_flicker", args.max_diffuse_excess),
+        ("glossy_excess_flicker", args.max_glossy_excess),
+    ]
+    .into_iter()
+    .filter_map(|(n, v)| v.map(|v| (n, v)))
+    .collect();
+    if args.baseline.is_none() && limits.is_empty() {
+        return Err(probecut::Error::Settings(
+            "check needs --baseline or at least one --max-… limit".into(),
+        ));
+    }
+    let now = Report::load(&args.report)?;
+    let mut found = Vec::new();
+    if let Some(b) = &args.baseline {
+        let baseline = Report::load(b)?;
+        found.extend(check::against_baseline(
+            &baseline.summary,
+            &now.summary,
+            tolerance,
+        ));
+    }
+    found.extend(
+        check::against_limits(&now.summary, &limits).map_err(|name| probecut::Error::Input {
+            path: args.report.clone(),
+            message: format!(
+                "has no {name} (make the report with --frames for the exact comparisons)"
+            ),
+        })?,
+    );
+    if found.is_empty() {
+        println!(
+            "probecut check: ok ({} measures compared)",
+            check::measures(&now.summary)
+                .iter()
+                .filter(|m| m.1.is_some())
+                .count()
+        );
+        return Ok(ExitCode::SUCCESS);
+    }
+    for r in &found {
+        println!(
+            "regressed: {}: {} → {} ({})",
+            r.measure, r.baseline, r.now, r.bound
+        );
+    }
+    Ok(ExitCode::from(1))
+}
+
+#[derive(clap::Args)]
+pub(crate) struct MergeArgs {
+    /// Lights files of disjoint frame ranges, made with the same settings
+    #[arg(required = true)]
+    pub(crate) parts: Vec<PathBuf>,
+    #[command(flatten)]
+    pub(crate) out: OutputArgs,
+}
+
+pub(crate) fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
+    let format = args.out.format()?;
+    if let Some(out) = &args.out.output {
+        probecut::io::check_output(out, args.parts.iter().map(|p| p.as_path()))?;
+    }
+    let files = args
+        .parts
+        .iter()
+        .map(|p| LightsFile::load(p).map(|f| (p.clone(), f)))
+        .collect::<Result<Vec<_>, _>>()?;
+    if files.iter().any(|(_, f)| f.tracking.is_some()) {
+        eprintln!(
+            "probecut: track ids are dropped by merge; run `probecut track` on the merged file"
+        );
+    }
+    let merged = lights_file::merge(&files)?;
+    if merged.settings.coherent && files.len() > 1 && merged.settings.warmup.is_none() {
+        eprintln!(
+            "probecut: warning: these are coherent chunks cut without --warmup: each chunk's \
+             first frame starts from a fresh tree, so the lights may jump at the boundaries; \
+             cut each chunk with --warmup 8 (or more) to start it from a settled tree"
+        );
+    }
+    merged.save(args.out.output.as_deref(), format)?;
+    Ok(if merged.failed.is_empty() && merged.missing.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
