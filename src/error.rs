@@ -58,6 +58,13 @@ pub enum Error {
     #[error("{path}: {count} pixels are NaN or infinite; pass --nonfinite zero to treat them as black", path = path.display())]
     NonFinite { path: PathBuf, count: u64 },
 
+    #[error("a {width}×{height} frame needs {width}·{height} pixels, and {pixels} were given")]
+    Shape {
+        width: usize,
+        height: usize,
+        pixels: usize,
+    },
+
     #[error("{0}")]
     Sequence(String),
 

@@ -1,8 +1,39 @@
 //! probecut: median-cut point lights for every frame of an HDR light-probe sequence.
 //!
-//! The pipeline, one module per stage: read ([`io`]) → cut ([`cut`]) → measure ([`measure`]),
-//! wired for whole sequences by [`pipeline`]. The math modules ([`sphere`], [`cut`],
-//! [`measure`]) are pure functions with no I/O.
+//! The pipeline, one module per stage: read ([`io`]) → cut ([`cut`]) → match and smooth
+//! ([`temporal`]) → measure and report ([`measure`], [`report`]), wired for whole
+//! sequences by [`pipeline`]. The math modules ([`sphere`], [`cut`], [`measure`],
+//! [`temporal`]) are pure functions with no I/O.
+//!
+//! Frames need not come from files. A lat-long frame in memory, cut into 16 lights whose
+//! energy is the frame's, then two frames of a sequence cut coherently and tracked:
+//!
+//! ```
+//! use probecut::cut::coherent::CoherentCut;
+//! use probecut::cut::{cut_probe, total_rgb, CutSettings, Placement, Split};
+//! use probecut::probe::Probe;
+//! use probecut::temporal::track::{track_ids, MatchSettings};
+//!
+//! // A 64×32 sky of radiance 1 with a small bright sun.
+//! let (w, h) = (64, 32);
+//! let mut rgb = vec![[1.0f32; 3]; w * h];
+//! rgb[10 * w + 20] = [5000.0, 4000.0, 3000.0];
+//! let frame = Probe::new(w, h, rgb)?;
+//!
+//! let settings = CutSettings { lights: 16, placement: Placement::Centroid, split: Split::Variance };
+//! let cut = cut_probe(&frame, &settings);
+//! assert_eq!(cut.lights.len(), 16);
+//! let (lights, exact) = (total_rgb(&cut.lights), frame.total_rgb());
+//! assert!((lights[0] / exact[0] - 1.0).abs() < 1e-9); // Σ rgb = ∫ L dΩ
+//!
+//! // A sequence: the same tree followed from frame to frame, then track ids.
+//! let mut coherent = CoherentCut::new(16, Split::Variance);
+//! let first = coherent.cut(&frame).lights;
+//! let second = coherent.cut(&frame).lights;
+//! let (ids, _) = track_ids(&[&first, &second], &MatchSettings::default()).expect("tracked");
+//! assert_eq!(ids[0], ids[1]); // an unchanged frame keeps every light's track
+//! # Ok::<(), probecut::Error>(())
+//! ```
 
 // Per-channel and per-row sums are written as index loops because they read like the
 // formulas they implement (Σ_c, Σ_y); clippy's iterator rewrite would hide that.

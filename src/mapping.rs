@@ -183,8 +183,10 @@ pub fn disc_to_latlong(input: &Probe, mapping: Mapping, yaw_degrees: f64) -> Pro
         .map(|(i, e)| e.map(|c| (c / d_omega[i / w]) as f32))
         .collect();
     Probe {
+        width: w,
+        height: h,
+        rgb,
         luminance: input.luminance,
-        ..Probe::new(w, h, rgb)
     }
 }
 

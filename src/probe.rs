@@ -104,19 +104,41 @@ pub fn sanitize_pixels(pixels: &mut [[f32; 3]]) -> PixelCounts {
 }
 
 impl Probe {
-    /// A probe of the given pixels, with the paper's luminance weights.
-    pub fn new(width: usize, height: usize, rgb: Vec<[f32; 3]>) -> Self {
-        Probe {
+    /// A probe of the given pixels (row-major, top row first), with the paper's luminance
+    /// weights. Err unless there are `width` × `height` ≥ 1 of them.
+    ///
+    /// ```
+    /// use probecut::probe::Probe;
+    /// let sky = Probe::new(8, 4, vec![[1.0, 1.0, 1.0]; 32])?;
+    /// assert_eq!((sky.width, sky.height), (8, 4));
+    /// assert!(Probe::new(8, 4, vec![[1.0; 3]; 31]).is_err());
+    /// # Ok::<(), probecut::Error>(())
+    /// ```
+    pub fn new(width: usize, height: usize, rgb: Vec<[f32; 3]>) -> crate::Result<Self> {
+        if width == 0 || height == 0 || width.checked_mul(height) != Some(rgb.len()) {
+            return Err(crate::Error::Shape {
+                width,
+                height,
+                pixels: rgb.len(),
+            });
+        }
+        Ok(Probe {
             width,
             height,
             rgb,
             luminance: LUMINANCE,
-        }
+        })
     }
 
-    /// A probe of one radiance everywhere.
+    /// A probe of one radiance everywhere (at least one pixel on each side).
     pub fn constant(width: usize, height: usize, rgb: [f32; 3]) -> Self {
-        Probe::new(width, height, vec![rgb; width * height])
+        let (width, height) = (width.max(1), height.max(1));
+        Probe {
+            width,
+            height,
+            rgb: vec![rgb; width * height],
+            luminance: LUMINANCE,
+        }
     }
 
     /// Monochrome energy Y of a radiance in this frame's RGB.

@@ -42,7 +42,17 @@ pub fn row_weighted_direction(
     )
 }
 
-/// Unit direction of the lat-long position (u, v), both in [0, 1].
+/// Unit direction of the lat-long position (u, v), both in [0, 1]: OpenEXR's map,
+/// λ = π(1 − 2u), φ = π(½ − v), d = (cos φ sin λ, sin φ, cos φ cos λ).
+///
+/// ```
+/// use probecut::sphere::direction_from_uv;
+/// use glam::DVec3;
+/// let near = |a: DVec3, b: DVec3| (a - b).length() < 1e-12;
+/// assert!(near(direction_from_uv(0.5, 0.5), DVec3::Z)); // the image centre is +Z
+/// assert!(near(direction_from_uv(0.25, 0.5), DVec3::X)); // u = ¼ is +X
+/// assert!(near(direction_from_uv(0.5, 0.0), DVec3::Y)); // the top row is +Y
+/// ```
 pub fn direction_from_uv(u: f64, v: f64) -> DVec3 {
     let (sin_t, cos_t) = (PI * v).sin_cos();
     let (sin_l, cos_l) = longitude(u).sin_cos();

@@ -784,7 +784,8 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
                 [0, 1, 2].map(|c| s.iter().map(|p| p[c]).sum::<f32>() / 4.0)
             })
             .collect(),
-    );
+    )
+    .unwrap();
     for f in 0..24 {
         let p = common::motions::frame("turn", &half, f).unwrap();
         let path = dir.path().join(format!("turn.{}.exr", 1001 + f));

@@ -424,7 +424,7 @@ fn read_square(rel: &str) -> Probe {
     .unwrap();
     let rgb = image.layer_data.channel_data.pixels;
     let s = image.layer_data.size;
-    Probe::new(s.width(), s.height(), rgb)
+    Probe::new(s.width(), s.height(), rgb).unwrap()
 }
 
 /// One scene stored in Rec. 709 and in ACEScg (through the 3×3 matrix, each file with its

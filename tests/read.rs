@@ -74,7 +74,7 @@ fn lossy_codecs_match_openimageio_within_codec_tolerance() {
     }
     for name in ["half_dwaa", "half_dwab"] {
         let p = read(&format!("codecs/{name}.exr"));
-        let reference = Probe::new(128, 64, raw(&format!("codecs/{name}.oiio.f32")));
+        let reference = Probe::new(128, 64, raw(&format!("codecs/{name}.oiio.f32"))).unwrap();
         let worst = worst_relative(&p.rgb, &reference.rgb, 1.0);
         let total = common::rel3(p.total_rgb(), reference.total_rgb());
         eprintln!("{name}: worst sample {worst:e}, total energy {total:e}");

@@ -574,7 +574,7 @@ fn read_exr(
             ),
         });
     }
-    let mut probe = Probe::new(size.width(), size.height(), pixels.rgb);
+    let mut probe = frame_of(path, size.width(), size.height(), pixels.rgb)?;
     if let Some(sink) = pixels.sink {
         feed_rows(&mut probe, pixels.rows_out, sink);
     }
@@ -665,7 +665,16 @@ fn read_exr_layer(path: &Path, meta: &exr::meta::MetaData, name: &str) -> Result
             ]
         })
         .collect();
-    Ok(Probe::new(w, h, rgb))
+    frame_of(path, w, h, rgb)
+}
+
+/// The probe of a decoded file's pixels; a count that does not fit its size is an error
+/// of that file.
+fn frame_of(path: &Path, width: usize, height: usize, rgb: Vec<[f32; 3]>) -> Result<Probe> {
+    Probe::new(width, height, rgb).map_err(|e| Error::Input {
+        path: path.to_path_buf(),
+        message: e.to_string(),
+    })
 }
 
 fn hdr_err(path: &Path, e: image::ImageError) -> Error {
@@ -691,5 +700,5 @@ fn read_hdr(
         .map_err(|e| hdr_err(path, e))?
         .into_rgb32f();
     let rgb = img.pixels().map(|p| p.0).collect();
-    Ok(Probe::new(w as usize, h as usize, rgb))
+    frame_of(path, w as usize, h as usize, rgb)
 }
