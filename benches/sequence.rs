@@ -5,7 +5,6 @@
 mod common;
 
 use criterion::{criterion_group, criterion_main, Criterion, Throughput};
-use indicatif::ProgressBar;
 use probecut::io::frame::{read_frame, ReadOptions};
 use probecut::io::sequence::FrameSource;
 use probecut::pipeline;
@@ -41,7 +40,7 @@ fn sequence(c: &mut Criterion) {
     });
     let options = common::options_64(Some(2));
     g.bench_function("extract_64", |b| {
-        b.iter(|| pipeline::extract(&frames, &options, &ProgressBar::hidden()).expect("ok"))
+        b.iter(|| pipeline::extract(&frames, &options, &pipeline::quietly).expect("ok"))
     });
     g.finish();
 }

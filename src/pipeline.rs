@@ -15,7 +15,6 @@ use crate::probe::{NoSink, NonFinite, PixelCounts, Probe};
 use crate::temporal::smooth::SmoothSettings;
 use crate::temporal::track::{track_ids, MatchSettings};
 use crate::temporal::TrackedFrame;
-use indicatif::{ParallelProgressIterator, ProgressBar};
 use rayon::prelude::*;
 
 thread_local! {
@@ -23,6 +22,23 @@ thread_local! {
     /// table is 16 MB, and allocating it afresh costs page faults on every frame. (rayon's
     /// `map_init` would make one per split job, which for short sequences is one per frame.)
     static WORKSPACE: std::cell::RefCell<Workspace> = std::cell::RefCell::new(Workspace::default());
+}
+
+/// Told once per frame done, from whichever worker thread did it (a progress bar, a log).
+pub type Progress<'a> = &'a (dyn Fn() + Sync);
+
+/// A [`Progress`] that tells no one.
+pub fn quietly() {}
+
+/// How the frames of a sequence are cut.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CutMode {
+    /// Every frame cut on its own, in parallel.
+    #[default]
+    PerFrame,
+    /// The temporally coherent cut ([`CoherentCut`]): each frame follows the previous
+    /// frame's tree.
+    Coherent,
 }
 
 /// Everything `extract` needs besides the frames.
@@ -33,8 +49,9 @@ pub struct ExtractOptions {
     pub nonfinite: NonFinite,
     /// Worker threads; None = one per core.
     pub threads: Option<usize>,
-    /// Cut with the temporally coherent cut (frames in order; decoding still parallel).
-    pub coherent: bool,
+    /// Each frame on its own, or the temporally coherent cut (frames in order; decoding
+    /// still parallel).
+    pub mode: CutMode,
     /// Adaptive count and merging of small lights.
     pub budget: Budget,
     /// Frames cut before the first, in order, and not written: a coherent chunk of a
@@ -158,9 +175,9 @@ pub fn extract_frame_with(
 pub fn extract(
     frames: &[FrameSource],
     options: &ExtractOptions,
-    progress: &ProgressBar,
+    progress: Progress,
 ) -> Result<LightsFile> {
-    if options.coherent
+    if options.mode == CutMode::Coherent
         && (options.budget.max_error.is_some() || options.budget.min_share.is_some())
     {
         return Err(Error::Settings(
@@ -171,13 +188,13 @@ pub fn extract(
     }
     let gate = Gate::new(options.read.max_memory);
     let run = || -> Vec<Result<FrameRecord, FailedFrame>> {
-        if options.coherent {
+        if options.mode == CutMode::Coherent {
             return extract_coherent(frames, options, progress);
         }
         frames
             .par_iter()
-            .progress_with(progress.clone())
             .map(|f| WORKSPACE.with_borrow_mut(|ws| extract_frame_with(ws, f, options, &gate)))
+            .inspect(|_| progress())
             .collect()
     };
     let results = match options.threads {
@@ -188,7 +205,6 @@ pub fn extract(
             .map_err(|e| Error::Settings(format!("cannot start {n} threads: {e}")))?
             .install(run),
     };
-    progress.finish_and_clear();
     let (mut done, mut failed) = (Vec::new(), Vec::new());
     for r in results {
         match r {
@@ -207,7 +223,7 @@ pub fn extract(
             layer: options.read.layer.clone(),
             mapping: options.read.mapping,
             yaw_degrees: options.read.yaw_degrees,
-            coherent: options.coherent,
+            coherent: options.mode == CutMode::Coherent,
             split: options.cut.split,
             max_error: options.budget.max_error,
             max_lights: options.budget.max_error.map(|_| options.budget.max_lights),
@@ -228,7 +244,7 @@ pub fn extract(
 fn extract_coherent(
     frames: &[FrameSource],
     options: &ExtractOptions,
-    progress: &ProgressBar,
+    progress: Progress,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
     let chunk = 2 * rayon::current_num_threads().max(1);
     let mut coherent = CoherentCut::new(options.cut.lights, options.cut.split);
@@ -270,7 +286,7 @@ fn extract_coherent(
             // A warm-up frame only moves the tree on; one that fails is passed over.
             if !warming {
                 out.push(result);
-                progress.inc(1);
+                progress();
             }
         }
     }
@@ -309,7 +325,7 @@ fn with_sources<T: Send>(
     sources: &[FrameSource],
     read: &ReadOptions,
     nonfinite: NonFinite,
-    progress: &ProgressBar,
+    progress: Progress,
     each: impl Fn(usize, &LoadedFrame) -> T + Sync,
 ) -> Result<Vec<T>> {
     let by_frame: std::collections::HashMap<i64, &FrameSource> =
@@ -323,7 +339,6 @@ fn with_sources<T: Send>(
     let gate = Gate::new(read.max_memory);
     let results: Vec<Result<T>> = wanted
         .par_iter()
-        .progress_with(progress.clone())
         .map(|&(k, frame, src)| {
             let src = src.ok_or_else(|| {
                 Error::Sequence(format!(
@@ -336,10 +351,11 @@ fn with_sources<T: Send>(
             let loaded = load_with_header(src, header, read, nonfinite)
                 .map_err(|e| Error::Sequence(format!("frame {frame}: {e}")))?;
             file.frames[k].check_source(&src.path, &loaded.probe)?;
-            Ok(each(k, &loaded))
+            let done = each(k, &loaded);
+            progress();
+            Ok(done)
         })
         .collect();
-    progress.finish_and_clear();
     results.into_iter().collect()
 }
 
@@ -350,7 +366,7 @@ pub fn exact_frames(
     sources: &[FrameSource],
     read: &ReadOptions,
     nonfinite: NonFinite,
-    progress: &ProgressBar,
+    progress: Progress,
 ) -> Result<Vec<ExactFrame>> {
     with_sources(file, sources, read, nonfinite, progress, |_, loaded| {
         ExactFrame::of(&loaded.probe)
@@ -367,7 +383,7 @@ pub fn smooth_with_frames(
     sources: &[FrameSource],
     read: &ReadOptions,
     nonfinite: NonFinite,
-    progress: &ProgressBar,
+    progress: Progress,
 ) -> Result<Vec<ExactFrame>> {
     let frames = file.tracked_frames();
     let directions = crate::temporal::smooth::smooth_directions(&frames, settings);

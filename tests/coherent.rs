@@ -239,12 +239,15 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
             read: Default::default(),
             nonfinite: Default::default(),
             threads: Some(2),
-            coherent,
+            mode: if coherent {
+                pipeline::CutMode::Coherent
+            } else {
+                pipeline::CutMode::PerFrame
+            },
             budget: Default::default(),
             warmup: Vec::new(),
         };
-        let mut file =
-            pipeline::extract(&frames, &options, &indicatif::ProgressBar::hidden()).unwrap();
+        let mut file = pipeline::extract(&frames, &options, &pipeline::quietly).unwrap();
         pipeline::track(&mut file, &Default::default()).unwrap();
         measure(&file.tracked_frames(), Some(&exact)).summary
     };

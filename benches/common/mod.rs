@@ -73,7 +73,7 @@ pub fn options_64(threads: Option<usize>) -> ExtractOptions {
         read: ReadOptions::default(),
         nonfinite: NonFinite::Error,
         threads,
-        coherent: false,
+        mode: Default::default(),
         budget: Default::default(),
         warmup: Vec::new(),
     }

@@ -328,7 +328,11 @@ pub(crate) fn exact_for(
     let found = sequence::resolve(&sources.frames, None)?.frames;
     let read = sources.read.options()?;
     let pb = progress_bar(file.frames.len(), sources.quiet);
-    pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &pb).map(Some)
+    let exact = pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &|| {
+        pb.inc(1)
+    });
+    pb.finish_and_clear();
+    exact.map(Some)
 }
 
 /// The most lights any command makes per frame: more than the pixels of a 2K frame; beyond

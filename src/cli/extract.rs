@@ -5,7 +5,7 @@ use probecut::cut::adaptive::Budget;
 use probecut::io::frame::ReadOptions;
 use probecut::io::output::OutputFormat;
 use probecut::io::sequence::{self, FrameSet};
-use probecut::pipeline::{self, ExtractOptions};
+use probecut::pipeline::{self, CutMode, ExtractOptions};
 use probecut::temporal::smooth::SmoothSettings;
 use std::process::ExitCode;
 
@@ -127,7 +127,11 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         },
         nonfinite: nonfinite(args.nonfinite),
         threads: args.threads,
-        coherent: args.coherent,
+        mode: if args.coherent {
+            CutMode::Coherent
+        } else {
+            CutMode::PerFrame
+        },
         budget: Budget {
             max_error: args
                 .max_error
@@ -154,7 +158,9 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     }
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);
-    let mut file = pipeline::extract(&frames, &options, &pb)?;
+    let file = pipeline::extract(&frames, &options, &|| pb.inc(1));
+    pb.finish_and_clear();
+    let mut file = file?;
     let usda_needs_tracks = matches!(format, OutputFormat::Usda(_)) && file.frames.len() > 1;
     if usda_needs_tracks && !(args.track || args.smooth) {
         eprintln!("probecut: --format usda on a sequence: tracking the lights (one DistantLight per track)");

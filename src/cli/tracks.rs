@@ -112,9 +112,10 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
         let read = args.sources.read.options()?;
         let pb = progress_bar(file.frames.len(), args.sources.quiet);
         let nf = nonfinite(args.sources.nonfinite);
-        Some(pipeline::smooth_with_frames(
-            &mut file, &settings, &found, &read, nf, &pb,
-        )?)
+        let exact =
+            pipeline::smooth_with_frames(&mut file, &settings, &found, &read, nf, &|| pb.inc(1));
+        pb.finish_and_clear();
+        Some(exact?)
     };
     if exact.is_some() {
         let before = flicker::measure(&before_frames, exact.as_deref()).summary;
