@@ -55,6 +55,7 @@ pub const ACES2065: Primaries = Primaries {
 
 impl Primaries {
     /// The named spaces of `--primaries`: rec709, srgb, rec2020, acescg, aces2065.
+    #[must_use]
     pub fn named(name: &str) -> Option<Primaries> {
         match name.to_ascii_lowercase().as_str() {
             "rec709" | "srgb" => Some(REC709),
@@ -67,6 +68,7 @@ impl Primaries {
 
     /// The RGB→XYZ matrix (rows X, Y, Z), or None when the chromaticities are degenerate
     /// (a y of 0, or primaries on one line).
+    #[must_use]
     pub fn rgb_to_xyz(&self) -> Option<[[f64; 3]; 3]> {
         let column = |[x, y]: [f64; 2]| -> Option<[f64; 3]> {
             (y.abs() > 1e-12 && x.is_finite() && y.is_finite())
@@ -86,6 +88,7 @@ impl Primaries {
     }
 
     /// The luminance weights: the Y row of [`Primaries::rgb_to_xyz`].
+    #[must_use]
     pub fn luminance_weights(&self) -> Option<[f64; 3]> {
         self.rgb_to_xyz().map(|m| m[1])
     }
@@ -93,6 +96,7 @@ impl Primaries {
 
 /// The matrix taking RGB in space `from` to RGB in space `to` (same white assumed; no
 /// chromatic adaptation).
+#[must_use]
 pub fn conversion(from: &Primaries, to: &Primaries) -> Option<[[f64; 3]; 3]> {
     let a = from.rgb_to_xyz()?;
     let b = invert(&to.rgb_to_xyz()?)?;
@@ -102,11 +106,13 @@ pub fn conversion(from: &Primaries, to: &Primaries) -> Option<[[f64; 3]; 3]> {
 }
 
 /// M·v.
+#[must_use]
 pub fn mul(m: &[[f64; 3]; 3], v: [f64; 3]) -> [f64; 3] {
     std::array::from_fn(|i| m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2])
 }
 
 /// The inverse of a 3×3 matrix, None when it is singular.
+#[must_use]
 pub fn invert(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     let c = |i: usize, j: usize| {
         let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
@@ -124,6 +130,10 @@ pub fn invert(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
 }
 
 /// Parses `--luminance-weights R,G,B`: three finite weights ≥ 0 with a positive sum.
+///
+/// # Errors
+///
+/// Text that is not three finite numbers ≥ 0 separated by commas, or whose sum is 0.
 pub fn parse_weights(text: &str) -> Result<[f64; 3]> {
     let bad = || {
         Error::Settings(format!(
@@ -157,8 +167,12 @@ pub enum Weights {
 }
 
 impl Weights {
-    /// The weights for a frame whose file declares `declared` primaries (if any). Err when
-    /// the declared chromaticities are degenerate and nothing overrides them.
+    /// The weights for a frame whose file declares `declared` primaries (if any); a file
+    /// that declares none gets the paper's.
+    ///
+    /// # Errors
+    ///
+    /// Degenerate chromaticities (declared or given) with nothing that overrides them.
     pub fn resolve(&self, declared: Option<Primaries>) -> std::result::Result<[f64; 3], String> {
         let from = |p: Primaries| {
             p.luminance_weights()

@@ -37,6 +37,7 @@ impl Method {
         Method::Sampled,
     ];
 
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Method::MedianCentroid => "median-centroid",
@@ -48,6 +49,7 @@ impl Method {
     }
 
     /// The method of a name from [`name`](Self::name).
+    #[must_use]
     pub fn from_name(name: &str) -> Option<Method> {
         Method::ALL.into_iter().find(|m| m.name() == name)
     }
@@ -183,6 +185,7 @@ struct Errors {
 }
 
 /// Evaluates every method and count on one sanitised frame.
+#[must_use]
 pub fn evaluate(name: &str, probe: &Probe, decode_ms: f64, settings: &EvalSettings) -> Vec<Row> {
     let normals = fibonacci_sphere(settings.normals);
     let glossy = Lobe::Phong(GLOSSY_EXPONENT);

@@ -38,6 +38,9 @@
 // Per-channel and per-row sums are written as index loops because they read like the
 // formulas they implement (Σ_c, Σ_y); clippy's iterator rewrite would hide that.
 #![allow(clippy::needless_range_loop)]
+// Of the pedantic lints, these two are kept: every public function that can fail says how,
+// and a value that is computed to be used cannot be dropped by accident.
+#![warn(clippy::missing_errors_doc, clippy::must_use_candidate)]
 
 pub mod colour;
 pub mod cut;

@@ -17,15 +17,19 @@ pub struct Region {
 }
 
 impl Region {
+    #[must_use]
     pub fn new(x0: u32, y0: u32, x1: u32, y1: u32) -> Self {
         Region { x0, y0, x1, y1 }
     }
+    #[must_use]
     pub fn width(&self) -> u32 {
         self.x1 - self.x0
     }
+    #[must_use]
     pub fn height(&self) -> u32 {
         self.y1 - self.y0
     }
+    #[must_use]
     pub fn pixels(&self) -> u64 {
         self.width() as u64 * self.height() as u64
     }
@@ -58,22 +62,26 @@ pub struct Light {
 impl Light {
     /// The light's monochrome energy, Y of its rgb with the paper's weights (what tracking
     /// and the stability measures compare).
+    #[must_use]
     pub fn energy(&self) -> f64 {
         self.energy_with(LUMINANCE)
     }
 
     /// Y = w · rgb for luminance weights `w`.
+    #[must_use]
     pub fn energy_with(&self, w: [f64; 3]) -> f64 {
         w[0] * self.rgb[0] + w[1] * self.rgb[1] + w[2] * self.rgb[2]
     }
 
     /// Lat-long position of the light's direction.
+    #[must_use]
     pub fn uv(&self) -> [f64; 2] {
         sphere::uv_from_direction(self.direction)
     }
 }
 
 /// Σ of the lights' rgb.
+#[must_use]
 pub fn total_rgb(lights: &[Light]) -> [f64; 3] {
     lights.iter().fold([0.0; 3], |mut t, l| {
         for c in 0..3 {

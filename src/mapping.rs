@@ -39,6 +39,7 @@ pub enum Mapping {
 
 impl Mapping {
     /// The name used on the command line and in lights files.
+    #[must_use]
     pub fn name(self) -> &'static str {
         match self {
             Mapping::Latlong => "latlong",
@@ -67,6 +68,7 @@ impl Mapping {
     }
 
     /// Direction of disc position (a, b), r = √(a² + b²) ≤ 1.
+    #[must_use]
     pub fn disc_direction(self, a: f64, b: f64) -> DVec3 {
         let r = (a * a + b * b).sqrt();
         if r < 1e-15 {
@@ -104,6 +106,7 @@ impl Mapping {
 
     /// Solid angle of pixel (x, y) of an S×S disc image (0 outside the disc), integrated
     /// over `k × k` sub-samples.
+    #[must_use]
     pub fn pixel_solid_angle(self, x: usize, y: usize, size: usize, k: usize) -> f64 {
         self.subsamples(x, y, size, k)
             .map_or(0.0, |s| s.map(|(_, _, o)| o).sum())
@@ -112,6 +115,7 @@ impl Mapping {
 
 /// The lat-long height used for an S×S disc image: H = S/2 (at least 1), so the lat-long's
 /// pixel angle π/H matches the angular map's 2π/S at its centre.
+#[must_use]
 pub fn latlong_height(size: usize) -> usize {
     (size / 2).max(1)
 }
@@ -143,6 +147,7 @@ fn subsample_count(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usi
 /// Resamples a square disc image (`mapping` angular or mirror ball) into a lat-long frame
 /// of height [`latlong_height`], its directions turned by `yaw` degrees about +Y. Energy is
 /// conserved: Σ L·dΩ of the result equals Σ over the disc of L·dΩ of the input.
+#[must_use]
 pub fn disc_to_latlong(input: &Probe, mapping: Mapping, yaw_degrees: f64) -> Probe {
     let size = input.width;
     let h = latlong_height(size);
@@ -192,6 +197,7 @@ pub fn disc_to_latlong(input: &Probe, mapping: Mapping, yaw_degrees: f64) -> Pro
 
 /// ∫ L dΩ per channel of a disc image under its own mapping: Σ over pixels of L × the
 /// pixel's solid angle (integrated over `k × k` sub-samples).
+#[must_use]
 pub fn disc_total_rgb(input: &Probe, mapping: Mapping, k: usize) -> [f64; 3] {
     let mut total = [0.0f64; 3];
     for y in 0..input.height {

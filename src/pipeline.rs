@@ -66,6 +66,11 @@ pub struct LoadedFrame {
 }
 
 /// Reads a frame and applies the sample policy (negatives → 0; non-finite → error or 0).
+///
+/// # Errors
+///
+/// See [`crate::io::frame::read_header`] and [`crate::io::frame::read_frame_with_header`];
+/// also non-finite pixels under [`NonFinite::Error`].
 pub fn load_frame(
     source: &FrameSource,
     read: &ReadOptions,
@@ -93,6 +98,10 @@ fn load_with_header(
 
 /// Reads and sanitises a frame, then decodes it `repeats` times more for the median decode
 /// time (ms). A frame that cannot be read fails at once.
+///
+/// # Errors
+///
+/// As [`load_frame`].
 pub fn timed_load(
     source: &FrameSource,
     read: &ReadOptions,
@@ -126,6 +135,10 @@ fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> F
 }
 
 /// Reads and cuts one frame.
+///
+/// # Errors
+///
+/// The frame's failure, as a [`FailedFrame`] naming it and its error.
 pub fn extract_frame(
     source: &FrameSource,
     options: &ExtractOptions,
@@ -137,6 +150,10 @@ pub fn extract_frame(
 /// Reads and cuts one frame, reusing a workspace's memory, once the gate has room for it.
 /// A frame that is large against the budget (a quarter of it per thread) gets tables of
 /// its own, freed when it is done, so that idle threads hold no memory the gate has let go.
+///
+/// # Errors
+///
+/// The frame's failure, as a [`FailedFrame`] naming it and its error.
 pub fn extract_frame_with(
     workspace: &mut Workspace,
     source: &FrameSource,
@@ -172,6 +189,12 @@ pub fn extract_frame_with(
 
 /// Cuts every frame, in parallel on `options.threads` threads; frames that fail are listed,
 /// not fatal. The result is in frame order and bit-identical for any thread count.
+///
+/// # Errors
+///
+/// Settings that cannot go together (`--coherent` with an adaptive count), or threads that
+/// cannot be started. Frames that fail are not errors: they are listed in the result's
+/// `failed`.
 pub fn extract(
     frames: &[FrameSource],
     options: &ExtractOptions,
@@ -294,6 +317,11 @@ fn extract_coherent(
 }
 
 /// Gives every light of a lights file a track id (see [`crate::temporal::track`]).
+///
+/// # Errors
+///
+/// A pair of frames with more than [`crate::temporal::assign::MAX_PAIRS`] pairs of lights
+/// within the gate.
 pub fn track(file: &mut LightsFile, settings: &MatchSettings) -> Result<()> {
     let frames = file.tracked_frames();
     let lights: Vec<&[crate::cut::Light]> = frames.iter().map(|f| f.lights.as_slice()).collect();
@@ -361,6 +389,11 @@ fn with_sources<T: Send>(
 
 /// The exact lobe values of every frame of `file`, integrating the source frames found in
 /// `sources` by frame number, in parallel. Err names the first frame that cannot be had.
+///
+/// # Errors
+///
+/// A frame of the file that is not among `sources`, cannot be read, or is of another size
+/// than the file's record of it.
 pub fn exact_frames(
     file: &LightsFile,
     sources: &[FrameSource],
@@ -377,6 +410,10 @@ pub fn exact_frames(
 /// that frame's own energy nearest each direction ([`crate::temporal::smooth::reintegrate`]),
 /// reading the source frames; returns their exact values for the measures. The file is
 /// changed only when every frame could be read.
+///
+/// # Errors
+///
+/// As [`exact_frames`]; the file is then unchanged.
 pub fn smooth_with_frames(
     file: &mut LightsFile,
     settings: &SmoothSettings,

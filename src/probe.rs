@@ -8,12 +8,14 @@ pub const LUMINANCE: [f64; 3] = [0.2125, 0.7154, 0.0721];
 
 /// Monochrome energy Y of a linear RGB radiance.
 #[inline]
+#[must_use]
 pub fn luminance(rgb: [f32; 3]) -> f64 {
     LUMINANCE[0] * rgb[0] as f64 + LUMINANCE[1] * rgb[1] as f64 + LUMINANCE[2] * rgb[2] as f64
 }
 
 /// Y = w · rgb for luminance weights `w`.
 #[inline]
+#[must_use]
 pub fn luminance_with(w: &[f64; 3], rgb: [f32; 3]) -> f64 {
     // Clamped at 0: a space with an imaginary primary (ACES2065's blue has a negative
     // weight) can give a real, non-negative pixel a negative Y, which is no energy.
@@ -114,6 +116,10 @@ impl Probe {
     /// assert!(Probe::new(8, 4, vec![[1.0; 3]; 31]).is_err());
     /// # Ok::<(), probecut::Error>(())
     /// ```
+    ///
+    /// # Errors
+    ///
+    /// A side of 0, or a pixel count other than `width` × `height`.
     pub fn new(width: usize, height: usize, rgb: Vec<[f32; 3]>) -> crate::Result<Self> {
         if width == 0 || height == 0 || width.checked_mul(height) != Some(rgb.len()) {
             return Err(crate::Error::Shape {
@@ -131,6 +137,7 @@ impl Probe {
     }
 
     /// A probe of one radiance everywhere (at least one pixel on each side).
+    #[must_use]
     pub fn constant(width: usize, height: usize, rgb: [f32; 3]) -> Self {
         let (width, height) = (width.max(1), height.max(1));
         Probe {
@@ -143,12 +150,14 @@ impl Probe {
 
     /// Monochrome energy Y of a radiance in this frame's RGB.
     #[inline]
+    #[must_use]
     pub fn y(&self, rgb: [f32; 3]) -> f64 {
         luminance_with(&self.luminance, rgb)
     }
 
     /// Radiance of pixel (x, y).
     #[inline]
+    #[must_use]
     pub fn at(&self, x: usize, y: usize) -> [f32; 3] {
         self.rgb[y * self.width + x]
     }
@@ -162,6 +171,11 @@ impl Probe {
     /// Sets negative samples to zero and handles non-finite pixels by `policy`.
     /// With [`NonFinite::Error`] and any non-finite pixel, returns `Err(count)`; the frame
     /// is then refused (its samples may already have been changed).
+    ///
+    /// # Errors
+    ///
+    /// Err(count) of the non-finite pixels under [`NonFinite::Error`] (the probe is
+    /// unchanged).
     pub fn sanitize(&mut self, policy: NonFinite) -> Result<PixelCounts, u64> {
         let counts = sanitize_pixels(&mut self.rgb);
         if counts.nonfinite > 0 && policy == NonFinite::Error {
@@ -171,6 +185,7 @@ impl Probe {
     }
 
     /// ∫ L dΩ per channel: Σ over pixels of radiance × pixel solid angle, in f64.
+    #[must_use]
     pub fn total_rgb(&self) -> [f64; 3] {
         let d_omega = sphere::row_solid_angles(self.width, self.height);
         let mut total = [0.0f64; 3];
@@ -191,6 +206,7 @@ impl Probe {
     /// The probe turned about +Y: each row resampled linearly at columns x + W·degrees/360
     /// (wrapping across the seam), so the content moves towards −x; Σ over a row is kept
     /// exactly. Used to make turning sequences for tests and studies.
+    #[must_use]
     pub fn turned(&self, degrees: f64) -> Probe {
         let w = self.width;
         let mut out = Probe {
@@ -213,6 +229,7 @@ impl Probe {
     }
 
     /// Multiplies every sample by `k`.
+    #[must_use]
     pub fn scaled(&self, k: f32) -> Probe {
         Probe {
             width: self.width,

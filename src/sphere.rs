@@ -15,12 +15,14 @@ use std::f64::consts::PI;
 
 /// Longitude λ = π(1 − 2u) of the lat-long position u.
 #[inline]
+#[must_use]
 pub fn longitude(u: f64) -> f64 {
     PI * (1.0 - 2.0 * u)
 }
 
 /// Direction of polar angle θ (from +Y) and longitude λ, given as their sines and cosines.
 #[inline]
+#[must_use]
 pub fn from_angles(sin_theta: f64, cos_theta: f64, sin_lon: f64, cos_lon: f64) -> DVec3 {
     DVec3::new(sin_theta * sin_lon, cos_theta, sin_theta * cos_lon)
 }
@@ -28,6 +30,7 @@ pub fn from_angles(sin_theta: f64, cos_theta: f64, sin_lon: f64, cos_lon: f64) -
 /// Σ e·d over pixels of one row (polar angle θ), from the row's sums Σ e, Σ e sin λ and
 /// Σ e cos λ: (sin θ Σ e sin λ, cos θ Σ e, sin θ Σ e cos λ).
 #[inline]
+#[must_use]
 pub fn row_weighted_direction(
     sin_theta: f64,
     cos_theta: f64,
@@ -53,6 +56,7 @@ pub fn row_weighted_direction(
 /// assert!(near(direction_from_uv(0.25, 0.5), DVec3::X)); // u = ¼ is +X
 /// assert!(near(direction_from_uv(0.5, 0.0), DVec3::Y)); // the top row is +Y
 /// ```
+#[must_use]
 pub fn direction_from_uv(u: f64, v: f64) -> DVec3 {
     let (sin_t, cos_t) = (PI * v).sin_cos();
     let (sin_l, cos_l) = longitude(u).sin_cos();
@@ -61,6 +65,7 @@ pub fn direction_from_uv(u: f64, v: f64) -> DVec3 {
 
 /// Lat-long position (u, v) of a direction; the inverse of [`direction_from_uv`].
 /// `d` need not be normalised. u lies in [0, 1), v in [0, 1].
+#[must_use]
 pub fn uv_from_direction(d: DVec3) -> [f64; 2] {
     let len = d.length();
     if len == 0.0 || !len.is_finite() {
@@ -81,6 +86,7 @@ pub fn uv_from_direction(d: DVec3) -> [f64; 2] {
 }
 
 /// Direction through the centre of pixel (x, y) of a W×H lat-long image.
+#[must_use]
 pub fn pixel_direction(x: usize, y: usize, width: usize, height: usize) -> DVec3 {
     direction_from_uv(
         (x as f64 + 0.5) / width as f64,
@@ -89,16 +95,19 @@ pub fn pixel_direction(x: usize, y: usize, width: usize, height: usize) -> DVec3
 }
 
 /// Polar angle θ (radians from +Y) at the centre of row y of an image H rows tall.
+#[must_use]
 pub fn row_theta(y: usize, height: usize) -> f64 {
     PI * (y as f64 + 0.5) / height as f64
 }
 
 /// Solid angle (sr) of one pixel in row y: dΩ = (2π/W)(π/H)·sin θ at the row centre.
+#[must_use]
 pub fn pixel_solid_angle(y: usize, width: usize, height: usize) -> f64 {
     (2.0 * PI / width as f64) * (PI / height as f64) * row_theta(y, height).sin()
 }
 
 /// Solid angle (sr) of every row's pixels, top to bottom.
+#[must_use]
 pub fn row_solid_angles(width: usize, height: usize) -> Vec<f64> {
     (0..height)
         .map(|y| pixel_solid_angle(y, width, height))
@@ -119,6 +128,7 @@ pub struct PixelAngles {
 
 impl PixelAngles {
     /// The angles of a W×H lat-long image's pixel centres.
+    #[must_use]
     pub fn new(width: usize, height: usize) -> Self {
         let (sin_lon, cos_lon) = (0..width)
             .map(|x| longitude((x as f64 + 0.5) / width as f64).sin_cos())
@@ -133,6 +143,7 @@ impl PixelAngles {
     }
 
     /// Direction through the centre of pixel (x, y).
+    #[must_use]
     pub fn direction(&self, x: usize, y: usize) -> DVec3 {
         from_angles(
             self.sin_theta[y],
@@ -144,6 +155,7 @@ impl PixelAngles {
 }
 
 /// `n` unit vectors spread evenly over the sphere (a Fibonacci lattice), deterministic.
+#[must_use]
 pub fn fibonacci_sphere(n: usize) -> Vec<DVec3> {
     let golden_angle = PI * (3.0 - 5f64.sqrt());
     (0..n)
@@ -157,6 +169,7 @@ pub fn fibonacci_sphere(n: usize) -> Vec<DVec3> {
 }
 
 /// Angle in radians between two directions, accurate for small and large angles.
+#[must_use]
 pub fn angle_between(a: DVec3, b: DVec3) -> f64 {
     let (a, b) = (a.normalize_or_zero(), b.normalize_or_zero());
     a.cross(b).length().atan2(a.dot(b))

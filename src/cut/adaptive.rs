@@ -41,6 +41,7 @@ pub struct Budget {
 /// smaller), carrying the block's Σ L·dΩ per channel, at the block's energy centroid on the
 /// sphere (its centre when it has no energy). A sun inside one block keeps its direction,
 /// so only the spread within blocks is lost, which diffuse irradiance barely sees.
+#[must_use]
 pub fn downsample(probe: &Probe, f: usize) -> Vec<Light> {
     let f = f.max(1);
     let (w, h) = (probe.width, probe.height);
@@ -65,6 +66,7 @@ pub fn downsample(probe: &Probe, f: usize) -> Vec<Light> {
 
 /// The block size that brings a frame to at most [`COARSE_WIDTH`] blocks across: the
 /// smallest power of two that does.
+#[must_use]
 pub fn coarse_factor(width: usize) -> usize {
     let mut f = 1;
     while width / f > COARSE_WIDTH {
@@ -81,6 +83,7 @@ pub struct ErrorReference {
 
 impl ErrorReference {
     /// The reference for a sanitised frame.
+    #[must_use]
     pub fn new(probe: &Probe) -> Self {
         let coarse = downsample(probe, coarse_factor(probe.width));
         let normals = sphere::fibonacci_sphere(ERROR_NORMALS);
@@ -89,6 +92,7 @@ impl ErrorReference {
     }
 
     /// Diffuse RMS error of the lights, relative to the mean (0 for a frame with no energy).
+    #[must_use]
     pub fn error(&self, lights: &[Light]) -> f64 {
         relative_errors(&lights_irradiance(lights, &self.normals), &self.exact).0
     }
@@ -139,6 +143,7 @@ pub fn smallest_count(
 /// nearest remaining neighbour, the weakest first (ties: the earlier light), until every
 /// light holds at least that share or one light is left. Energy is Y = `luminance` · rgb.
 /// Σ rgb is unchanged.
+#[must_use]
 pub fn merge_small(mut lights: Vec<Light>, share: f64, luminance: [f64; 3]) -> Vec<Light> {
     let energy = |l: &Light| l.energy_with(luminance);
     let total: f64 = lights.iter().map(energy).sum();

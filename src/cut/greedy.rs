@@ -68,6 +68,7 @@ pub struct GreedyTree {
 
 impl GreedyTree {
     /// How many leaves (lights) the tree has.
+    #[must_use]
     pub fn leaves(&self) -> usize {
         self.nodes.iter().filter(|n| **n == Node::Leaf).count()
     }
@@ -239,6 +240,7 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
 /// Cuts a frame into `n` fractional regions by the kept greedy variance tree (see the
 /// module's comment), following `previous` where hysteresis allows; returns the regions
 /// (depth first) and this frame's tree.
+#[must_use]
 pub fn greedy_regions(
     t: &EnergyTable,
     m: Option<&MomentTable>,

@@ -21,6 +21,7 @@ use std::f64::consts::PI;
 /// The regions of an N-light median cut of the frame behind `table`.
 /// Returns min(N, pixels with energy) regions, each holding at least one pixel with energy;
 /// none for a frame with no energy.
+#[must_use]
 pub fn median_cut(table: &EnergyTable, n: usize) -> Vec<Region> {
     let root = table.full();
     if n == 0 || table.count(root) == 0 {
@@ -123,6 +124,7 @@ pub enum Axis {
 
 /// The longer side of a region: its width is measured × sin θ at the region's centre row
 /// (the paper's cos of latitude), so that it compares with the height in angle.
+#[must_use]
 pub fn longest_axis(region: Region, height: usize) -> Axis {
     let theta = PI * (region.y0 as f64 + region.y1 as f64) * 0.5 / height as f64;
     let width = region.width() as f64 * theta.sin();
@@ -134,6 +136,7 @@ pub fn longest_axis(region: Region, height: usize) -> Axis {
 }
 
 /// The part of `region` before boundary `s` (columns x0..s or rows y0..s) and after it.
+#[must_use]
 pub fn halves(region: Region, axis: Axis, s: u32) -> (Region, Region) {
     match axis {
         Axis::X => (Region { x1: s, ..region }, Region { x0: s, ..region }),
@@ -166,6 +169,7 @@ fn first_boundary(mut lo: u32, mut hi: u32, pred: impl Fn(u32) -> bool) -> u32 {
 /// The boundaries s along `axis` that leave at least one pixel with energy on each side,
 /// as the inclusive range [lo, hi]: lo is just after the first column (row) holding energy,
 /// hi is at the last one. None when all such pixels share one column (row).
+#[must_use]
 pub fn feasible_boundaries(table: &EnergyTable, region: Region, axis: Axis) -> Option<(u32, u32)> {
     let (start, end) = extent(region, axis);
     let total = table.count(region);
@@ -178,6 +182,7 @@ pub fn feasible_boundaries(table: &EnergyTable, region: Region, axis: Axis) -> O
 /// Splits a region with at least two pixels with energy so that the first part holds the
 /// fraction `fraction` of its energy, as nearly as a pixel boundary allows; both parts keep
 /// at least one pixel with energy.
+#[must_use]
 pub fn split(table: &EnergyTable, region: Region, fraction: f64) -> (Region, Region) {
     let preferred = longest_axis(region, table.height());
     let other = match preferred {

@@ -59,6 +59,7 @@ pub struct FrameCut {
 }
 
 /// Cuts a sanitised probe (see [`Probe::sanitize`]) into lights.
+#[must_use]
 pub fn cut_probe(probe: &Probe, settings: &CutSettings) -> FrameCut {
     Workspace::default().cut(probe, settings)
 }
@@ -78,6 +79,10 @@ pub struct Workspace {
 impl Workspace {
     /// Sanitises a probe and cuts it, in one pass over its pixels for the cleaning and
     /// the tables. Err(count) for non-finite pixels under [`NonFinite::Error`].
+    ///
+    /// # Errors
+    ///
+    /// Err(count) of the non-finite pixels under [`NonFinite::Error`].
     pub fn sanitize_and_cut(
         &mut self,
         probe: &mut Probe,

@@ -75,6 +75,7 @@ fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) 
 }
 
 /// Direction through the centre of a region.
+#[must_use]
 pub fn region_center(r: Region, width: usize, height: usize) -> DVec3 {
     sphere::direction_from_uv(
         (r.x0 as f64 + r.x1 as f64) * 0.5 / width as f64,
@@ -87,6 +88,7 @@ pub fn region_center(r: Region, width: usize, height: usize) -> DVec3 {
 /// The centroid is the normalised Σ e·d; where the region's energy is spread so evenly
 /// around the sphere that |Σ e·d| < 1e-9 Σ e (one light for a whole constant sphere),
 /// no direction is preferred and the region's centre is used.
+#[must_use]
 pub fn place_lights(probe: &Probe, regions: &[Region], placement: Placement) -> Vec<Light> {
     let angles = PixelAngles::new(probe.width, probe.height);
     let d_omega = sphere::row_solid_angles(probe.width, probe.height);

@@ -16,6 +16,7 @@ use crate::sphere::{self, PixelAngles};
 pub struct SplitMix64(u64);
 
 impl SplitMix64 {
+    #[must_use]
     pub fn new(seed: u64) -> Self {
         SplitMix64(seed)
     }
@@ -45,6 +46,7 @@ pub struct EnergyCdf {
 
 impl EnergyCdf {
     /// The distribution of a sanitised probe.
+    #[must_use]
     pub fn new(probe: &Probe) -> Self {
         let d_omega = sphere::row_solid_angles(probe.width, probe.height);
         let mut run = 0.0f64;
@@ -64,12 +66,14 @@ impl EnergyCdf {
     }
 
     /// E: the frame's total energy.
+    #[must_use]
     pub fn total(&self) -> f64 {
         self.cdf.last().copied().unwrap_or(0.0)
     }
 
     /// The pixel whose cumulative-energy interval holds ξ·E (ξ in [0, 1)); only pixels with
     /// energy have a non-empty interval.
+    #[must_use]
     pub fn pixel(&self, xi: f64) -> usize {
         let target = xi * self.total();
         self.cdf
@@ -80,6 +84,7 @@ impl EnergyCdf {
 
 /// N lights importance-sampled from a sanitised probe with the given seed; none for a
 /// frame with no energy.
+#[must_use]
 pub fn sampled_lights(probe: &Probe, cdf: &EnergyCdf, n: usize, seed: u64) -> Vec<Light> {
     let total = cdf.total();
     if n == 0 || total.is_nan() || total <= 0.0 {

@@ -44,14 +44,17 @@ impl SummedArea {
 
     /// Σ of the quantity over the half-open region.
     #[inline]
+    #[must_use]
     pub fn sum(&self, r: Region) -> f64 {
         region_sum(&self.table, self.width + 1, r)
     }
 
+    #[must_use]
     pub fn width(&self) -> usize {
         self.width
     }
 
+    #[must_use]
     pub fn height(&self) -> usize {
         self.height
     }
@@ -96,6 +99,7 @@ const ROWS: usize = 4;
 impl EnergyTable {
     /// Builds the tables for a sanitised probe (no negative or non-finite samples).
     /// Energy per pixel is e = Y·dΩ with dΩ = (2π/W)(π/H)·sin θ.
+    #[must_use]
     pub fn new(probe: &Probe) -> Self {
         let mut t = EnergyTable::default();
         t.rebuild(probe);
@@ -231,6 +235,10 @@ impl EnergyTable {
 
     /// Sanitises a probe (see [`Probe::sanitize`]) and builds its tables in one pass, each
     /// row cleaned while it is in cache. Err(count) as `sanitize` does.
+    ///
+    /// # Errors
+    ///
+    /// Err(count) of the non-finite pixels under [`NonFinite::Error`].
     pub fn rebuild_sanitizing(
         &mut self,
         probe: &mut Probe,
@@ -244,12 +252,14 @@ impl EnergyTable {
 
     /// Σ e over the region (radiance-weighted solid angle, luminance units × sr).
     #[inline]
+    #[must_use]
     pub fn energy(&self, r: Region) -> f64 {
         region_sum(&self.energy, self.width + 1, r)
     }
 
     /// Number of pixels in the region with positive energy (exact).
     #[inline]
+    #[must_use]
     pub fn count(&self, r: Region) -> u64 {
         if self.dense {
             return r.pixels();
@@ -266,24 +276,29 @@ impl EnergyTable {
 
     /// S(x, y): Σ e over [0, x) × [0, y), for 0 ≤ x ≤ W, 0 ≤ y ≤ H.
     #[inline]
+    #[must_use]
     pub fn prefix(&self, x: usize, y: usize) -> f64 {
         self.energy[y * (self.width + 1) + x]
     }
 
     /// True when every pixel has energy (no count table is kept).
+    #[must_use]
     pub fn is_dense(&self) -> bool {
         self.dense
     }
 
+    #[must_use]
     pub fn width(&self) -> usize {
         self.width
     }
 
+    #[must_use]
     pub fn height(&self) -> usize {
         self.height
     }
 
     /// The whole frame as a region.
+    #[must_use]
     pub fn full(&self) -> Region {
         Region::new(0, 0, self.width as u32, self.height as u32)
     }
@@ -320,6 +335,10 @@ impl<'t> SanitizingSink<'t> {
     }
 
     /// Completes the table; Err(count) for non-finite pixels under [`NonFinite::Error`].
+    ///
+    /// # Errors
+    ///
+    /// Err(count) of the non-finite pixels under [`NonFinite::Error`].
     pub fn finish(self, policy: NonFinite) -> Result<PixelCounts, u64> {
         self.table.finish();
         if self.counts.nonfinite > 0 && policy == NonFinite::Error {

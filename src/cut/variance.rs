@@ -45,6 +45,7 @@ pub struct MomentTable {
 
 impl MomentTable {
     /// The moment tables of a sanitised probe.
+    #[must_use]
     pub fn new(probe: &Probe) -> Self {
         let mut t = MomentTable::default();
         t.rebuild(probe);
@@ -84,12 +85,14 @@ impl MomentTable {
 
     /// The table entry at grid corner (x, y), 0 ≤ x ≤ W, 0 ≤ y ≤ H.
     #[inline]
+    #[must_use]
     pub fn corner(&self, x: usize, y: usize) -> [f64; 4] {
         self.table[y * (self.width + 1) + x]
     }
 
     /// Σ e·x, Σ e·y, Σ e·x², Σ e·y² over the region.
     #[inline]
+    #[must_use]
     pub fn moments(&self, r: Region) -> [f64; 4] {
         let s = self.width + 1;
         let (x0, y0, x1, y1) = (r.x0 as usize, r.y0 as usize, r.x1 as usize, r.y1 as usize);
@@ -112,6 +115,7 @@ pub struct VarianceTables<'t> {
 
 impl VarianceTables<'_> {
     /// V(r): the region's energy-weighted spatial variance (pixel² units, x × sin θ).
+    #[must_use]
     pub fn variance(&self, r: Region) -> f64 {
         let e = self.energy.energy(r);
         if e <= 0.0 || self.energy.count(r) < 2 {
@@ -131,6 +135,7 @@ impl VarianceTables<'_> {
     }
 
     /// I(r) = E(r)·V(r): the energy-weighted squared spread of the region.
+    #[must_use]
     pub fn spread(&self, r: Region) -> f64 {
         self.energy.energy(r) * self.variance(r)
     }
@@ -138,6 +143,7 @@ impl VarianceTables<'_> {
     /// The split of a region with at least two pixels with energy that minimises the larger
     /// of its parts' spreads I, over every feasible boundary of both axes (the first such
     /// boundary on ties: X before Y, left to right).
+    #[must_use]
     pub fn split(&self, r: Region) -> (Region, Region) {
         let mut best: Option<(f64, Region, Region)> = None;
         for axis in [Axis::X, Axis::Y] {
@@ -170,6 +176,7 @@ impl VarianceTables<'_> {
 
 /// The regions of an N-light variance cut: min(N, pixels with energy) regions, each with at
 /// least one pixel with energy; none for a frame with no energy.
+#[must_use]
 pub fn variance_cut(tables: &VarianceTables, n: usize) -> Vec<Region> {
     let root = tables.energy.full();
     if n == 0 || tables.energy.count(root) == 0 {

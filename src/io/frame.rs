@@ -57,6 +57,11 @@ pub enum Format {
 }
 
 /// The format of a file from its magic number.
+///
+/// # Errors
+///
+/// A file that cannot be opened (missing, not a regular file, unreadable) or whose first
+/// bytes are neither OpenEXR's nor Radiance's.
 pub fn sniff(path: &Path) -> Result<Format> {
     let mut file = open(path)?;
     let mut magic = [0u8; 4];
@@ -71,11 +76,19 @@ pub fn sniff(path: &Path) -> Result<Format> {
 }
 
 /// Reads a lat-long frame as linear RGB radiance (alpha is ignored).
+///
+/// # Errors
+///
+/// See [`read_header`] and [`read_frame_with_header`].
 pub fn read_frame(path: &Path, options: &ReadOptions) -> Result<Probe> {
     read_frame_into(path, options, &mut NoSink)
 }
 
 /// Reads a frame and hands each of its rows to `sink` (see [`read_frame_with_header`]).
+///
+/// # Errors
+///
+/// See [`read_header`] and [`read_frame_with_header`].
 pub fn read_frame_into(
     path: &Path,
     options: &ReadOptions,
@@ -104,6 +117,12 @@ enum HeaderSource {
 
 /// Reads a frame's header and refuses what cannot be read as it declares, or would not
 /// fit: more pixels than `max_pixels`, more working memory than `max_memory`.
+///
+/// # Errors
+///
+/// A file that cannot be opened or recognised, a header that cannot be read, a cube map, a
+/// data window other than the display window, `--layer` on a .hdr, more pixels than
+/// `max_pixels`, more memory than `max_memory`, or an EXR shorter than its chunks.
 pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
     let format = sniff(path)?;
     if format == Format::Hdr && options.layer.is_some() {
@@ -211,6 +230,12 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
 /// the sink as soon as it is decoded (while it is in cache); other layouts, and frames that
 /// are resampled (another mapping, or a yaw), hand the rows over once the lat-long is
 /// complete.
+///
+/// # Errors
+///
+/// Pixels that cannot be decoded (truncated or corrupt data, a missing layer), a size that
+/// is not a lat-long (or a square disc, for another mapping), undeterminable luminance
+/// weights, or memory that cannot be allocated.
 pub fn read_frame_with_header(
     path: &Path,
     header: Header,

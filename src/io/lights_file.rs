@@ -72,6 +72,7 @@ fn paper_luminance() -> [f64; 3] {
 }
 
 impl Settings {
+    #[must_use]
     pub fn nonfinite_name(n: NonFinite) -> String {
         match n {
             NonFinite::Error => "error".into(),
@@ -109,6 +110,7 @@ impl From<&Light> for LightRecord {
 }
 
 impl LightRecord {
+    #[must_use]
     pub fn light(&self) -> Light {
         Light {
             direction: DVec3::from_array(self.direction),
@@ -149,6 +151,10 @@ pub struct FrameRecord {
 impl FrameRecord {
     /// Refuses a source frame of another size than the lat-long this frame was cut from:
     /// its regions and exact values would not correspond.
+    ///
+    /// # Errors
+    ///
+    /// A source frame whose size differs from the frame's record.
     pub fn check_source(&self, source: &Path, probe: &crate::probe::Probe) -> Result<()> {
         if (probe.width, probe.height) == (self.width, self.height) {
             return Ok(());
@@ -174,6 +180,7 @@ pub struct FailedFrame {
 
 impl FailedFrame {
     /// The failure of one frame of a sequence.
+    #[must_use]
     pub fn new(source: &crate::io::sequence::FrameSource, error: &crate::error::Error) -> Self {
         FailedFrame {
             frame: source.frame,
@@ -203,6 +210,10 @@ pub struct LightsFile {
 
 impl LightsFile {
     /// Writes the file as pretty JSON.
+    ///
+    /// # Errors
+    ///
+    /// What the writer returns.
     pub fn write_json(&self, out: &mut dyn Write) -> std::io::Result<()> {
         serde_json::to_writer_pretty(&mut *out, self)?;
         out.write_all(b"\n")
@@ -210,6 +221,10 @@ impl LightsFile {
 
     /// Writes one CSV row per light (frame, index in frame, track, direction, uv, rgb,
     /// region). Failed frames have no rows; they are on stderr and in the JSON.
+    ///
+    /// # Errors
+    ///
+    /// What the writer returns.
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
         writeln!(
             out,
@@ -239,6 +254,11 @@ impl LightsFile {
     ///
     /// A version 1 file is converted to version 2: its directions are turned 180° about +Y
     /// into OpenEXR's lat-long convention.
+    ///
+    /// # Errors
+    ///
+    /// A file that cannot be read, is not JSON, is of another kind or version, or holds a
+    /// light that fails a check above; the message names the file, frame and light.
     pub fn load(path: &Path) -> Result<Self> {
         let mut file: LightsFile = super::load_json(path, "lights file", &[FORMAT, FORMAT_V1])?;
         if file.format == FORMAT_V1 {
@@ -297,6 +317,7 @@ impl LightsFile {
 impl LightsFile {
     /// The frames as tracked lights (lights without an id get none: an untracked file
     /// gives every light its own id, so nothing matches).
+    #[must_use]
     pub fn tracked_frames(&self) -> Vec<TrackedFrame> {
         let mut next = 0u64;
         self.frames
@@ -334,6 +355,7 @@ impl LightsFile {
     }
 
     /// Whether every light has a track id.
+    #[must_use]
     pub fn is_tracked(&self) -> bool {
         self.tracking.is_some()
             && self
@@ -346,6 +368,7 @@ impl LightsFile {
 /// The smallest warm-up of the chunks that do not start the shot (all but the one with the
 /// earliest frame): what every boundary of a merged coherent run was cut with. None when
 /// one of them had none.
+#[must_use]
 pub fn later_chunks_warmup(files: &[(PathBuf, LightsFile)]) -> Option<usize> {
     let start = |f: &LightsFile| f.frames.iter().map(|r| r.frame).min();
     let mut chunks: Vec<&LightsFile> = files.iter().map(|(_, f)| f).collect();
@@ -363,6 +386,10 @@ pub fn later_chunks_warmup(files: &[(PathBuf, LightsFile)]) -> Option<usize> {
 /// and smoothing are dropped, because ids of separate files are unrelated: track the
 /// merged file. The warm-up may differ (a shot's first chunk has no frames before it); the
 /// merged file records the smallest warm-up of the chunks after the first.
+///
+/// # Errors
+///
+/// No files, settings that differ, or a frame in two files.
 pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
     let Some((first_path, first)) = files.first() else {
         return Err(Error::Settings(

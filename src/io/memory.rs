@@ -16,6 +16,7 @@ pub const FRAME_BYTES_PER_PIXEL: u64 = 12;
 /// The default budget: three quarters of the physical memory, or of the process's address
 /// space or data limit (`ulimit -v`, `ulimit -d`) when one is lower. The quarter left is for
 /// the program, its threads and the allocator's slack.
+#[must_use]
 pub fn default_budget() -> u64 {
     let mut least = physical_memory().unwrap_or(8 << 30);
     for limit in process_limits().into_iter().flatten() {
@@ -63,6 +64,7 @@ fn process_limits() -> [Option<u64>; 2] {
 }
 
 /// Bytes as the messages print them: KiB below 1 MiB, MiB below 10 GiB, else GiB.
+#[must_use]
 pub fn human(bytes: u64) -> String {
     const MIB: f64 = (1u64 << 20) as f64;
     if bytes < 1 << 20 {
@@ -76,6 +78,10 @@ pub fn human(bytes: u64) -> String {
 
 /// Parses a `--max-memory` value: a number with an optional K, M, G or T suffix (powers of
 /// 1024, an optional trailing `B` or `iB`), e.g. `512M`, `8G`, `1.5GiB`.
+///
+/// # Errors
+///
+/// Text that is not a positive size with an optional K, M, G or T.
 pub fn parse_bytes(text: &str) -> Result<u64, String> {
     let t = text.trim();
     let t = t
@@ -122,6 +128,7 @@ thread_local! {
 }
 
 impl Gate {
+    #[must_use]
     pub fn new(total: u64) -> Self {
         Gate {
             total,

@@ -29,6 +29,10 @@ fn resolved(path: &Path) -> Option<std::path::PathBuf> {
 /// inode, a hard link), since writing it would replace the input; and its directory must
 /// take a new file (tried with an empty one, removed at once). `-`, devices and FIFOs are
 /// written as they are and need no new file.
+///
+/// # Errors
+///
+/// The output is one of the inputs, or its directory cannot take a new file.
 pub fn check_output<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
     check_not_an_input(output, inputs)?;
     check_writable(output)
@@ -101,6 +105,11 @@ fn check_not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Pa
 /// What is not a regular file is written as it is: `-` is stdout; an existing device or
 /// FIFO (`/dev/null`, `/dev/stdout`, a pipe) is opened and written directly, never
 /// replaced; a symlink is followed and its target replaced atomically, so the link stays.
+///
+/// # Errors
+///
+/// The temporary file cannot be created, written, synced or renamed (it is removed), or a
+/// device or FIFO cannot be opened.
 pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
@@ -200,6 +209,11 @@ fn process_runs(_pid: u32) -> bool {
 
 /// Reads a JSON file of type `T` whose `format` field must be one of
 /// `expected`; `what` names the kind of file in the error ("lights file", "report").
+///
+/// # Errors
+///
+/// A file that cannot be read, is not JSON, has no `format` or another one (named, with the
+/// kind of file it is), or does not match the schema.
 pub fn load_json<T: serde::de::DeserializeOwned>(
     path: &Path,
     what: &str,

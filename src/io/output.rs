@@ -20,6 +20,10 @@ impl OutputFormat {
     /// The format an output file's extension names: `.json`, `.csv` or `.usda` (any case).
     /// None for no extension; Err for another one, naming the extensions known (binary
     /// `.usd`/`.usdc` get a message of their own: only the text layer is written).
+    ///
+    /// # Errors
+    ///
+    /// An extension that is not .json, .csv or .usda (binary USD has a message of its own).
     pub fn from_extension(path: &Path, usd: UsdOptions) -> Result<Option<Self>> {
         let Some(ext) = path.extension().and_then(|e| e.to_str()) else {
             return Ok(None);
@@ -45,6 +49,10 @@ impl OutputFormat {
 
 impl LightsFile {
     /// Writes to `path` atomically, or to stdout when `path` is None.
+    ///
+    /// # Errors
+    ///
+    /// The output cannot be written (see [`crate::io::write_atomic`]).
     pub fn save(&self, path: Option<&Path>, format: OutputFormat) -> Result<()> {
         let write = |out: &mut dyn Write| match format {
             OutputFormat::Json => self.write_json(out),

@@ -47,6 +47,11 @@ pub const MAX_FRAMES: u128 = 10_000_000;
 impl FrameSet {
     /// Parses a comma-separated list of `A`, `A-B`, `A-B:S` and `A-BxS` (A ≤ B, S ≥ 1).
     /// `A:B` is refused (':' introduces a step), never read as the single frame A.
+    ///
+    /// # Errors
+    ///
+    /// A part that is not A, A-B, A-B:S or A-BxS with A ≤ B and S ≥ 1, or a list naming
+    /// more than [`MAX_FRAMES`] frames.
     pub fn parse(text: &str) -> Result<Self> {
         let bad = |part: &str, why: &str| {
             Error::Sequence(format!(
@@ -107,11 +112,13 @@ impl FrameSet {
         Ok(set)
     }
 
+    #[must_use]
     pub fn contains(&self, frame: i64) -> bool {
         self.spans.iter().any(|s| s.contains(frame))
     }
 
     /// Every frame named, in increasing order, each once.
+    #[must_use]
     pub fn frames(&self) -> Vec<i64> {
         self.iter().collect()
     }
@@ -152,11 +159,13 @@ impl Missing {
     }
 
     /// True when no frame is missing (the lights file then leaves the field out).
+    #[must_use]
     pub fn is_empty(&self) -> bool {
         self.count == 0
     }
 
     /// The missing frames of two disjoint ranges together.
+    #[must_use]
     pub fn join(&self, other: &Missing) -> Missing {
         let mut first: Vec<i64> = self.first.iter().chain(&other.first).copied().collect();
         first.sort_unstable();
@@ -270,6 +279,11 @@ impl Pattern {
     /// Parses `dir/name.####.exr`, `name.@@@@.exr` (padding = count of # or @),
     /// `name.%04d.exr`, `name.$F4.exr` (`%d`, `$F` = no padding). None if the file name
     /// holds no placeholder.
+    ///
+    /// # Errors
+    ///
+    /// Two runs of a placeholder, a malformed `%` or `$F`, or a padding above
+    /// [`MAX_PADDING`].
     pub fn parse(text: &str) -> Result<Option<Self>> {
         let path = Path::new(text);
         let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
@@ -298,6 +312,7 @@ impl Pattern {
     }
 
     /// The file that holds `frame`.
+    #[must_use]
     pub fn path(&self, frame: i64) -> PathBuf {
         self.dir.join(format!(
             "{}{:0width$}{}",
@@ -311,6 +326,7 @@ impl Pattern {
     /// The frame number a file name stands for under this pattern, if it matches: the
     /// number (with its sign) must be exactly `padding` long, or longer without a leading
     /// zero; so it is the name [`Pattern::path`] gives that frame.
+    #[must_use]
     pub fn frame_of(&self, name: &str) -> Option<i64> {
         let middle = name
             .strip_prefix(&self.prefix)?
@@ -324,6 +340,10 @@ impl Pattern {
     }
 
     /// The frames of this pattern present on disk, in frame order.
+    ///
+    /// # Errors
+    ///
+    /// The directory cannot be read.
     pub fn scan(&self) -> Result<Vec<FrameSource>> {
         let entries = std::fs::read_dir(&self.dir).map_err(|source| Error::Io {
             path: self.dir.clone(),
@@ -344,6 +364,7 @@ impl Pattern {
     }
 
     /// The pattern as the user would write it, e.g. `shot/probe.####.exr`.
+    #[must_use]
     pub fn display(&self) -> String {
         let hashes = if self.padding == 0 {
             "%d".to_string()
@@ -365,6 +386,12 @@ impl Pattern {
 /// - One directory: its .exr and .hdr files, which must form one numbered sequence.
 /// - Files: numbered by the last run of digits in their names when every name has one and
 ///   the numbers differ (sorted by number), otherwise 0, 1, 2 … in the order given.
+///
+/// # Errors
+///
+/// No input, a pattern or directory among several inputs, a pattern that matches nothing
+/// (the message lists what the directory holds), a directory of several sequences, or a
+/// range none of whose frames has a file.
 pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> {
     let resolved = match inputs {
         [] => {
@@ -596,6 +623,7 @@ fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSou
 /// Frame numbers between the first and last of `frames` that are absent, assuming the
 /// sequence's step is the smallest gap between its frames; counted, not listed, so that
 /// frames 1 and 1000000000 cost nothing.
+#[must_use]
 pub fn gaps(frames: &[FrameSource]) -> Missing {
     let step = frames
         .windows(2)

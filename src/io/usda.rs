@@ -35,6 +35,7 @@ use std::f64::consts::PI;
 use std::io::Write;
 
 /// Angular diameter (degrees) of the disc with the solid angle of `region` in a W×H frame.
+#[must_use]
 pub fn region_angle_degrees(region: Region, width: usize, height: usize) -> f64 {
     if width == 0 || height == 0 {
         return 0.0;
@@ -50,6 +51,7 @@ pub fn region_angle_degrees(region: Region, width: usize, height: usize) -> f64 
 }
 
 /// The rotation taking local +Z to `direction`.
+#[must_use]
 pub fn orientation(direction: DVec3) -> DQuat {
     let d = direction.normalize_or_zero();
     if d == DVec3::ZERO {
@@ -59,6 +61,7 @@ pub fn orientation(direction: DVec3) -> DQuat {
 }
 
 /// Intensity (luminance Y = w·rgb) and colour (rgb / Y) of a light's rgb.
+#[must_use]
 pub fn intensity_and_colour(rgb: [f64; 3], w: [f64; 3]) -> (f64, [f64; 3]) {
     let y = w[0] * rgb[0] + w[1] * rgb[1] + w[2] * rgb[2];
     if y > 0.0 && y.is_finite() {
@@ -113,6 +116,10 @@ impl Default for UsdOptions {
 
 /// Writes `file` as a USD text layer. A file with more than one frame must be tracked
 /// (every light has a track id); Err names what is missing.
+///
+/// # Errors
+///
+/// What the writer returns.
 pub fn write_usda(
     file: &LightsFile,
     options: &UsdOptions,

@@ -32,6 +32,7 @@ use std::collections::HashMap;
 pub const MEASURE_NORMALS: usize = 64;
 
 /// The normals (and glossy lobe axes) of every measure.
+#[must_use]
 pub fn measure_normals() -> Vec<DVec3> {
     fibonacci_sphere(MEASURE_NORMALS)
 }
@@ -45,6 +46,7 @@ pub struct ExactFrame {
 
 impl ExactFrame {
     /// Integrates every pixel of a (sanitised) frame.
+    #[must_use]
     pub fn of(probe: &crate::probe::Probe) -> Self {
         let n = measure_normals();
         ExactFrame {
@@ -334,6 +336,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
 }
 
 /// Each summary measure's definition, for report.json.
+#[must_use]
 pub fn definitions() -> Vec<(&'static str, &'static str)> {
     vec![
         ("move", "a light present in two consecutive frames with the same track id; weight w = (E_a + E_b)/2, E = Y of the light's rgb"),

@@ -26,6 +26,7 @@ pub enum Lobe {
 
 impl Lobe {
     #[inline]
+    #[must_use]
     pub fn weight(&self, c: f64) -> f64 {
         if c <= 0.0 {
             return 0.0;
@@ -117,6 +118,7 @@ impl PixelPoints {
 /// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64, the
 /// axes in parallel (each axis summed in a fixed order on one thread: the same result for
 /// any thread count).
+#[must_use]
 pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
     let points = PixelPoints::of(probe);
     axes.par_iter()
@@ -125,6 +127,7 @@ pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
 }
 
 /// Lobe integral at each axis from point lights: Σ rgb · lobe(n·d).
+#[must_use]
 pub fn lights_lobe(lights: &[Light], axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
     axes.iter()
         .map(|n| {
@@ -143,16 +146,19 @@ pub fn lights_lobe(lights: &[Light], axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]
 }
 
 /// Reference diffuse irradiance at each normal (every pixel of the frame).
+#[must_use]
 pub fn exact_irradiance(probe: &Probe, normals: &[DVec3]) -> Vec<[f64; 3]> {
     exact_lobe(probe, normals, Lobe::Diffuse)
 }
 
 /// Diffuse irradiance at each normal from point lights.
+#[must_use]
 pub fn lights_irradiance(lights: &[Light], normals: &[DVec3]) -> Vec<[f64; 3]> {
     lights_lobe(lights, normals, Lobe::Diffuse)
 }
 
 /// Luminance of an RGB value.
+#[must_use]
 pub fn luminance3(e: &[f64; 3]) -> f64 {
     LUMINANCE[0] * e[0] + LUMINANCE[1] * e[1] + LUMINANCE[2] * e[2]
 }

@@ -16,6 +16,7 @@ use std::f64::consts::PI;
 
 /// The nine real SH basis functions at a unit direction (any orthonormal real basis gives
 /// the same lobe values; this is the usual one with (x, y, z) = d).
+#[must_use]
 pub fn basis(d: DVec3) -> [f64; 9] {
     let (x, y, z) = (d.x, d.y, d.z);
     [
@@ -39,6 +40,7 @@ pub struct Sh9 {
 
 impl Sh9 {
     /// Projects a sanitised probe (every pixel, f64).
+    #[must_use]
     pub fn project(probe: &Probe) -> Sh9 {
         let angles = PixelAngles::new(probe.width, probe.height);
         let d_omega = sphere::row_solid_angles(probe.width, probe.height);
@@ -67,6 +69,7 @@ impl Sh9 {
     }
 
     /// The lobe's band weights a_0, a_1, a_2.
+    #[must_use]
     pub fn band_weights(lobe: Lobe) -> [f64; 3] {
         match lobe {
             Lobe::Diffuse => [PI, 2.0 * PI / 3.0, PI / 4.0],
@@ -78,6 +81,7 @@ impl Sh9 {
     }
 
     /// The lobe integral at each axis from the nine coefficients.
+    #[must_use]
     pub fn lobe(&self, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
         let a = Self::band_weights(lobe);
         const BAND: [usize; 9] = [0, 1, 1, 1, 2, 2, 2, 2, 2];
@@ -96,6 +100,7 @@ impl Sh9 {
     }
 
     /// ∫ L dΩ per channel: L_00 / Y_00.
+    #[must_use]
     pub fn total_rgb(&self) -> [f64; 3] {
         self.coefficients[0].map(|c| c / 0.282_094_791_773_878_1)
     }

@@ -13,6 +13,7 @@ use image::RgbImage;
 use std::path::Path;
 
 /// sRGB encoding of a linear value in [0, 1] (clamped), as an 8-bit code.
+#[must_use]
 pub fn srgb8(linear: f64) -> u8 {
     let v = if linear.is_nan() {
         0.0
@@ -30,6 +31,7 @@ pub fn srgb8(linear: f64) -> u8 {
 /// The exposure that maps a frame's log-average luminance to middle grey (0.18), the key
 /// of Reinhard et al. 2002: 0.18 / exp(mean ln(Y + 1e-6)) over pixels with energy; 1 for a
 /// frame with none.
+#[must_use]
 pub fn auto_exposure(probe: &Probe) -> f64 {
     let (mut sum, mut n) = (0.0f64, 0usize);
     for p in &probe.rgb {
@@ -90,11 +92,16 @@ pub fn text(img: &mut RgbImage, x: i64, y: i64, text: &str, colour: [u8; 3], sca
 }
 
 /// Width in pixels of `text` drawn at `scale`.
+#[must_use]
 pub fn text_width(text: &str, scale: i64) -> i64 {
     text.chars().count() as i64 * 8 * scale
 }
 
 /// Writes an image as PNG, atomically.
+///
+/// # Errors
+///
+/// The PNG cannot be encoded or written.
 pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
     crate::io::write_atomic(path, |out| {
         img.write_with_encoder(image::codecs::png::PngEncoder::new(out))
@@ -104,6 +111,7 @@ pub fn save_png(img: &RgbImage, path: &Path) -> Result<()> {
 
 /// A colour per track id, spread round the hue circle (golden-ratio steps), bright enough to
 /// read on a tone-mapped probe.
+#[must_use]
 pub fn track_colour(id: u64) -> [u8; 3] {
     let h = (id as f64 * 0.618_033_988_749_895).fract() * 6.0;
     let (s, v) = (0.85, 1.0);

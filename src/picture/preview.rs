@@ -24,6 +24,7 @@ pub const AXES_COLOUR: [u8; 3] = [255, 255, 255];
 
 /// Where each axis lands in a w × h picture, and its label: (x, y, label). ±Y are on the
 /// centre column, at the top and bottom rows.
+#[must_use]
 pub fn axis_marks(w: u32, h: u32) -> [(f64, f64, &'static str); 7] {
     let (w, h) = (w as f64, h as f64);
     [
@@ -81,6 +82,7 @@ pub const BOUNDARY_COLOUR: [u8; 3] = [255, 214, 0];
 
 /// The picture, and where each light was drawn (in the order of `lights`). `tracks`, when
 /// given, holds each light's track id, which chooses its colour.
+#[must_use]
 pub fn preview(
     probe: &Probe,
     lights: &[Light],

@@ -28,6 +28,7 @@ pub struct PanelError {
 }
 
 /// The sphere's pixels: (column, row) in a `size × size` panel and the normal there.
+#[must_use]
 pub fn sphere_normals(size: u32) -> Vec<(u32, u32, DVec3)> {
     let mut out = Vec::new();
     let r = size as f64 / 2.0;
@@ -84,6 +85,7 @@ const TITLE: u32 = 30;
 
 /// Top-left corner of the panel in `row` (0 diffuse, 1 its difference, 2 glossy, 3 its
 /// difference) and `col` (0 exact, then each light set) for spheres `size` pixels across.
+#[must_use]
 pub fn panel_origin(row: u32, col: u32, size: u32) -> (u32, u32) {
     (
         PAD + col * (size + PAD),

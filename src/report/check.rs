@@ -16,6 +16,7 @@ pub struct Regression {
 /// The measures `check` compares, and how "worse" reads for each: for the total-variation
 /// ratios, the distance from 1 (both excess variation and over-smoothing are worse); for
 /// everything else, larger is worse.
+#[must_use]
 pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
     vec![
         ("jitter_deg", Some(s.jitter_deg), false),
@@ -37,6 +38,7 @@ pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
 /// Measures of `now` worse than `baseline` by more than `tolerance` (a fraction: 0.05 =
 /// 5%). A measure only one of them has is not compared. A tiny absolute slack (1e-9) keeps
 /// a zero baseline from failing on rounding.
+#[must_use]
 pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Vec<Regression> {
     let mut out = Vec::new();
     for ((name, b, ratio), (_, n, _)) in measures(baseline).into_iter().zip(measures(now)) {
@@ -65,6 +67,10 @@ pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Ve
 /// Measures above an absolute limit (`limits` pairs a measure name with its largest
 /// allowed value). Err(name) for a limit on a measure the report does not have (the
 /// exact comparisons need the source frames).
+///
+/// # Errors
+///
+/// Err(name) of a limit that names no measure of the report.
 pub fn against_limits(
     now: &Summary,
     limits: &[(&'static str, f64)],

@@ -38,6 +38,7 @@ fn by_probe(rows: &[Row]) -> Vec<(&str, Vec<&Row>)> {
 }
 
 /// eval.md: per probe, a table of method, count, time and errors.
+#[must_use]
 pub fn markdown(rows: &[Row]) -> String {
     let mut s = String::from(
         "# probecut eval\n\nTime: median per frame on one thread, decode excluded (shown apart). \
@@ -77,6 +78,7 @@ per-channel error of the total. The sampled rows are the mean over the seeds.\n"
 }
 
 /// eval.csv: one line per row, full precision.
+#[must_use]
 pub fn csv(rows: &[Row]) -> String {
     let mut s = String::from(
         "probe,width,height,method,lights,produced,time_ms,decode_ms,diffuse_rms,diffuse_worst,glossy_rms,glossy_worst,energy_error\n",
@@ -120,6 +122,7 @@ const COLOURS: [(Method, &str); 5] = [
 ];
 
 /// eval.svg: per probe, diffuse RMS error (%) against time per frame (ms), both log scale.
+#[must_use]
 pub fn svg(rows: &[Row]) -> String {
     let probes = by_probe(rows);
     let (pw, ph, left, right, top, bottom) = (560.0, 300.0, 64.0, 150.0, 30.0, 40.0);
@@ -227,6 +230,10 @@ pub fn svg(rows: &[Row]) -> String {
 }
 
 /// Writes eval.md, eval.csv and eval.svg into `dir` (created if needed), each atomically.
+///
+/// # Errors
+///
+/// A file that cannot be written.
 pub fn save(rows: &[Row], dir: &Path) -> Result<()> {
     std::fs::create_dir_all(dir).map_err(|source| Error::Write {
         path: dir.to_path_buf(),

@@ -74,6 +74,7 @@ pub struct TrackPoint {
 
 /// The [`TIMELINE_TRACKS`] tracks with the most energy over the sequence (ties: the lower
 /// id), each with its light in every frame it has one.
+#[must_use]
 pub fn timelines(frames: &[crate::measure::flicker::TrackedFrame]) -> Vec<TrackTimeline> {
     let mut tracks: BTreeMap<u64, (f64, Vec<TrackPoint>)> = BTreeMap::new();
     for f in frames {
@@ -100,6 +101,7 @@ pub fn timelines(frames: &[crate::measure::flicker::TrackedFrame]) -> Vec<TrackT
 impl Report {
     /// The report of measures `m` of the tracks file `tracks`, cut with `cut`, following
     /// the brightest of `timeline`'s tracks.
+    #[must_use]
     pub fn new(
         tracks: &str,
         cut: &crate::io::lights_file::Settings,
@@ -139,6 +141,7 @@ impl Report {
     /// itself, with report.json beside it (never the page's own stem, which could be the
     /// lights file: `tracks.html` beside `tracks.json`); anything else is a directory that
     /// gets report.html and report.json. Returns (html, json).
+    #[must_use]
     pub fn paths(out: &Path) -> (PathBuf, PathBuf) {
         let is_html = out
             .extension()
@@ -151,6 +154,10 @@ impl Report {
     }
 
     /// Creates the directory the page and the JSON go into, if needed; returns their paths.
+    ///
+    /// # Errors
+    ///
+    /// The directory cannot be created.
     pub fn make_dir(out: &Path) -> Result<(PathBuf, PathBuf)> {
         let (html_path, json_path) = Self::paths(out);
         if let Some(dir) = html_path.parent().filter(|d| !d.as_os_str().is_empty()) {
@@ -164,6 +171,10 @@ impl Report {
 
     /// Writes the page and the JSON where [`Report::paths`] says (a directory is created if
     /// needed), each atomically. Returns the page's path.
+    ///
+    /// # Errors
+    ///
+    /// The directory cannot be created or a file cannot be written.
     pub fn save(&self, out: &Path) -> Result<PathBuf> {
         let (html_path, json_path) = Self::make_dir(out)?;
         crate::io::write_atomic(&json_path, |out| {
@@ -176,6 +187,10 @@ impl Report {
     }
 
     /// Reads a report.json, checking its schema name.
+    ///
+    /// # Errors
+    ///
+    /// A file that cannot be read or is not a report (see [`crate::io::load_json`]).
     pub fn load(path: &Path) -> Result<Self> {
         crate::io::load_json(path, "report", &[FORMAT])
     }

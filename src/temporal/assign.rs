@@ -32,6 +32,7 @@ pub struct SparseCost {
 
 impl SparseCost {
     /// An empty cost over `cols` columns; add rows in order with [`SparseCost::push_row`].
+    #[must_use]
     pub fn new(cols: usize) -> Self {
         SparseCost {
             cols,
@@ -42,6 +43,10 @@ impl SparseCost {
 
     /// Adds the next row: its allowed (column, cost) pairs. Costs that are not finite or
     /// are negative are left out (forbidden). Err once more than [`MAX_PAIRS`] are held.
+    ///
+    /// # Errors
+    ///
+    /// Err(count) once the cost holds more than [`MAX_PAIRS`] pairs.
     pub fn push_row(&mut self, pairs: impl IntoIterator<Item = (usize, f64)>) -> Result<(), usize> {
         for (j, c) in pairs {
             if j < self.cols && allowed(c) {
@@ -55,6 +60,7 @@ impl SparseCost {
         Ok(())
     }
 
+    #[must_use]
     pub fn rows(&self) -> usize {
         self.starts.len() - 1
     }
@@ -64,12 +70,13 @@ impl SparseCost {
     }
 }
 
-/// [`assign`] of a sparse cost, by shortest augmenting paths (Jonker–Volgenant, with
-/// Dijkstra over the allowed pairs only): memory is O(rows + columns + allowed pairs), not
-/// O(rows × columns). Each row also has a private "unmatched" column at the forbidden
-/// cost, so the result is the dense one's: as many allowed pairs as possible, then the
-/// least total cost, in the same quantised arithmetic. Ties are broken by column index,
-/// so the result is deterministic.
+/// For each row of a sparse cost, the column it is assigned to, or None: as many allowed
+/// pairs as possible, then the least total cost. Solved by shortest augmenting paths
+/// (Jonker–Volgenant, with Dijkstra over the allowed pairs only): memory is O(rows +
+/// columns + allowed pairs), not O(rows × columns). Each row also has a private
+/// "unmatched" column at the forbidden cost, so the result is the dense Kuhn–Munkres
+/// optimum in the same quantised arithmetic. Ties are broken by column index, so the
+/// result is deterministic.
 pub fn assign_sparse(cost: &SparseCost) -> Vec<Option<usize>> {
     let (rows, cols) = (cost.rows(), cost.cols);
     let max = cost.entries.iter().map(|e| e.1).fold(0.0f64, f64::max);
@@ -185,6 +192,7 @@ impl Search {
 }
 
 /// Total cost of the allowed pairs of an assignment, and how many there are.
+#[must_use]
 pub fn assignment_cost(cost: &[f64], cols: usize, assignment: &[Option<usize>]) -> (usize, f64) {
     assignment
         .iter()

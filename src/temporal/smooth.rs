@@ -83,6 +83,7 @@ fn window<'m>(
 /// The smoothed direction of every light: along its track, the normalised mean of
 /// directions over the window, weighted by energy × (r + 1 − |g − f|). For a light moving
 /// at constant speed that mean is its position now: no lag.
+#[must_use]
 pub fn smooth_directions(frames: &[TrackedFrame], settings: &SmoothSettings) -> Vec<Vec<DVec3>> {
     let mut out: Vec<Vec<DVec3>> = frames
         .iter()
@@ -110,6 +111,7 @@ pub fn smooth_directions(frames: &[TrackedFrame], settings: &SmoothSettings) -> 
 /// move energy between the lights a frame already has: it lowers jitter and energy
 /// flicker but promises nothing against the true lighting, which it never sees (measured:
 /// it raises the excess flicker of per-frame cuts). With the frames, use [`reintegrate`].
+#[must_use]
 pub fn smooth(
     frames: &[TrackedFrame],
     totals: &[[f64; 3]],
@@ -152,6 +154,7 @@ pub fn smooth(
 
 /// Smooths tracked frames whose probes are in memory (`probes[k]` is frame k, sanitised):
 /// [`smooth_directions`], then [`reintegrate`] each frame. What `smooth --frames` does.
+#[must_use]
 pub fn smooth_with_probes(
     frames: &[TrackedFrame],
     probes: &[Probe],
@@ -176,6 +179,7 @@ pub fn smooth_with_probes(
 /// sum to the frame's ∫ L dΩ exactly, their energies and positions come from the frame, and
 /// they move as smoothly as the cells' seeds do. Each light keeps the region of the cut it
 /// came from (its cell is not a rectangle).
+#[must_use]
 pub fn reintegrate(probe: &Probe, lights: &[Light], directions: &[DVec3]) -> Vec<Light> {
     let (w, h) = (probe.width, probe.height);
     let angles = PixelAngles::new(w, h);

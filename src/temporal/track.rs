@@ -41,6 +41,7 @@ impl Default for MatchSettings {
 
 impl MatchSettings {
     /// The gate in radians for frames of `n` lights.
+    #[must_use]
     pub fn gate(&self, n: usize) -> f64 {
         match self.gate_degrees {
             Some(d) => d.to_radians(),
@@ -50,12 +51,14 @@ impl MatchSettings {
 }
 
 /// Mean spacing of `n` lights spread evenly over the sphere: √(4π/n) radians.
+#[must_use]
 pub fn mean_spacing(n: usize) -> f64 {
     (4.0 * std::f64::consts::PI / n.max(1) as f64).sqrt()
 }
 
 /// Matching cost of a → b, or +∞ when they cannot match (beyond the gate, or a light
 /// without energy).
+#[must_use]
 pub fn match_cost(a: &Light, b: &Light, gate: f64, energy_weight: f64) -> f64 {
     if !a.direction.is_finite() || !b.direction.is_finite() {
         return f64::INFINITY;
@@ -153,6 +156,10 @@ impl Neighbours {
 /// [`assign_sparse`]), so memory grows with the lights, not with their square. Err when
 /// more than [`MAX_PAIRS`] pairs lie within the gate (a gate far wider than the lights'
 /// spacing), with their count.
+///
+/// # Errors
+///
+/// Err(count) when more than [`MAX_PAIRS`] pairs lie within the gate.
 pub fn match_frames(
     a: &[Light],
     b: &[Light],
@@ -190,6 +197,7 @@ pub struct TooCrowded {
 
 impl TooCrowded {
     /// The message, with the frames' numbers.
+    #[must_use]
     pub fn message(&self, first: i64, second: i64) -> String {
         format!(
             "cannot track frames {first} and {second}: more than {} pairs of their lights \
@@ -202,6 +210,10 @@ impl TooCrowded {
 /// A track id for every light of every frame. Ids are given in frame order, and within a
 /// frame to the lights that begin a track in canonical order, so they are deterministic.
 /// Also returns each pair's matches (for light i of frame f, its index in frame f + 1).
+///
+/// # Errors
+///
+/// The first pair of frames with too many pairs within the gate ([`TooCrowded`]).
 pub fn track_ids(frames: &[&[Light]], settings: &MatchSettings) -> Result<TrackIds, TooCrowded> {
     let mut next = 0u64;
     let mut ids: Vec<Vec<u64>> = Vec::with_capacity(frames.len());

@@ -98,6 +98,7 @@ pub(crate) fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f6
 }
 
 /// Energy of a fractional region.
+#[must_use]
 pub fn frac_energy(t: &EnergyTable, r: FracRegion) -> f64 {
     (sat_at(t, r.x1, r.y1) - sat_at(t, r.x0, r.y1))
         - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))

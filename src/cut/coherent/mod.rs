@@ -101,6 +101,7 @@ pub struct CoherentCut {
 
 impl CoherentCut {
     /// A cut of `lights` lights with the split rule `split`, with no history yet.
+    #[must_use]
     pub fn new(lights: usize, split: Split) -> Self {
         CoherentCut {
             lights,
@@ -130,6 +131,7 @@ impl CoherentCut {
     }
 
     /// A cut that goes on from a frame's tree (kept from an earlier run, or another cut's).
+    #[must_use]
     pub fn resume(lights: usize, split: Split, tree: CutTree) -> Self {
         CoherentCut {
             tree: Some(tree),
@@ -138,6 +140,7 @@ impl CoherentCut {
     }
 
     /// The last frame's tree, which the next frame's cut follows.
+    #[must_use]
     pub fn tree(&self) -> Option<&CutTree> {
         self.tree.as_ref()
     }

@@ -53,6 +53,7 @@ pub(super) fn accumulate(
 /// One light per fractional region: Σ coverage · L · dΩ per channel, and the energy
 /// centroid on the sphere (the region's centre where the energy has no direction). Lights
 /// without energy are left out.
+#[must_use]
 pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
     let (w, h) = (probe.width, probe.height);
     let angles = PixelAngles::new(w, h);

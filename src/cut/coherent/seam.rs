@@ -64,6 +64,7 @@ pub(super) fn turn_residual(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: 
 /// every band, the turned previous frame explains at least 3/4 of the change. So a sun
 /// moving over a still sky, noise and dimming, which do not turn the whole sphere, leave
 /// the seam where it is.
+#[must_use]
 pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: usize) -> f64 {
     if prev.len() != cur.len() || prev.is_empty() || width == 0 {
         return 0.0;

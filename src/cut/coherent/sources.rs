@@ -34,6 +34,7 @@ pub struct Sources {
 /// pixels of non-zero weight, so a source that grows a little finds room. Slots without a
 /// pixel give no light. At most n − 1 slots are held, so the rest of the frame keeps a
 /// light.
+#[must_use]
 pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>) -> Sources {
     let (w, h) = (probe.width, probe.height);
     let total = t.energy(t.full());

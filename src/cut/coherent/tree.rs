@@ -24,6 +24,7 @@ pub const DEAD_BAND: f64 = 0.005;
 /// sides of every split was tried: it makes leaves near a small sun switch on and off as
 /// the sun moves, and on the sunrise probe turning 0.25°/frame raised the diffuse excess
 /// flicker from 0.00012 to 0.0026 for no gain in error.)
+#[must_use]
 pub fn coherent_regions(
     t: &EnergyTable,
     moments: Option<&MomentTable>,
