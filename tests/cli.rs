@@ -667,7 +667,7 @@ fn a_hand_edited_lights_file_with_impossible_lights_is_refused() {
                     command,
                     bad.to_str().unwrap(),
                     "-o",
-                    dir.path().join("out").to_str().unwrap(),
+                    dir.path().join(format!("out_{command}")).to_str().unwrap(),
                 ],
                 repo(),
             );

@@ -319,6 +319,12 @@ fn an_unwritable_output_is_refused_before_the_work() {
     assert!(err.contains("cannot write missing/dir/out.json"), "{err}");
     // The junk frame was never read: its error does not appear.
     assert!(!err.contains("unrecognised first bytes"), "{err}");
+    std::fs::create_dir(dir.path().join("adir")).unwrap();
+    let o = probecut(&["extract", "p.####.exr", "-o", "adir"], dir.path());
+    let err = stderr(&o);
+    assert_eq!(code(&o), Some(2), "{err}");
+    assert!(err.contains("adir: is a directory"), "{err}");
+    assert!(!err.contains("unrecognised first bytes"), "{err}");
 }
 
 /// A lights file whose values lie is refused, naming the file, the frame and the light:

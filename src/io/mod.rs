@@ -46,13 +46,15 @@ fn check_writable(output: &Path) -> Result<()> {
         return Ok(());
     }
     let target = std::fs::canonicalize(output).unwrap_or_else(|_| output.to_path_buf());
-    let dir = if target.is_dir() {
-        target.as_path()
-    } else {
-        match target.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p,
-            _ => Path::new("."),
-        }
+    if target.is_dir() {
+        return Err(Error::Output {
+            path: output.to_path_buf(),
+            message: "is a directory; give a file name".into(),
+        });
+    }
+    let dir = match target.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
     };
     let probe = dir.join(format!(".probecut-{}-check.tmp", std::process::id()));
     match std::fs::File::create_new(&probe) {
