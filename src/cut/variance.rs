@@ -10,12 +10,9 @@
 //! - its spread  I(r) = E(r) · V(r), the energy-weighted squared distance of its pixels
 //!   from their centroid: the error of standing for the region with one point.
 //!
-//! Measured on the shipped probes at 64 lights, against the alternatives tried (diffuse RMS
-//! against exact): minimising the larger *normalised* variance V instead was worse than
-//! median cut (courtyard 2.9%, sunrise 11.6%, against 2.2% and 1.3%), because a part holding
-//! only a sun has V ≈ 0 whatever else it holds; minimising the larger spread gives 0.61%
-//! and 0.27%. Splitting every region once per level (the paper's 2^k order) instead of the
-//! largest spread first gave 0.71% and 0.27%.
+//! The spread I, not the normalised variance V, is what is minimised: a part holding only a
+//! sun has V ≈ 0 whatever else it holds. The region with the largest spread is split
+//! first, not every region once per level. docs/accuracy.md gives the measurements.
 //!
 //! For any N: the region with the largest spread is split next, until there are N regions
 //! (or every region is a single pixel with energy). A split never leaves a side with no

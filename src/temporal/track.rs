@@ -8,10 +8,9 @@
 //! The x² term makes the cost grow faster than the angle, so that a group of like lights
 //! moving together is matched as that motion: with x alone, a row of n equal lights
 //! stepping one place costs the same as its last light jumping n places to the front, and
-//! the solver may pick either (measured on the sun fixture's coherent cut: jitter p95
-//! 3.74°, the jump, against the sun's true 1.25° per frame). For small moves x dominates,
-//! so nearby lights are still told apart by position before energy (with x² alone, 3%
-//! noise on a static frame swapped neighbouring sun pixels: jitter 0.003° → 0.038°).
+//! the solver may pick either. For small moves x dominates, so nearby lights are still
+//! told apart by position before energy (docs/stability.md gives the measurements behind
+//! both terms).
 //! Pairs farther apart than the gate cannot match: a light that moves farther ends its
 //! track and a new one begins. The default gate is the mean spacing of N lights on the
 //! sphere, √(4π/N) radians (N the larger count of the two frames): 25.4° at 64 lights.

@@ -7,12 +7,8 @@ use super::*;
 pub const HYSTERESIS: f64 = 1.2;
 
 /// How far (as a fraction of the region's energy) a kept split may drift from its target
-/// before it moves. Measured at 64 lights over 24 frames (diffuse excess flicker, against
-/// no band): sunrise with 3% noise 0.00092 → 0.00017, courtyard under a passing shadow
-/// 0.00034 → 0.00016, the turning probes unchanged; but the shipped moving-sun fixture,
-/// before its sun became [`sources`], 0.00044 → 0.00058 (splits lag a moving sun). Bands
-/// of 0.01–0.25 calm noise and shadows further and make moving content flicker more: 0.1
-/// gave 0.0046 on that fixture, 4× the per-frame cut's.
+/// before it moves: wide enough to calm noise and passing shadows, narrow enough that
+/// splits do not lag moving content (the measurements are in docs/stability.md).
 pub const DEAD_BAND: f64 = 0.005;
 
 /// Cuts a frame into `n` fractional regions, following `previous` (the last frame's tree)
@@ -20,10 +16,9 @@ pub const DEAD_BAND: f64 = 0.005;
 ///
 /// A region at most one pixel wide and one pixel high is not split (splitting it would
 /// only share one pixel between lights at one direction); the lights it cannot take go
-/// on, in depth-first order, to the next part of the cut. (Requiring whole pixels on both
-/// sides of every split was tried: it makes leaves near a small sun switch on and off as
-/// the sun moves, and on the sunrise probe turning 0.25°/frame raised the diffuse excess
-/// flicker from 0.00012 to 0.0026 for no gain in error.)
+/// on, in depth-first order, to the next part of the cut. Splits may fall inside a pixel:
+/// requiring whole pixels on both sides makes leaves near a small sun switch on and off
+/// as the sun moves (docs/stability.md).
 #[must_use]
 pub fn coherent_regions(
     t: &EnergyTable,
