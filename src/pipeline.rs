@@ -11,7 +11,7 @@ use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, 
 use crate::io::memory::Gate;
 use crate::io::sequence::FrameSource;
 use crate::measure::flicker::ExactFrame;
-use crate::probe::{NoSink, NonFinite, PixelCounts, Probe};
+use crate::probe::{NoSink, NonFinite, NonFinitePixels, PixelCounts, Probe};
 use crate::temporal::smooth::SmoothSettings;
 use crate::temporal::track::{track_ids, MatchSettings};
 use crate::temporal::TrackedFrame;
@@ -89,7 +89,7 @@ fn load_with_header(
     let mut probe = read_frame_with_header(&source.path, header, read, &mut NoSink)?;
     let counts = probe
         .sanitize(nonfinite)
-        .map_err(|count| Error::NonFinite {
+        .map_err(|NonFinitePixels(count)| Error::NonFinite {
             path: source.path.clone(),
             count,
         })?;
@@ -176,12 +176,14 @@ pub fn extract_frame_with(
     let mut sink = SanitizingSink::new(workspace.table_mut());
     let probe =
         read_frame_with_header(&source.path, header, &options.read, &mut sink).map_err(fail)?;
-    let counts = sink.finish(options.nonfinite).map_err(|count| {
-        fail(Error::NonFinite {
-            path: source.path.clone(),
-            count,
-        })
-    })?;
+    let counts = sink
+        .finish(options.nonfinite)
+        .map_err(|NonFinitePixels(count)| {
+            fail(Error::NonFinite {
+                path: source.path.clone(),
+                count,
+            })
+        })?;
     let cut = workspace.cut_budgeted(&probe, &options.cut, &options.budget);
     let loaded = LoadedFrame { probe, counts };
     Ok(frame_record(source, &loaded, &cut))

@@ -43,6 +43,19 @@ pub enum NonFinite {
     Zero,
 }
 
+/// A frame refused under [`NonFinite::Error`]: how many of its pixels hold a NaN or an
+/// infinite sample.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct NonFinitePixels(pub u64);
+
+impl std::fmt::Display for NonFinitePixels {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{} pixels are NaN or infinite", self.0)
+    }
+}
+
+impl std::error::Error for NonFinitePixels {}
+
 /// What [`Probe::sanitize`] found and changed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct PixelCounts {
@@ -169,17 +182,17 @@ impl Probe {
     }
 
     /// Sets negative samples to zero and handles non-finite pixels by `policy`.
-    /// With [`NonFinite::Error`] and any non-finite pixel, returns `Err(count)`; the frame
+    /// With [`NonFinite::Error`] and any non-finite pixel, returns their count as [`NonFinitePixels`]; the frame
     /// is then refused (its samples may already have been changed).
     ///
     /// # Errors
     ///
-    /// Err(count) of the non-finite pixels under [`NonFinite::Error`] (the probe is
+    /// [`NonFinitePixels`] (their count) under [`NonFinite::Error`] (the probe is
     /// unchanged).
-    pub fn sanitize(&mut self, policy: NonFinite) -> Result<PixelCounts, u64> {
+    pub fn sanitize(&mut self, policy: NonFinite) -> Result<PixelCounts, NonFinitePixels> {
         let counts = sanitize_pixels(&mut self.rgb);
         if counts.nonfinite > 0 && policy == NonFinite::Error {
-            return Err(counts.nonfinite);
+            return Err(NonFinitePixels(counts.nonfinite));
         }
         Ok(counts)
     }
@@ -255,7 +268,7 @@ mod tests {
         *p.at_mut(1, 0) = [f32::NAN, 1.0, 1.0];
         *p.at_mut(2, 1) = [1.0, f32::INFINITY, 1.0];
         let mut q = p.clone();
-        assert_eq!(q.sanitize(NonFinite::Error), Err(2));
+        assert_eq!(q.sanitize(NonFinite::Error), Err(NonFinitePixels(2)));
         let mut q = p.clone();
         let counts = q.sanitize(NonFinite::Zero).unwrap();
         assert_eq!(

@@ -7,7 +7,7 @@ mod common;
 
 use probecut::cut::adaptive::Budget;
 use probecut::cut::{total_rgb, CutSettings, FrameCut, Placement, Split, Workspace};
-use probecut::probe::{NonFinite, Probe};
+use probecut::probe::{NonFinite, NonFinitePixels, Probe};
 
 /// The methods under test, by name.
 fn methods() -> Vec<(&'static str, Split, Budget)> {
@@ -66,7 +66,7 @@ fn run(
     split: Split,
     budget: &Budget,
     policy: NonFinite,
-) -> Result<FrameCut, u64> {
+) -> Result<FrameCut, NonFinitePixels> {
     let mut p = p.clone();
     let mut ws = Workspace::default();
     ws.table_mut().rebuild_sanitizing(&mut p, policy)?;
@@ -90,7 +90,7 @@ fn check_coherent(name: &str, p: &Probe, n: usize, count: Count) {
         let what = format!("{name} / coherent {split:?}");
         let mut p = p.clone();
         p.sanitize(NonFinite::Error)
-            .unwrap_or_else(|e| panic!("{what}: refused with {e} non-finite pixels"));
+            .unwrap_or_else(|e| panic!("{what}: refused: {e}"));
         let want = p.total_rgb();
         let mut coherent = probecut::cut::coherent::CoherentCut::new(n, split);
         for frame in 0..3 {
@@ -119,7 +119,7 @@ fn check_case(name: &str, p: &Probe, n: usize, count: Count) {
     for (method, split, budget) in methods() {
         let what = format!("{name} / {method}");
         let cut = run(p, n, split, &budget, NonFinite::Error)
-            .unwrap_or_else(|e| panic!("{what}: refused with {e} non-finite pixels"));
+            .unwrap_or_else(|e| panic!("{what}: refused: {e}"));
         for l in &cut.lights {
             assert_sound(&what, l);
             assert!(l.uv().iter().all(|v| v.is_finite()), "{what}: uv");
@@ -283,7 +283,7 @@ fn non_finite_pixels_error_or_zero() {
     for (method, split, budget) in methods() {
         assert_eq!(
             run(&p, 16, split, &budget, NonFinite::Error).err(),
-            Some(3),
+            Some(NonFinitePixels(3)),
             "{method}"
         );
         let cut = run(&p, 16, split, &budget, NonFinite::Zero).unwrap();

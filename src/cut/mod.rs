@@ -82,13 +82,13 @@ impl Workspace {
     ///
     /// # Errors
     ///
-    /// Err(count) of the non-finite pixels under [`NonFinite::Error`].
+    /// [`crate::probe::NonFinitePixels`] (their count) under [`NonFinite::Error`].
     pub fn sanitize_and_cut(
         &mut self,
         probe: &mut Probe,
         policy: NonFinite,
         settings: &CutSettings,
-    ) -> Result<(PixelCounts, FrameCut), u64> {
+    ) -> Result<(PixelCounts, FrameCut), crate::probe::NonFinitePixels> {
         let table = self.table.get_or_insert_with(Default::default);
         let counts = table.rebuild_sanitizing(probe, policy)?;
         Ok((counts, self.cut_tabled(probe, settings)))

@@ -11,7 +11,8 @@
 
 use super::Region;
 use crate::probe::{
-    feed_rows, luminance_with, sanitize_pixels, NonFinite, PixelCounts, Probe, RowSink,
+    feed_rows, luminance_with, sanitize_pixels, NonFinite, NonFinitePixels, PixelCounts, Probe,
+    RowSink,
 };
 use crate::sphere;
 
@@ -234,16 +235,16 @@ impl EnergyTable {
     }
 
     /// Sanitises a probe (see [`Probe::sanitize`]) and builds its tables in one pass, each
-    /// row cleaned while it is in cache. Err(count) as `sanitize` does.
+    /// row cleaned while it is in cache. Err as `sanitize` does.
     ///
     /// # Errors
     ///
-    /// Err(count) of the non-finite pixels under [`NonFinite::Error`].
+    /// [`NonFinitePixels`] (their count) under [`NonFinite::Error`].
     pub fn rebuild_sanitizing(
         &mut self,
         probe: &mut Probe,
         policy: NonFinite,
-    ) -> Result<PixelCounts, u64> {
+    ) -> Result<PixelCounts, NonFinitePixels> {
         let mut sink = SanitizingSink::new(self);
         sink.begin(probe.width, probe.height, probe.luminance);
         feed_rows(probe, 0, &mut sink);
@@ -334,15 +335,15 @@ impl<'t> SanitizingSink<'t> {
         }
     }
 
-    /// Completes the table; Err(count) for non-finite pixels under [`NonFinite::Error`].
+    /// Completes the table; Err for non-finite pixels under [`NonFinite::Error`].
     ///
     /// # Errors
     ///
-    /// Err(count) of the non-finite pixels under [`NonFinite::Error`].
-    pub fn finish(self, policy: NonFinite) -> Result<PixelCounts, u64> {
+    /// [`NonFinitePixels`] (their count) under [`NonFinite::Error`].
+    pub fn finish(self, policy: NonFinite) -> Result<PixelCounts, NonFinitePixels> {
         self.table.finish();
         if self.counts.nonfinite > 0 && policy == NonFinite::Error {
-            return Err(self.counts.nonfinite);
+            return Err(NonFinitePixels(self.counts.nonfinite));
         }
         Ok(self.counts)
     }
