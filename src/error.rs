@@ -21,6 +21,9 @@ pub enum Error {
         path: PathBuf,
         format: &'static str,
         message: String,
+        /// The decoder's own error, when there is one.
+        #[source]
+        source: Option<Box<dyn std::error::Error + Send + Sync>>,
     },
 
     #[error("{path}: declares {width}×{height} = {pixels} pixels, more than --max-pixels {limit}; raise --max-pixels if the file is genuine", path = path.display())]

@@ -156,6 +156,9 @@ fn bad_inputs_give_clear_errors() {
         ("codecs/source.f32", "not an OpenEXR or Radiance"),
         ("hard", "is a directory, not a regular file"),
     ];
+    // A decoder's failure keeps the decoder's own error as its source.
+    let corrupt = read_frame(&fixture("hard/corrupt.exr"), &ReadOptions::default()).unwrap_err();
+    assert!(std::error::Error::source(&corrupt).is_some(), "{corrupt}");
     for (rel, want) in cases {
         let err = read_frame(&fixture(rel), &ReadOptions::default())
             .unwrap_err()

@@ -150,12 +150,14 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
                         "truncated or corrupt: its header declares {chunks} chunks of pixels, \
                          which cannot fit in its {length} bytes"
                     ),
+                    source: None,
                 });
             }
             let first = meta.headers.first().ok_or_else(|| Error::Decode {
                 path: path.to_path_buf(),
                 format: "OpenEXR",
                 message: "the header holds no part".into(),
+                source: None,
             })?;
             let (w, h) = (first.layer_size.width(), first.layer_size.height());
             // --layer decodes every part's channels as f32 before one is kept.
@@ -467,24 +469,18 @@ fn check_size(path: &Path, width: usize, height: usize, limit: u64) -> Result<()
 }
 
 fn exr_err(path: &Path, e: exr::error::Error) -> Error {
-    match e {
-        exr::error::Error::Io(source) if source.kind() == std::io::ErrorKind::UnexpectedEof => {
-            Error::Decode {
-                path: path.to_path_buf(),
-                format: "OpenEXR",
-                message: "file ends early (truncated?)".into(),
-            }
+    let message = match &e {
+        exr::error::Error::Io(io) if io.kind() == std::io::ErrorKind::UnexpectedEof => {
+            "file ends early (truncated?)".to_string()
         }
-        exr::error::Error::Invalid(why) => Error::Decode {
-            path: path.to_path_buf(),
-            format: "OpenEXR",
-            message: format!("truncated or corrupt ({why})"),
-        },
-        other => Error::Decode {
-            path: path.to_path_buf(),
-            format: "OpenEXR",
-            message: other.to_string(),
-        },
+        exr::error::Error::Invalid(why) => format!("truncated or corrupt ({why})"),
+        other => other.to_string(),
+    };
+    Error::Decode {
+        path: path.to_path_buf(),
+        format: "OpenEXR",
+        message,
+        source: Some(Box::new(e)),
     }
 }
 
@@ -707,6 +703,7 @@ fn hdr_err(path: &Path, e: image::ImageError) -> Error {
         path: path.to_path_buf(),
         format: "Radiance HDR",
         message: e.to_string(),
+        source: Some(Box::new(e)),
     }
 }
 
