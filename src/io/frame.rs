@@ -63,12 +63,17 @@ pub enum Format {
 /// A file that cannot be opened (missing, not a regular file, unreadable) or whose first
 /// bytes are neither OpenEXR's nor Radiance's.
 pub fn sniff(path: &Path) -> Result<Format> {
-    let mut file = open(path)?;
+    sniff_with_length(path).map(|(format, _)| format)
+}
+
+/// [`sniff`], and the file's length in bytes.
+fn sniff_with_length(path: &Path) -> Result<(Format, u64)> {
+    let (mut file, length) = open(path)?;
     let mut magic = [0u8; 4];
     let n = read_up_to(&mut file, &mut magic).map_err(|source| io_err(path, source))?;
     match &magic[..n] {
-        [0x76, 0x2f, 0x31, 0x01] => Ok(Format::Exr),
-        [b'#', b'?', ..] => Ok(Format::Hdr),
+        [0x76, 0x2f, 0x31, 0x01] => Ok((Format::Exr, length)),
+        [b'#', b'?', ..] => Ok((Format::Hdr, length)),
         _ => Err(Error::UnknownFormat {
             path: path.to_path_buf(),
         }),
@@ -103,7 +108,10 @@ pub fn read_frame_into(
 pub struct Header {
     width: usize,
     height: usize,
-    declared: Declared,
+    /// The mapping the frame is read with: `--mapping`, else the file's, else lat-long.
+    mapping: Mapping,
+    /// The luminance weights of its RGB (see [`Weights::resolve`]).
+    luminance: [f64; 3],
     source: HeaderSource,
     /// Bytes the frame needs at most: decoded pixels, the lat-long it is resampled into
     /// (another mapping, or a yaw), and the cut's tables.
@@ -122,9 +130,11 @@ enum HeaderSource {
 ///
 /// A file that cannot be opened or recognised, a header that cannot be read, a cube map, a
 /// data window other than the display window, `--layer` on a .hdr, more pixels than
-/// `max_pixels`, more memory than `max_memory`, or an EXR shorter than its chunks.
+/// `max_pixels`, more memory than `max_memory`, an EXR shorter than its chunks, a size
+/// that is not a lat-long (or a square disc, for another mapping), or luminance weights
+/// that cannot be determined.
 pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
-    let format = sniff(path)?;
+    let (format, length) = sniff_with_length(path)?;
     if format == Format::Hdr && options.layer.is_some() {
         return Err(Error::Input {
             path: path.to_path_buf(),
@@ -139,9 +149,6 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
             // Every chunk has an 8-byte offset and at least a 4-byte coordinate and an
             // 4-byte size: a file shorter than that is cut off, however large it claims to be.
             let chunks: u64 = meta.headers.iter().map(|h| h.chunk_count as u64).sum();
-            let length = std::fs::metadata(path)
-                .map_err(|source| io_err(path, source))?
-                .len();
             if length < chunks.saturating_mul(16) {
                 return Err(Error::Decode {
                     path: path.to_path_buf(),
@@ -173,7 +180,7 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
         }
         Format::Hdr => {
             use image::ImageDecoder;
-            let decoder = image::codecs::hdr::HdrDecoder::new(BufReader::new(open(path)?))
+            let decoder = image::codecs::hdr::HdrDecoder::new(BufReader::new(open(path)?.0))
                 .map_err(|e| hdr_err(path, e))?;
             let (w, h) = decoder.dimensions();
             check_size(path, w as usize, h as usize, options.max_pixels)?;
@@ -218,10 +225,39 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
             budget: memory::human(options.max_memory),
         });
     }
+    let luminance = options
+        .weights
+        .resolve(declared.primaries)
+        .map_err(|message| Error::Input {
+            path: path.to_path_buf(),
+            message: format!("{message}; give --primaries or --luminance-weights"),
+        })?;
+    let shape_ok = match mapping {
+        Mapping::Latlong => width >= 2 && width == 2 * height,
+        Mapping::Angular | Mapping::Mirrorball => width >= 2 && width == height,
+    };
+    if !shape_ok {
+        return Err(match mapping {
+            Mapping::Latlong => Error::NotLatLong {
+                path: path.to_path_buf(),
+                width,
+                height,
+            },
+            _ => Error::Input {
+                path: path.to_path_buf(),
+                message: format!(
+                    "{width}×{height} is not square, as an angular or mirror-ball probe is \
+                     (--mapping {})",
+                    mapping.name()
+                ),
+            },
+        });
+    }
     Ok(Header {
         width,
         height,
-        declared,
+        mapping,
+        luminance,
         source,
         memory,
     })
@@ -235,48 +271,15 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
 ///
 /// # Errors
 ///
-/// Pixels that cannot be decoded (truncated or corrupt data, a missing layer), a size that
-/// is not a lat-long (or a square disc, for another mapping), undeterminable luminance
-/// weights, or memory that cannot be allocated.
+/// Pixels that cannot be decoded (truncated or corrupt data, a missing layer), or memory
+/// that cannot be allocated.
 pub fn read_frame_with_header(
     path: &Path,
     header: Header,
     options: &ReadOptions,
     sink: &mut dyn RowSink,
 ) -> Result<Probe> {
-    let declared = header.declared;
-    let mapping = options.mapping.or(declared.mapping).unwrap_or_default();
-    let luminance = options
-        .weights
-        .resolve(declared.primaries)
-        .map_err(|message| Error::Input {
-            path: path.to_path_buf(),
-            message: format!("{message}; give --primaries or --luminance-weights"),
-        })?;
-    let shape_ok = match mapping {
-        Mapping::Latlong => header.width >= 2 && header.width == 2 * header.height,
-        Mapping::Angular | Mapping::Mirrorball => {
-            header.width >= 2 && header.width == header.height
-        }
-    };
-    if !shape_ok {
-        return Err(match mapping {
-            Mapping::Latlong => Error::NotLatLong {
-                path: path.to_path_buf(),
-                width: header.width,
-                height: header.height,
-            },
-            _ => Error::Input {
-                path: path.to_path_buf(),
-                message: format!(
-                    "{}×{} is not square, as an angular or mirror-ball probe is (--mapping {})",
-                    header.width,
-                    header.height,
-                    mapping.name()
-                ),
-            },
-        });
-    }
+    let (mapping, luminance) = (header.mapping, header.luminance);
     let direct = mapping == Mapping::Latlong && options.yaw_degrees == 0.0;
     let mut none = NoSink;
     let decode_sink: &mut dyn RowSink = if direct { sink } else { &mut none };
@@ -382,9 +385,9 @@ fn exr_declared(
     Ok(declared)
 }
 
-/// Opens a frame for reading. Only a regular file (or a link to one) is opened: a FIFO
+/// Opens a frame for reading, with its length. Only a regular file (or a link to one) is opened: a FIFO
 /// would block until something writes to it, and a device or directory is no frame.
-fn open(path: &Path) -> Result<std::fs::File> {
+fn open(path: &Path) -> Result<(std::fs::File, u64)> {
     let meta = std::fs::metadata(path).map_err(|source| {
         if source.kind() != std::io::ErrorKind::NotFound {
             return io_err(path, source);
@@ -413,7 +416,8 @@ fn open(path: &Path) -> Result<std::fs::File> {
             message: format!("is {what}, not a regular file; a frame must be a file"),
         });
     }
-    std::fs::File::open(path).map_err(|source| io_err(path, source))
+    let file = std::fs::File::open(path).map_err(|source| io_err(path, source))?;
+    Ok((file, meta.len()))
 }
 
 #[cfg(unix)]

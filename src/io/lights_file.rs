@@ -272,7 +272,10 @@ impl LightsFile {
                 path: path.to_path_buf(),
                 message,
             };
-            if f.width == 0 || f.height == 0 || f.width as u64 * f.height as u64 > 1 << 34 {
+            if f.width == 0
+                || f.height == 0
+                || (f.width as u64).saturating_mul(f.height as u64) > 1 << 34
+            {
                 return Err(refuse(format!(
                     "frame {}: a {}×{} frame cannot have been cut",
                     f.frame, f.width, f.height

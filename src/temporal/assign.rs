@@ -64,10 +64,6 @@ impl SparseCost {
     pub fn rows(&self) -> usize {
         self.starts.len() - 1
     }
-
-    fn row(&self, i: usize) -> &[(u32, f64)] {
-        &self.entries[self.starts[i]..self.starts[i + 1]]
-    }
 }
 
 /// For each row of a sparse cost, the column it is assigned to, or None: as many allowed
@@ -84,10 +80,16 @@ pub fn assign_sparse(cost: &SparseCost) -> Vec<Option<usize>> {
     let forbidden = STEPS * (rows.min(cols) as i64 + 1);
     // Columns 0..cols are real, cols + i is row i's "unmatched" column.
     let n_cols = cols + rows;
+    // Costs quantised once: each row's entries are read at every relaxation.
+    let quantised: Vec<(usize, i64)> = cost
+        .entries
+        .iter()
+        .map(|&(j, c)| (j as usize, (c * scale).round() as i64))
+        .collect();
     let edges = |i: usize| {
-        cost.row(i)
+        quantised[cost.starts[i]..cost.starts[i + 1]]
             .iter()
-            .map(move |&(j, c)| (j as usize, (c * scale).round() as i64))
+            .copied()
             .chain(std::iter::once((cols + i, forbidden)))
     };
     let mut v = vec![0i64; n_cols];
