@@ -150,7 +150,7 @@ pub fn write_atomic(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
-    remove_stale_temporaries(dir, &name);
+    remove_stale_temporaries(dir);
     let tmp = dir.join(format!(
         ".{name}.probecut-{}-{}.tmp",
         std::process::id(),
@@ -170,24 +170,31 @@ pub fn write_atomic(
     result.map_err(err)
 }
 
-/// Removes the temporary files a killed run left for the output `name` in `dir`: those
-/// named `.NAME.probecut-PID-K.tmp` whose process no longer runs (on Unix; elsewhere none
-/// is touched).
-fn remove_stale_temporaries(dir: &Path, name: &str) {
+/// Removes the temporary files killed runs left in `dir`: those named
+/// `.NAME.probecut-PID-K.tmp` whose process no longer runs (on Unix; elsewhere none is
+/// touched). Each directory is looked at once per run, so writing many outputs into one
+/// directory (a picture per frame) does not list it again for each.
+fn remove_stale_temporaries(dir: &Path) {
+    static SEEN: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+    {
+        let mut seen = SEEN.lock().unwrap_or_else(|e| e.into_inner());
+        if seen.iter().any(|d| d == dir) {
+            return;
+        }
+        seen.push(dir.to_path_buf());
+    }
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
-    let prefix = format!(".{name}.probecut-");
     for entry in entries.flatten() {
         let file = entry.file_name();
-        let Some(rest) = file
+        let pid = file
             .to_str()
-            .and_then(|f| f.strip_prefix(&prefix))
             .and_then(|f| f.strip_suffix(".tmp"))
-        else {
-            continue;
-        };
-        let pid = rest.split('-').next().and_then(|p| p.parse::<u32>().ok());
+            .and_then(|f| f.rsplit_once('-'))
+            .and_then(|(rest, _)| rest.rsplit_once('-'))
+            .filter(|(head, _)| head.ends_with(".probecut"))
+            .and_then(|(_, pid)| pid.parse::<u32>().ok());
         if pid.is_some_and(|pid| pid != std::process::id() && !process_runs(pid)) {
             let _ = std::fs::remove_file(entry.path());
         }
