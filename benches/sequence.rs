@@ -33,7 +33,7 @@ fn sequence(c: &mut Criterion) {
             pool.install(|| {
                 frames
                     .par_iter()
-                    .map(|f| read_frame(&f.path, &read).expect("reads").width)
+                    .map(|f| read_frame(&f.path, &read).expect("reads").width())
                     .sum::<usize>()
             })
         })

@@ -26,7 +26,7 @@ pub enum Error {
         source: Option<Box<dyn std::error::Error + Send + Sync>>,
     },
 
-    #[error("{path}: declares {width}×{height} = {pixels} pixels, more than --max-pixels {limit}; raise --max-pixels if the file is genuine", path = path.display())]
+    #[error("{path}: declares {width}×{height} = {pixels} pixels, more than the limit of {limit}", path = path.display())]
     TooLarge {
         path: PathBuf,
         width: usize,
@@ -35,7 +35,7 @@ pub enum Error {
         limit: u64,
     },
 
-    #[error("{path}: a {width}×{height} frame needs about {needed} to read and cut, more than the memory budget of {budget}; give --max-memory if the machine has more", path = path.display())]
+    #[error("{path}: a {width}×{height} frame needs about {needed} to read and cut, more than the memory budget of {budget}", path = path.display())]
     OverBudget {
         path: PathBuf,
         width: usize,
@@ -51,6 +51,31 @@ pub enum Error {
         height: usize,
     },
 
+    #[error("{path}: a Radiance .hdr file has no layers (they are an OpenEXR feature)", path = path.display())]
+    NoLayers { path: PathBuf },
+
+    #[error("{path}: {message}", path = path.display())]
+    Luminance { path: PathBuf, message: String },
+
+    #[error("{path}: {width}×{height} is not square, as a probe of mapping {mapping} must be", path = path.display())]
+    NotSquare {
+        path: PathBuf,
+        width: usize,
+        height: usize,
+        mapping: &'static str,
+    },
+
+    #[error("{path}: its envmap attribute says cube map, which probecut does not read; convert it to lat-long (e.g. with OpenEXR's exrenvmap -l)", path = path.display())]
+    CubeMap { path: PathBuf },
+
+    #[error("cannot track frames {first} and {second}: more than {pairs} pairs of their lights lie within the gate of each other (at most {limit}); a smaller gate is needed")]
+    Crowded {
+        first: i64,
+        second: i64,
+        pairs: u64,
+        limit: u64,
+    },
+
     #[error("{path}: no layer {layer:?} with R, G and B channels (found: {found})", path = path.display())]
     NoLayer {
         path: PathBuf,
@@ -58,7 +83,7 @@ pub enum Error {
         found: String,
     },
 
-    #[error("{path}: {count} pixels are NaN or infinite; pass --nonfinite zero to treat them as black", path = path.display())]
+    #[error("{path}: {count} pixels are NaN or infinite", path = path.display())]
     NonFinite { path: PathBuf, count: u64 },
 
     #[error("a {width}×{height} frame needs {width}·{height} pixels, and {pixels} were given")]
@@ -85,6 +110,40 @@ pub enum Error {
 
     #[error("{0}")]
     Settings(String),
+}
+
+/// The setting that would change an error's outcome, when one would: the library names
+/// the setting, and a front end (the command line) names its own way of giving it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Remedy {
+    /// A larger pixel limit (the frame may be genuine).
+    PixelLimit,
+    /// A larger memory budget (the machine may have more).
+    MemoryBudget,
+    /// Reading non-finite pixels as black instead of refusing the frame.
+    NonFiniteAsBlack,
+    /// Explicit primaries or luminance weights.
+    Luminance,
+    /// An explicit mapping (the file's own may be wrong).
+    Mapping,
+    /// A narrower matching gate.
+    SmallerGate,
+}
+
+impl Error {
+    /// The setting that would change this outcome, if any.
+    #[must_use]
+    pub fn remedy(&self) -> Option<Remedy> {
+        match self {
+            Error::TooLarge { .. } => Some(Remedy::PixelLimit),
+            Error::OverBudget { .. } => Some(Remedy::MemoryBudget),
+            Error::NonFinite { .. } => Some(Remedy::NonFiniteAsBlack),
+            Error::Luminance { .. } => Some(Remedy::Luminance),
+            Error::NotSquare { .. } | Error::CubeMap { .. } => Some(Remedy::Mapping),
+            Error::Crowded { .. } => Some(Remedy::SmallerGate),
+            _ => None,
+        }
+    }
 }
 
 pub type Result<T, E = Error> = std::result::Result<T, E>;

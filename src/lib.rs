@@ -8,11 +8,11 @@
 //! Frames need not come from files. A lat-long frame in memory, cut into 16 lights whose
 //! energy is the frame's, then two frames of a sequence cut coherently and tracked:
 //!
+//! The names most programs need are at the crate's root; the modules hold the rest.
+//!
 //! ```
-//! use probecut::cut::coherent::CoherentCut;
-//! use probecut::cut::{cut_probe, total_rgb, CutSettings, Placement, Split};
-//! use probecut::probe::Probe;
-//! use probecut::temporal::track::{track_ids, MatchSettings};
+//! use probecut::{cut_probe, total_rgb, track_ids, CoherentCut, CutSettings, MatchSettings};
+//! use probecut::{Placement, Probe, Split};
 //!
 //! // A 64×32 sky of radiance 1 with a small bright sun.
 //! let (w, h) = (64, 32);
@@ -20,7 +20,7 @@
 //! rgb[10 * w + 20] = [5000.0, 4000.0, 3000.0];
 //! let frame = Probe::new(w, h, rgb)?;
 //!
-//! let settings = CutSettings { lights: 16, placement: Placement::Centroid, split: Split::Variance };
+//! let settings = CutSettings::new(16, Placement::Centroid, Split::Variance)?;
 //! let cut = cut_probe(&frame, &settings);
 //! assert_eq!(cut.lights.len(), 16);
 //! let (lights, exact) = (total_rgb(&cut.lights), frame.total_rgb());
@@ -57,4 +57,14 @@ pub mod report;
 pub mod sphere;
 pub mod temporal;
 
-pub use error::{Error, Result};
+pub use cut::adaptive::Budget;
+pub use cut::coherent::CoherentCut;
+pub use cut::{cut_probe, CutSettings, FrameCut, Placement, Split, Workspace, MAX_LIGHTS};
+pub use error::{Error, Remedy, Result};
+pub use io::frame::{read_frame, read_frame_from_bytes, read_frame_from_reader, ReadOptions};
+pub use io::lights_file::LightsFile;
+pub use light::{total_rgb, Light, Region};
+pub use measure::irradiance::{exact_irradiance, lights_irradiance};
+pub use pipeline::{extract, CutMode, ExtractOptions};
+pub use probe::{NonFinite, Probe};
+pub use temporal::track::{track_ids, MatchSettings};

@@ -24,7 +24,10 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("probecut: error: {e}");
+            eprintln!(
+                "probecut: error: {}",
+                cli::with_hint(&e.to_string(), e.remedy())
+            );
             ExitCode::from(2)
         }
     }

@@ -207,7 +207,7 @@ pub fn extract(
     {
         return Err(Error::Settings(
             "the coherent cut keeps one tree of a fixed count from frame to frame: it cannot \
-             be combined with --max-error or --min-share"
+             be combined with an error bound or a minimum share (adaptive counts)"
                 .into(),
         ));
     }
@@ -328,7 +328,7 @@ pub fn track(file: &mut LightsFile, settings: &MatchSettings) -> Result<()> {
     let frames = file.tracked_frames();
     let lights: Vec<&[crate::cut::Light]> = frames.iter().map(|f| f.lights.as_slice()).collect();
     let (ids, _) = track_ids(&lights, settings)
-        .map_err(|e| Error::Settings(e.message(frames[e.pair].frame, frames[e.pair + 1].frame)))?;
+        .map_err(|e| e.error(frames[e.pair].frame, frames[e.pair + 1].frame))?;
     let tracked: Vec<TrackedFrame> = frames
         .into_iter()
         .zip(ids)

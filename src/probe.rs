@@ -24,13 +24,17 @@ pub fn luminance_with(w: &[f64; 3], rgb: [f32; 3]) -> f64 {
 
 /// A lat-long frame: `width × height` pixels of linear RGB radiance, row-major from the top.
 #[derive(Debug, Clone, PartialEq)]
+///
+/// The fields are private so that a probe always holds `width × height` pixels (made by
+/// [`Probe::new`], or by a reader); read them with [`Probe::width`], [`Probe::height`],
+/// [`Probe::rgb`] and [`Probe::luminance`].
 pub struct Probe {
-    pub width: usize,
-    pub height: usize,
-    pub rgb: Vec<[f32; 3]>,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) rgb: Vec<[f32; 3]>,
     /// The weights of monochrome energy Y = w · rgb in the frame's RGB: the paper's
     /// [`LUMINANCE`] unless the file's primaries say otherwise ([`crate::colour`]).
-    pub luminance: [f64; 3],
+    pub(crate) luminance: [f64; 3],
 }
 
 /// What to do with NaN and infinite samples.
@@ -125,7 +129,7 @@ impl Probe {
     /// ```
     /// use probecut::probe::Probe;
     /// let sky = Probe::new(8, 4, vec![[1.0, 1.0, 1.0]; 32])?;
-    /// assert_eq!((sky.width, sky.height), (8, 4));
+    /// assert_eq!((sky.width(), sky.height()), (8, 4));
     /// assert!(Probe::new(8, 4, vec![[1.0; 3]; 31]).is_err());
     /// # Ok::<(), probecut::Error>(())
     /// ```
@@ -159,6 +163,54 @@ impl Probe {
             rgb: vec![rgb; width * height],
             luminance: LUMINANCE,
         }
+    }
+
+    /// Columns, W.
+    #[inline]
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// Rows, H (W = 2H for a lat-long).
+    #[inline]
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The pixels, row-major from the top.
+    #[inline]
+    #[must_use]
+    pub fn rgb(&self) -> &[[f32; 3]] {
+        &self.rgb
+    }
+
+    /// The pixels, to change in place (their count cannot change).
+    #[inline]
+    pub fn rgb_mut(&mut self) -> &mut [[f32; 3]] {
+        &mut self.rgb
+    }
+
+    /// The pixels, given up.
+    #[must_use]
+    pub fn into_rgb(self) -> Vec<[f32; 3]> {
+        self.rgb
+    }
+
+    /// The weights of monochrome energy Y = w · rgb in the frame's RGB.
+    #[inline]
+    #[must_use]
+    pub fn luminance(&self) -> [f64; 3] {
+        self.luminance
+    }
+
+    /// The same frame, with energy measured by weights `w` (for RGB in other primaries,
+    /// see [`crate::colour`]).
+    #[must_use]
+    pub fn with_luminance(mut self, w: [f64; 3]) -> Self {
+        self.luminance = w;
+        self
     }
 
     /// Monochrome energy Y of a radiance in this frame's RGB.

@@ -48,7 +48,7 @@ fn coarse_error_estimate_matches_full_resolution() {
 #[test]
 fn downsampling_keeps_energy() {
     let p = common::load("probes/sunrise.exr");
-    let f = adaptive::coarse_factor(p.width);
+    let f = adaptive::coarse_factor(p.width());
     assert_eq!(f, 4);
     let c = adaptive::downsample(&p, f);
     assert!(c.len() <= 256 * 128);
@@ -141,4 +141,41 @@ fn min_share_merges_small_lights_and_keeps_energy() {
         .iter()
         .all(|l| (l.direction.length() - 1.0).abs() < 1e-12));
     eprintln!("{} → {} lights", plain.lights.len(), merged.lights.len());
+}
+
+/// The settings constructors refuse values the cut or the matching cannot use, with a
+/// message that names the value, not a flag.
+#[test]
+fn settings_constructors_check_their_values() {
+    use probecut::cut::{CutSettings, Placement, Split, MAX_LIGHTS};
+    use probecut::temporal::track::MatchSettings;
+    let cut = |n| CutSettings::new(n, Placement::Centroid, Split::Variance);
+    assert!(cut(1).is_ok() && cut(MAX_LIGHTS).is_ok());
+    for n in [0, MAX_LIGHTS + 1] {
+        let e = cut(n).unwrap_err().to_string();
+        assert!(e.contains("light count") && !e.contains("--"), "{e}");
+    }
+    assert!(Budget::new(Some(0.01), 256, Some(0.0)).is_ok());
+    for (max_error, lights, share) in [
+        (Some(0.0), 256, None),
+        (Some(f64::NAN), 256, None),
+        (None, 0, None),
+        (None, 256, Some(1.5)),
+        (None, 256, Some(-0.1)),
+    ] {
+        let e = Budget::new(max_error, lights, share)
+            .unwrap_err()
+            .to_string();
+        assert!(!e.contains("--"), "{e}");
+    }
+    assert!(MatchSettings::new(Some(180.0), 0.0).is_ok());
+    for (gate, weight) in [
+        (Some(0.0), 0.25),
+        (Some(181.0), 0.25),
+        (None, -1.0),
+        (None, f64::INFINITY),
+    ] {
+        let e = MatchSettings::new(gate, weight).unwrap_err().to_string();
+        assert!(!e.contains("--"), "{e}");
+    }
 }

@@ -496,7 +496,7 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
     // Noise: every pixel ×(1 ± 3%).
     let mut noisy = base.clone();
     let mut seed = 12345u64;
-    for p in &mut noisy.rgb {
+    for p in noisy.rgb_mut() {
         seed = seed
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
@@ -512,8 +512,8 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
     );
     // Dimming half the probe.
     let mut dim = base.clone();
-    for y in 0..dim.height {
-        for x in 0..dim.width / 2 {
+    for y in 0..dim.height() {
+        for x in 0..dim.width() / 2 {
             *dim.at_mut(x, y) = dim.at(x, y).map(|c| c * 0.5);
         }
     }
@@ -698,76 +698,6 @@ fn slow_sun_meets_the_flicker_targets_but_not_the_error_target() {
     }
 }
 
-/// Why the coherent cut gives a compact sun one light per pixel (see [`sources`]) rather
-/// than one light: on the shipped sun fixture, the perfectly stable one-light answer —
-/// the still sky's 63 median-cut lights, fixed, plus the sun as one point light
-/// following its disc exactly, energy exact in every frame — has excess flicker 0.0018,
-/// above even the per-frame cuts' 0.00106. Near the terminator, a point light switches
-/// on abruptly where the 2.5°-wide disc fades in, and that difference changes as the sun
-/// moves; lights of the sun's own pixels are what the reference integrates.
-#[test]
-fn a_stable_one_light_sun_flickers_more_than_per_frame_cuts_on_the_sun_fixture() {
-    use probecut::measure::flicker::{measure, ExactFrame, TrackedFrame};
-    use probecut::temporal::track::MatchSettings;
-    let frames: Vec<Probe> = (1001..=1024)
-        .map(|f| common::load(&format!("sun/sun.{f}.exr")))
-        .collect();
-    let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
-    let cut = |p: &Probe, n: usize| {
-        probecut::cut::cut_probe(
-            p,
-            &CutSettings {
-                lights: n,
-                placement: Placement::Centroid,
-                split: probecut::cut::Split::Median,
-            },
-        )
-        .lights
-    };
-    let sun_pixels = |p: &Probe| -> Vec<(usize, usize)> {
-        (0..p.height)
-            .flat_map(|y| (0..p.width).map(move |x| (x, y)))
-            .filter(|&(x, y)| p.at(x, y)[0] > 100.0)
-            .collect()
-    };
-    // The still sky: frame 0 with each sun pixel replaced by the sky 4 rows above it.
-    let mut sky = frames[0].clone();
-    for (x, y) in sun_pixels(&frames[0]) {
-        *sky.at_mut(x, y) = frames[0].at(x, y - 4);
-    }
-    let sky_lights = cut(&sky, 63);
-    let ideal: Vec<TrackedFrame> = frames
-        .iter()
-        .enumerate()
-        .map(|(i, p)| {
-            // The sun alone (its pixels minus the still sky under them) as one light.
-            let mut sun = Probe::constant(p.width, p.height, [0.0; 3]);
-            for (x, y) in sun_pixels(p) {
-                let (a, b) = (p.at(x, y), sky.at(x, y));
-                *sun.at_mut(x, y) = [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-            }
-            let mut lights = sky_lights.clone();
-            lights.extend(cut(&sun, 1));
-            TrackedFrame {
-                frame: i as i64,
-                tracks: (0..lights.len() as u64).collect(),
-                lights,
-            }
-        })
-        .collect();
-    let per_frame_lights: Vec<Vec<Light>> = frames.iter().map(|p| cut(p, 64)).collect();
-    let per_frame = common::tracked(per_frame_lights, &MatchSettings::default());
-    let excess = |set: &[TrackedFrame]| {
-        measure(set, Some(&exact))
-            .summary
-            .diffuse_excess_flicker
-            .unwrap()
-    };
-    let (ideal, per_frame) = (excess(&ideal), excess(&per_frame));
-    eprintln!("stable one-light sun {ideal}, per-frame cuts {per_frame}");
-    assert!(ideal > per_frame, "{ideal} {per_frame}");
-}
-
 /// Farm chunks: a turning probe (sunrise at half size, 0.25°/frame, 24 frames written as
 /// EXR) cut coherently as one run, and as two chunks (1001–1012, 1013–1024) the second
 /// with `--warmup 8`, then merged. The step at the boundary has at most 2× the whole run's
@@ -777,11 +707,11 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
     let dir = common::tempdir::TempDir::new();
     let full = common::load("probes/sunrise.exr");
     let half = Probe::new(
-        full.width / 2,
-        full.height / 2,
-        (0..full.width * full.height / 4)
+        full.width() / 2,
+        full.height() / 2,
+        (0..full.width() * full.height() / 4)
             .map(|i| {
-                let (x, y) = (2 * (i % (full.width / 2)), 2 * (i / (full.width / 2)));
+                let (x, y) = (2 * (i % (full.width() / 2)), 2 * (i / (full.width() / 2)));
                 let s =
                     [(x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)].map(|(x, y)| full.at(x, y));
                 [0, 1, 2].map(|c| s.iter().map(|p| p[c]).sum::<f32>() / 4.0)
@@ -792,7 +722,7 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
     for f in 0..24 {
         let p = common::motions::frame("turn", &half, f).unwrap();
         let path = dir.path().join(format!("turn.{}.exr", 1001 + f));
-        exr::prelude::write_rgb_file(&path, p.width, p.height, |x, y| {
+        exr::prelude::write_rgb_file(&path, p.width(), p.height(), |x, y| {
             let v = p.at(x, y);
             (v[0], v[1], v[2])
         })

@@ -68,7 +68,7 @@ fn regions_tile_the_frame() {
         let area: u64 = lights.iter().map(|l| l.region.pixels()).sum();
         assert_eq!(
             area,
-            (p.width * p.height) as u64,
+            (p.width() * p.height()) as u64,
             "N = {n}: regions must cover every pixel once"
         );
     }
@@ -288,7 +288,7 @@ fn tiny_images() {
 
 /// Σ e over a region, summed pixel by pixel in f64 in row order (the reference).
 fn direct_energy(p: &Probe, r: probecut::cut::Region) -> f64 {
-    let d = probecut::sphere::row_solid_angles(p.width, p.height);
+    let d = probecut::sphere::row_solid_angles(p.width(), p.height());
     let mut s = 0.0;
     for y in r.y0 as usize..r.y1 as usize {
         for x in r.x0 as usize..r.x1 as usize {
@@ -365,7 +365,7 @@ fn directions_are_sphere_centroids() {
     // wide has its centroid pulled towards the pole, off the band: that is the geometry of
     // the sphere, and the reason irradiance needs the sphere centroid, not the image one.
     let p = load("probes/courtyard.exr");
-    let (w, h) = (p.width, p.height);
+    let (w, h) = (p.width(), p.height());
     let d_omega = probecut::sphere::row_solid_angles(w, h);
     for l in cut(&p, 100) {
         assert!((l.direction.length() - 1.0).abs() < 1e-12);

@@ -146,7 +146,7 @@ fn check_case(name: &str, p: &Probe, n: usize, count: Count) {
             if got > 0 {
                 assert_eq!(
                     area,
-                    (p.width * p.height) as u64,
+                    (p.width() * p.height()) as u64,
                     "{what}: regions do not tile"
                 );
             }

@@ -295,10 +295,10 @@ fn lights_of(p: &Probe, n: usize) -> Vec<Light> {
 /// or 4 (mirror ball) per unit area of the (a, b) plane, each pixel (2/S)² of it.
 /// Negative samples count as zero.
 fn disc_pixels(p: &Probe, mapping: Mapping) -> Vec<(glam::DVec3, [f64; 3])> {
-    let s = p.width as f64;
+    let s = p.width() as f64;
     let mut out = Vec::new();
-    for y in 0..p.height {
-        for x in 0..p.width {
+    for y in 0..p.height() {
+        for x in 0..p.width() {
             let a = 2.0 * (x as f64 + 0.5) / s - 1.0;
             let b = 1.0 - 2.0 * (y as f64 + 0.5) / s;
             let r = (a * a + b * b).sqrt();
@@ -389,7 +389,7 @@ fn angular_and_mirror_ball_probes_keep_their_energy_and_accuracy() {
                     ..ReadOptions::default()
                 },
             );
-            assert_eq!((p.width, p.height), (512, 256), "{rel}");
+            assert_eq!((p.width(), p.height()), (512, 256), "{rel}");
             let lights = lights_of(&p, 64);
             let got = probecut::cut::total_rgb(&lights);
             let off = common::rel3(got, want);
@@ -434,7 +434,10 @@ fn primaries_from_chromaticities_give_the_same_cut_in_any_space() {
     let a = read_as("interchange/rec709.exr", ReadOptions::default());
     let b = read_as("interchange/acescg.exr", ReadOptions::default());
     let acescg = colour::ACESCG.luminance_weights().unwrap();
-    for (w, want) in [(a.luminance, colour::REC709), (b.luminance, colour::ACESCG)] {
+    for (w, want) in [
+        (a.luminance(), colour::REC709),
+        (b.luminance(), colour::ACESCG),
+    ] {
         let want = want.luminance_weights().unwrap();
         assert!(common::rel3(w, want) < 1e-6, "{w:?} vs {want:?}");
     }

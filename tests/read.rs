@@ -48,14 +48,14 @@ fn lossless_codecs_decode_bit_exact() {
         "rgba_zip",
     ] {
         let p = read(&format!("codecs/{name}.exr"));
-        assert_eq!((p.width, p.height), (128, 64), "{name}");
+        assert_eq!((p.width(), p.height()), (128, 64), "{name}");
         assert!(
-            p.rgb == half,
+            p.rgb() == half,
             "{name}: differs from the half source OpenImageIO wrote"
         );
     }
     let float = raw("codecs/source_float.f32");
-    assert!(read("codecs/float_zip.exr").rgb == float, "float_zip");
+    assert!(read("codecs/float_zip.exr").rgb() == float, "float_zip");
 }
 
 #[test]
@@ -68,14 +68,14 @@ fn lossy_codecs_match_openimageio_within_codec_tolerance() {
     for name in ["half_b44", "half_b44a", "float_pxr24"] {
         let p = read(&format!("codecs/{name}.exr"));
         assert!(
-            p.rgb == raw(&format!("codecs/{name}.oiio.f32")),
+            p.rgb() == raw(&format!("codecs/{name}.oiio.f32")),
             "{name}: differs from OpenImageIO's decode"
         );
     }
     for name in ["half_dwaa", "half_dwab"] {
         let p = read(&format!("codecs/{name}.exr"));
         let reference = Probe::new(128, 64, raw(&format!("codecs/{name}.oiio.f32"))).unwrap();
-        let worst = worst_relative(&p.rgb, &reference.rgb, 1.0);
+        let worst = worst_relative(p.rgb(), reference.rgb(), 1.0);
         let total = common::rel3(p.total_rgb(), reference.total_rgb());
         eprintln!("{name}: worst sample {worst:e}, total energy {total:e}");
         assert!(worst <= 0.01, "{name}: worst sample off by {worst}");
@@ -90,8 +90,8 @@ fn radiance_hdr_matches_openimageio() {
     // channel (smaller channels share its exponent, so compare against that).
     let p = read("codecs/radiance.hdr");
     let reference = raw("codecs/radiance.oiio.f32");
-    assert_eq!((p.width, p.height), (128, 64));
-    for (a, b) in p.rgb.iter().zip(&reference) {
+    assert_eq!((p.width(), p.height()), (128, 64));
+    for (a, b) in p.rgb().iter().zip(&reference) {
         let scale = b.iter().cloned().fold(0.0, f32::max).max(1e-6);
         for c in 0..3 {
             assert!((a[c] - b[c]).abs() <= scale / 128.0, "{a:?} vs {b:?}");
@@ -103,7 +103,7 @@ fn radiance_hdr_matches_openimageio() {
 fn layers_are_chosen_by_name() {
     let plain = read("codecs/layers.exr");
     assert!(
-        plain.rgb == raw("codecs/source.f32"),
+        plain.rgb() == raw("codecs/source.f32"),
         "default reads R, G, B"
     );
     let opts = ReadOptions {
@@ -111,9 +111,9 @@ fn layers_are_chosen_by_name() {
         ..Default::default()
     };
     let diffuse = read_frame(&fixture("codecs/layers.exr"), &opts).unwrap();
-    let doubled: Vec<[f32; 3]> = plain.rgb.iter().map(|p| p.map(|c| 2.0 * c)).collect();
+    let doubled: Vec<[f32; 3]> = plain.rgb().iter().map(|p| p.map(|c| 2.0 * c)).collect();
     assert!(
-        diffuse.rgb == doubled,
+        diffuse.rgb() == doubled,
         "--layer diffuse reads diffuse.R/G/B"
     );
     let opts = ReadOptions {
@@ -132,7 +132,7 @@ fn layers_are_chosen_by_name() {
 fn real_probes_read_with_their_codec_negatives() {
     for rel in ["probes/courtyard.exr", "probes/sunrise.exr"] {
         let mut p = read(rel);
-        assert_eq!((p.width, p.height), (1024, 512));
+        assert_eq!((p.width(), p.height()), (1024, 512));
         let counts = p.sanitize(probecut::probe::NonFinite::Error).unwrap();
         assert!(
             counts.negative > 0,
@@ -140,7 +140,7 @@ fn real_probes_read_with_their_codec_negatives() {
         );
     }
     let sunrise = read("probes/sunrise.exr");
-    let peak = sunrise.rgb.iter().flatten().cloned().fold(0.0, f32::max);
+    let peak = sunrise.rgb().iter().flatten().cloned().fold(0.0, f32::max);
     assert!(peak > 30000.0, "sunrise has a sun near 35000, got {peak}");
 }
 
@@ -151,7 +151,7 @@ fn bad_inputs_give_clear_errors() {
         ("hard/truncated.exr", "cannot decode OpenEXR"),
         ("hard/not_an_image.exr", "not an OpenEXR or Radiance"),
         ("hard/wrong_aspect.exr", "not a lat-long probe"),
-        ("hard/huge_header.exr", "more than --max-pixels"),
+        ("hard/huge_header.exr", "more than the limit of"),
         ("hard/does_not_exist.exr", "no such file"),
         ("codecs/source.f32", "not an OpenEXR or Radiance"),
         ("hard", "is a directory, not a regular file"),
@@ -230,4 +230,76 @@ fn random_corruption_never_panics() {
         std::fs::write(&path, &bytes).unwrap();
         let _ = read_frame(&path, &opts);
     }
+}
+
+/// The library's errors name the problem and the setting that would change it, not a flag;
+/// the command line adds its flag.
+#[test]
+fn library_errors_name_the_setting_and_the_cli_its_flag() {
+    use probecut::error::Remedy;
+    let path = fixture("hard/huge_header.exr");
+    let err = read_frame(&path, &ReadOptions::default()).unwrap_err();
+    assert_eq!(err.remedy(), Some(Remedy::PixelLimit), "{err}");
+    assert!(!err.to_string().contains("--"), "no flag in {err}");
+    let o = common::probecut(&["extract", &path.display().to_string(), "-o", "-"]);
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(stderr.contains(&err.to_string()), "{stderr}");
+    assert!(stderr.contains("raise --max-pixels"), "{stderr}");
+}
+
+/// A frame read from its bytes in memory, or from a stream, is the frame read from its
+/// file; a broken one gives the same error, under the name it was given.
+#[test]
+fn frames_read_from_bytes_and_streams_equal_their_files() {
+    use probecut::io::frame::{read_frame_from_bytes, read_frame_from_reader};
+    let options = ReadOptions::default();
+    let layered = ReadOptions {
+        layer: Some("diffuse".into()),
+        ..ReadOptions::default()
+    };
+    let angular = ReadOptions {
+        mapping: Some(probecut::mapping::Mapping::Angular),
+        ..ReadOptions::default()
+    };
+    for (rel, options) in [
+        ("codecs/half_piz.exr", &options),
+        ("codecs/tiled_zip.exr", &options),
+        ("codecs/half_dwab.exr", &options),
+        ("codecs/radiance.hdr", &options),
+        ("codecs/layers.exr", &layered),
+        ("interchange/angular_courtyard.exr", &angular),
+    ] {
+        let path = fixture(rel);
+        if !path.exists() {
+            panic!("fixture {rel} is missing");
+        }
+        let bytes = std::fs::read(&path).unwrap();
+        let from_file = read_frame(&path, options).unwrap();
+        let name = std::path::Path::new("memory.exr");
+        assert_eq!(
+            read_frame_from_bytes(name, &bytes, options).unwrap(),
+            from_file,
+            "{rel}"
+        );
+        let stream = std::io::Cursor::new(bytes.clone());
+        assert_eq!(
+            read_frame_from_reader(name, stream, options).unwrap(),
+            from_file,
+            "{rel}"
+        );
+        // Cut off: the file's error, with the given name.
+        let cut = &bytes[..bytes.len() / 2];
+        let e = read_frame_from_bytes(name, cut, options)
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("memory.exr: "), "{rel}: {e}");
+    }
+    // A stream longer than the memory budget is refused before it is held.
+    let tight = ReadOptions {
+        max_memory: 1000,
+        ..ReadOptions::default()
+    };
+    let long = std::io::Read::take(std::io::repeat(0), 1 << 20);
+    let e = read_frame_from_reader("pipe".as_ref(), long, &tight).unwrap_err();
+    assert!(e.to_string().contains("memory budget"), "{e}");
 }

@@ -22,8 +22,8 @@ pub fn courtyard(width: usize, shift: usize) -> Probe {
     let mut p = Probe::constant(width, height, [0.0; 3]);
     for y in 0..height {
         for x in 0..width {
-            let sx = ((x + shift) % width) * base.width / width;
-            let sy = y * base.height / height;
+            let sx = ((x + shift) % width) * base.width() / width;
+            let sy = y * base.height() / height;
             *p.at_mut(x, y) = base.at(sx, sy);
         }
     }
@@ -33,7 +33,7 @@ pub fn courtyard(width: usize, shift: usize) -> Probe {
 /// Writes a probe as a ZIP (16-line) scanline EXR of half floats.
 pub fn write_zip(path: &Path, p: &Probe) {
     let layer = Layer::new(
-        (p.width, p.height),
+        (p.width(), p.height()),
         LayerAttributes::named("rgb"),
         Encoding {
             compression: Compression::ZIP16,

@@ -51,23 +51,8 @@ pub(crate) struct MatchArgs {
 
 impl MatchArgs {
     pub(crate) fn settings(&self) -> Result<MatchSettings, probecut::Error> {
-        if let Some(g) = self.gate {
-            if !(g > 0.0 && g <= 180.0) {
-                return Err(probecut::Error::Settings(format!(
-                    "--gate {g}: give an angle in (0, 180] degrees"
-                )));
-            }
-        }
-        if !(self.energy_weight >= 0.0 && self.energy_weight.is_finite()) {
-            return Err(probecut::Error::Settings(format!(
-                "--energy-weight {}: give a finite weight ≥ 0",
-                self.energy_weight
-            )));
-        }
-        Ok(MatchSettings {
-            gate_degrees: self.gate,
-            energy_weight: self.energy_weight,
-        })
+        MatchSettings::new(self.gate, self.energy_weight)
+            .map_err(|e| flagged("--gate or --energy-weight", e))
     }
 }
 
@@ -269,10 +254,25 @@ pub(crate) fn progress_bar(len: usize, quiet: bool) -> ProgressBar {
     pb
 }
 
+/// An error's message, with the flag that would change its outcome when there is one.
+pub(crate) fn with_hint(message: &str, remedy: Option<probecut::error::Remedy>) -> String {
+    use probecut::error::Remedy;
+    let hint = match remedy {
+        None => return message.to_string(),
+        Some(Remedy::PixelLimit) => "raise --max-pixels if the file is genuine",
+        Some(Remedy::MemoryBudget) => "give --max-memory if the machine has more",
+        Some(Remedy::NonFiniteAsBlack) => "pass --nonfinite zero to treat them as black",
+        Some(Remedy::Luminance) => "give --primaries or --luminance-weights",
+        Some(Remedy::Mapping) => "give --mapping if the file's own is wrong",
+        Some(Remedy::SmallerGate) => "give a smaller --gate",
+    };
+    format!("{message}; {hint}")
+}
+
 /// Prints the frames that failed (the first [`SHOWN_FAILURES`] with their errors) and the
 /// frames that have no file, and gives the exit status: 0 when there are none, else 1.
 pub(crate) fn print_failures(
-    failed: &[(i64, &str)],
+    failed: &[(i64, String)],
     missing: &sequence::Missing,
     named: u64,
 ) -> ExitCode {
@@ -337,16 +337,20 @@ pub(crate) fn exact_for(
 
 /// The most lights any command makes per frame: more than the pixels of a 2K frame; beyond
 /// it a count is surely a typo, and would only exhaust memory.
-pub(crate) const MAX_LIGHTS: usize = 1 << 22;
+pub(crate) use probecut::cut::MAX_LIGHTS;
 
 /// Checks a light count given to option `name`: 1 ≤ n ≤ [`MAX_LIGHTS`].
 pub(crate) fn check_count(name: &str, n: usize) -> Result<(), probecut::Error> {
-    if (1..=MAX_LIGHTS).contains(&n) {
-        Ok(())
-    } else {
-        Err(probecut::Error::Settings(format!(
-            "{name} {n}: give a count from 1 to {MAX_LIGHTS}"
-        )))
+    probecut::cut::check_count("light count", n)
+        .map(|_| ())
+        .map_err(|e| flagged(name, e))
+}
+
+/// A library error about a setting, with the option that gave it.
+pub(crate) fn flagged(name: &str, e: probecut::Error) -> probecut::Error {
+    match e {
+        probecut::Error::Settings(m) => probecut::Error::Settings(format!("{name}: {m}")),
+        other => other,
     }
 }
 
@@ -426,18 +430,20 @@ pub(crate) fn parse_fraction(name: &str, t: &str) -> Result<f64, probecut::Error
     }
 }
 
-pub(crate) fn cut_settings(lights: usize, place: PlaceArg, split: SplitArg) -> CutSettings {
-    CutSettings {
-        lights,
-        placement: match place {
-            PlaceArg::Centroid => Placement::Centroid,
-            PlaceArg::Center => Placement::Center,
-        },
-        split: match split {
-            SplitArg::Median => Split::Median,
-            SplitArg::Variance => Split::Variance,
-        },
-    }
+pub(crate) fn cut_settings(
+    lights: usize,
+    place: PlaceArg,
+    split: SplitArg,
+) -> Result<CutSettings, probecut::Error> {
+    let placement = match place {
+        PlaceArg::Centroid => Placement::Centroid,
+        PlaceArg::Center => Placement::Center,
+    };
+    let split = match split {
+        SplitArg::Median => Split::Median,
+        SplitArg::Variance => Split::Variance,
+    };
+    CutSettings::new(lights, placement, split).map_err(|e| flagged("--lights", e))
 }
 
 /// Frame numbers as a short list: 1001-1003, 1007.

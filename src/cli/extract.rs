@@ -82,8 +82,6 @@ pub(crate) struct ExtractArgs {
 }
 
 pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
-    check_count("--lights", args.lights)?;
-    check_count("--max-lights", args.max_lights)?;
     let format = args.out.format()?;
     let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
     let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
@@ -120,7 +118,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     }
     let options = ExtractOptions {
         warmup,
-        cut: cut_settings(args.lights, args.place, args.split),
+        cut: cut_settings(args.lights, args.place, args.split)?,
         read: ReadOptions {
             max_pixels: args.max_pixels,
             ..args.read.options()?
@@ -132,30 +130,19 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         } else {
             CutMode::PerFrame
         },
-        budget: Budget {
-            max_error: args
-                .max_error
+        budget: Budget::new(
+            args.max_error
                 .as_deref()
                 .map(|t| parse_fraction("--max-error", t))
                 .transpose()?,
-            max_lights: args.max_lights,
-            min_share: args
-                .min_share
+            args.max_lights,
+            args.min_share
                 .as_deref()
                 .map(|t| parse_fraction("--min-share", t))
                 .transpose()?,
-        },
+        )
+        .map_err(|e| flagged("--max-error, --max-lights or --min-share", e))?,
     };
-    if options.budget.max_error.is_some_and(|e| e <= 0.0) || args.max_lights == 0 {
-        return Err(probecut::Error::Settings(
-            "--max-error needs a target above 0 and --max-lights at least 1".into(),
-        ));
-    }
-    if options.budget.min_share.is_some_and(|s| s > 1.0) {
-        return Err(probecut::Error::Settings(
-            "--min-share is a share of the frame's energy: give at most 100% (1.0)".into(),
-        ));
-    }
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);
     let file = pipeline::extract(&frames, &options, &|| pb.inc(1));
@@ -177,10 +164,10 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         );
     }
     file.missing = resolved.missing;
-    let failed: Vec<(i64, &str)> = file
+    let failed: Vec<(i64, String)> = file
         .failed
         .iter()
-        .map(|f| (f.frame, f.error.as_str()))
+        .map(|f| (f.frame, with_hint(&f.error, f.remedy)))
         .collect();
     let named = frames.len() as u64 + file.missing.count;
     if file.frames.is_empty() {

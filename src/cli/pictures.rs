@@ -102,10 +102,10 @@ pub(crate) fn pictures(
         match result {
             Ok(()) => eprintln!("probecut: wrote {}", path.display()),
             Err(e) if frames.len() == 1 && resolved.missing.is_empty() => return Err(e),
-            Err(e) => errors.push((f.frame, e.to_string())),
+            Err(e) => errors.push((f.frame, with_hint(&e.to_string(), e.remedy()))),
         }
     }
-    let failed: Vec<(i64, &str)> = errors.iter().map(|(f, e)| (*f, e.as_str())).collect();
+    let failed = errors;
     let named = frames.len() as u64 + resolved.missing.count;
     Ok(print_failures(&failed, &resolved.missing, named))
 }
@@ -128,7 +128,7 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
         }
     }
     let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
-    let settings = cut_settings(args.lights, args.source.place, args.source.split);
+    let settings = cut_settings(args.lights, args.source.place, args.source.split)?;
     let mut workspace = probecut::cut::Workspace::default();
     pictures(&args.source, &args.output, "preview", |f, loaded, path| {
         let (lights, ids) = match &tracks {
@@ -155,7 +155,7 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
             None => (workspace.cut(&loaded.probe, &settings).lights, None),
         };
         let picture = PreviewSettings {
-            width: args.width.unwrap_or((loaded.probe.width as u32).max(512)),
+            width: args.width.unwrap_or((loaded.probe.width() as u32).max(512)),
             exposure: args.exposure.map(|ev| 2f64.powf(ev)),
             axes: args.axes,
         };
@@ -179,22 +179,16 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
             args.size
         )));
     }
+    let settings: Vec<probecut::cut::CutSettings> = args
+        .lights
+        .iter()
+        .map(|&n| cut_settings(n, args.source.place, args.source.split))
+        .collect::<Result<_, _>>()?;
     let mut workspace = probecut::cut::Workspace::default();
     pictures(&args.source, &args.output, "render", |_, loaded, path| {
-        let sets: Vec<(usize, Vec<probecut::cut::Light>)> = args
-            .lights
+        let sets: Vec<(usize, Vec<probecut::cut::Light>)> = settings
             .iter()
-            .map(|&n| {
-                (
-                    n,
-                    workspace
-                        .cut(
-                            &loaded.probe,
-                            &cut_settings(n, args.source.place, args.source.split),
-                        )
-                        .lights,
-                )
-            })
+            .map(|s| (s.lights, workspace.cut(&loaded.probe, s).lights))
             .collect();
         let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
         for e in &errors {

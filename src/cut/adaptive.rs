@@ -36,6 +36,41 @@ pub struct Budget {
     pub min_share: Option<f64>,
 }
 
+impl Budget {
+    /// A budget: an error bound (a fraction) met with at most `max_lights`, and a minimum
+    /// share of the frame's energy per light.
+    ///
+    /// # Errors
+    ///
+    /// An error bound that is not above 0 and finite, a light count outside 1 to
+    /// [`crate::cut::MAX_LIGHTS`], or a share outside [0, 1].
+    pub fn new(
+        max_error: Option<f64>,
+        max_lights: usize,
+        min_share: Option<f64>,
+    ) -> crate::Result<Self> {
+        if let Some(e) = max_error {
+            if !(e > 0.0 && e.is_finite()) {
+                return Err(crate::Error::Settings(format!(
+                    "an error bound of {e}: give a target above 0"
+                )));
+            }
+        }
+        if let Some(s) = min_share {
+            if !(0.0..=1.0).contains(&s) {
+                return Err(crate::Error::Settings(format!(
+                    "a minimum share of {s}: a share of the frame's energy is at most 100% (1.0)"
+                )));
+            }
+        }
+        Ok(Budget {
+            max_error,
+            max_lights: crate::cut::check_count("most lights", max_lights)?,
+            min_share,
+        })
+    }
+}
+
 /// A copy of a lat-long frame downsampled by the integer factor f that keeps its energy and
 /// where it comes from: one point per f×f block (the last blocks of a row or column may be
 /// smaller), carrying the block's Σ L·dΩ per channel, at the block's energy centroid on the

@@ -4,12 +4,12 @@
 
 pub mod adaptive;
 pub mod coherent;
-pub mod greedy;
+pub(crate) mod greedy;
 pub mod median;
 pub mod place;
-pub mod sampled;
+pub(crate) mod sampled;
 pub mod sat;
-pub mod variance;
+pub(crate) mod variance;
 
 pub use crate::light::{total_rgb, Light, Region};
 use crate::probe::{NonFinite, PixelCounts, Probe};
@@ -45,6 +45,40 @@ pub struct CutSettings {
     pub lights: usize,
     pub placement: Placement,
     pub split: Split,
+}
+
+/// The most lights a frame may be cut into (2²²: a light per pixel of a 4K × 2K probe
+/// and more; beyond it the tables, not the lights, are the frame's size).
+pub const MAX_LIGHTS: usize = 1 << 22;
+
+/// A light count is 1 to [`MAX_LIGHTS`].
+///
+/// # Errors
+///
+/// A count outside that range, named by `what` ("light count", "most lights").
+pub fn check_count(what: &str, lights: usize) -> crate::Result<usize> {
+    if (1..=MAX_LIGHTS).contains(&lights) {
+        Ok(lights)
+    } else {
+        Err(crate::Error::Settings(format!(
+            "{what} {lights}: give a count from 1 to {MAX_LIGHTS}"
+        )))
+    }
+}
+
+impl CutSettings {
+    /// Settings for `lights` lights per frame.
+    ///
+    /// # Errors
+    ///
+    /// A count outside 1 to [`MAX_LIGHTS`].
+    pub fn new(lights: usize, placement: Placement, split: Split) -> crate::Result<Self> {
+        Ok(CutSettings {
+            lights: check_count("light count", lights)?,
+            placement,
+            split,
+        })
+    }
 }
 
 /// The lights of one frame and what the cut saw.

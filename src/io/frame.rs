@@ -7,7 +7,7 @@ use crate::error::{Error, Result};
 use crate::io::memory;
 use crate::mapping::{self, Mapping};
 use crate::probe::{feed_rows, NoSink, Probe, RowSink};
-use std::io::{BufReader, Read};
+use std::io::{BufRead, BufReader, Cursor, Read, Seek};
 use std::path::Path;
 
 /// How frames are read.
@@ -49,6 +49,38 @@ struct Declared {
     primaries: Option<Primaries>,
 }
 
+/// Where a frame's bytes come from: a file, or bytes in memory with a name for messages.
+#[derive(Clone, Copy)]
+enum Input<'a> {
+    File(&'a Path),
+    Bytes(&'a Path, &'a [u8]),
+}
+
+/// A seekable byte stream, boxed so that files and memory take one path.
+trait ReadSeek: BufRead + Seek + Send {}
+impl<T: BufRead + Seek + Send> ReadSeek for T {}
+type Reader<'a> = Box<dyn ReadSeek + 'a>;
+
+impl<'a> Input<'a> {
+    /// The name errors give: the file's path, or the name the bytes were given.
+    fn path(&self) -> &'a Path {
+        match *self {
+            Input::File(path) | Input::Bytes(path, _) => path,
+        }
+    }
+
+    /// A buffered reader from the first byte, and the length in bytes.
+    fn reader(&self) -> Result<(Reader<'a>, u64)> {
+        match *self {
+            Input::File(path) => {
+                let (file, length) = open(path)?;
+                Ok((Box::new(BufReader::new(file)), length))
+            }
+            Input::Bytes(_, bytes) => Ok((Box::new(Cursor::new(bytes)), bytes.len() as u64)),
+        }
+    }
+}
+
 /// File formats recognised by their first bytes (not by their name).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
@@ -63,12 +95,13 @@ pub enum Format {
 /// A file that cannot be opened (missing, not a regular file, unreadable) or whose first
 /// bytes are neither OpenEXR's nor Radiance's.
 pub fn sniff(path: &Path) -> Result<Format> {
-    sniff_with_length(path).map(|(format, _)| format)
+    sniff_with_length(Input::File(path)).map(|(format, _)| format)
 }
 
-/// [`sniff`], and the file's length in bytes.
-fn sniff_with_length(path: &Path) -> Result<(Format, u64)> {
-    let (mut file, length) = open(path)?;
+/// [`sniff`], and the input's length in bytes.
+fn sniff_with_length(input: Input<'_>) -> Result<(Format, u64)> {
+    let path = input.path();
+    let (mut file, length) = input.reader()?;
     let mut magic = [0u8; 4];
     let n = read_up_to(&mut file, &mut magic).map_err(|source| io_err(path, source))?;
     match &magic[..n] {
@@ -89,6 +122,60 @@ pub fn read_frame(path: &Path, options: &ReadOptions) -> Result<Probe> {
     read_frame_into(path, options, &mut NoSink)
 }
 
+/// Reads a lat-long frame from the bytes of an OpenEXR or .hdr file in memory, exactly as
+/// [`read_frame`] reads the file; `name` stands for the file in messages.
+///
+/// ```
+/// use probecut::io::frame::{read_frame_from_bytes, ReadOptions};
+/// // A 4×2 Radiance file: a header, then flat (uncompressed) RGBE pixels of radiance 1.
+/// let mut hdr = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 4\n".to_vec();
+/// hdr.extend([128u8, 128, 128, 129].repeat(8));
+/// let frame = read_frame_from_bytes("sky.hdr".as_ref(), &hdr, &ReadOptions::default())?;
+/// assert_eq!((frame.width(), frame.height()), (4, 2));
+/// assert_eq!(frame.at(3, 1), [1.0, 1.0, 1.0]);
+/// # Ok::<(), probecut::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// As [`read_frame`], with `name` for the file.
+pub fn read_frame_from_bytes(name: &Path, bytes: &[u8], options: &ReadOptions) -> Result<Probe> {
+    let input = Input::Bytes(name, bytes);
+    let header = read_input_header(input, options)?;
+    read_input(input, header, options, &mut NoSink)
+}
+
+/// Reads a lat-long frame from a stream holding an OpenEXR or .hdr file (a socket, a
+/// pipe, an archive member), as [`read_frame_from_bytes`] does once it has the bytes;
+/// `name` stands for the stream in messages. A stream longer than `options.max_memory`
+/// is refused before it is held.
+///
+/// # Errors
+///
+/// A stream that cannot be read or is longer than the memory budget, and everything
+/// [`read_frame`] refuses.
+pub fn read_frame_from_reader(
+    name: &Path,
+    reader: impl Read,
+    options: &ReadOptions,
+) -> Result<Probe> {
+    let mut bytes = Vec::new();
+    reader
+        .take(options.max_memory.saturating_add(1))
+        .read_to_end(&mut bytes)
+        .map_err(|source| io_err(name, source))?;
+    if bytes.len() as u64 > options.max_memory {
+        return Err(Error::OverBudget {
+            path: name.to_path_buf(),
+            width: 0,
+            height: 0,
+            needed: format!("more than {}", memory::human(options.max_memory)),
+            budget: memory::human(options.max_memory),
+        });
+    }
+    read_frame_from_bytes(name, &bytes, options)
+}
+
 /// Reads a frame and hands each of its rows to `sink` (see [`read_frame_with_header`]).
 ///
 /// # Errors
@@ -105,22 +192,22 @@ pub fn read_frame_into(
 
 /// A frame's header, read and checked before any pixel is: its size, what it declares,
 /// and the memory reading and cutting it will take.
-pub struct Header {
+pub struct Header<'a> {
     width: usize,
     height: usize,
     /// The mapping the frame is read with: `--mapping`, else the file's, else lat-long.
     mapping: Mapping,
     /// The luminance weights of its RGB (see [`Weights::resolve`]).
     luminance: [f64; 3],
-    source: HeaderSource,
+    source: HeaderSource<'a>,
     /// Bytes the frame needs at most: decoded pixels, the lat-long it is resampled into
     /// (another mapping, or a yaw), and the cut's tables.
     pub memory: u64,
 }
 
-enum HeaderSource {
+enum HeaderSource<'a> {
     Exr(Box<exr::meta::MetaData>),
-    Hdr(image::codecs::hdr::HdrDecoder<BufReader<std::fs::File>>),
+    Hdr(image::codecs::hdr::HdrDecoder<Reader<'a>>),
 }
 
 /// Reads a frame's header and refuses what cannot be read as it declares, or would not
@@ -129,22 +216,27 @@ enum HeaderSource {
 /// # Errors
 ///
 /// A file that cannot be opened or recognised, a header that cannot be read, a cube map, a
-/// data window other than the display window, `--layer` on a .hdr, more pixels than
+/// data window other than the display window, a layer asked of a .hdr, more pixels than
 /// `max_pixels`, more memory than `max_memory`, an EXR shorter than its chunks, a size
 /// that is not a lat-long (or a square disc, for another mapping), or luminance weights
 /// that cannot be determined.
-pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
-    let (format, length) = sniff_with_length(path)?;
+pub fn read_header<'a>(path: &'a Path, options: &ReadOptions) -> Result<Header<'a>> {
+    read_input_header(Input::File(path), options)
+}
+
+/// [`read_header`] of a file or of bytes.
+fn read_input_header<'a>(input: Input<'a>, options: &ReadOptions) -> Result<Header<'a>> {
+    let path = input.path();
+    let (format, length) = sniff_with_length(input)?;
     if format == Format::Hdr && options.layer.is_some() {
-        return Err(Error::Input {
+        return Err(Error::NoLayers {
             path: path.to_path_buf(),
-            message: "a Radiance .hdr file has no layers; --layer is for OpenEXR".into(),
         });
     }
     let (width, height, declared, source, decoded) = match format {
         Format::Exr => {
-            let meta =
-                exr::meta::MetaData::read_from_file(path, false).map_err(|e| exr_err(path, e))?;
+            let meta = exr::meta::MetaData::read_from_buffered(input.reader()?.0, false)
+                .map_err(|e| exr_err(path, e))?;
             let declared = exr_declared(path, &meta, options)?;
             // Every chunk has an 8-byte offset and at least a 4-byte coordinate and an
             // 4-byte size: a file shorter than that is cut off, however large it claims to be.
@@ -180,7 +272,7 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
         }
         Format::Hdr => {
             use image::ImageDecoder;
-            let decoder = image::codecs::hdr::HdrDecoder::new(BufReader::new(open(path)?.0))
+            let decoder = image::codecs::hdr::HdrDecoder::new(input.reader()?.0)
                 .map_err(|e| hdr_err(path, e))?;
             let (w, h) = decoder.dimensions();
             check_size(path, w as usize, h as usize, options.max_pixels)?;
@@ -228,9 +320,9 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
     let luminance = options
         .weights
         .resolve(declared.primaries)
-        .map_err(|message| Error::Input {
+        .map_err(|message| Error::Luminance {
             path: path.to_path_buf(),
-            message: format!("{message}; give --primaries or --luminance-weights"),
+            message,
         })?;
     let shape_ok = match mapping {
         Mapping::Latlong => width >= 2 && width == 2 * height,
@@ -243,13 +335,11 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
                 width,
                 height,
             },
-            _ => Error::Input {
+            _ => Error::NotSquare {
                 path: path.to_path_buf(),
-                message: format!(
-                    "{width}×{height} is not square, as an angular or mirror-ball probe is \
-                     (--mapping {})",
-                    mapping.name()
-                ),
+                width,
+                height,
+                mapping: mapping.name(),
             },
         });
     }
@@ -275,16 +365,27 @@ pub fn read_header(path: &Path, options: &ReadOptions) -> Result<Header> {
 /// that cannot be allocated.
 pub fn read_frame_with_header(
     path: &Path,
-    header: Header,
+    header: Header<'_>,
     options: &ReadOptions,
     sink: &mut dyn RowSink,
 ) -> Result<Probe> {
+    read_input(Input::File(path), header, options, sink)
+}
+
+/// [`read_frame_with_header`] of a file or of bytes.
+fn read_input(
+    input: Input<'_>,
+    header: Header<'_>,
+    options: &ReadOptions,
+    sink: &mut dyn RowSink,
+) -> Result<Probe> {
+    let path = input.path();
     let (mapping, luminance) = (header.mapping, header.luminance);
     let direct = mapping == Mapping::Latlong && options.yaw_degrees == 0.0;
     let mut none = NoSink;
     let decode_sink: &mut dyn RowSink = if direct { sink } else { &mut none };
     let mut probe = match header.source {
-        HeaderSource::Exr(meta) => read_exr(path, &meta, options, luminance, decode_sink)?,
+        HeaderSource::Exr(meta) => read_exr(input, &meta, options, luminance, decode_sink)?,
         HeaderSource::Hdr(decoder) => {
             let mut p = read_hdr(path, decoder)?;
             decode_sink.begin(p.width, p.height, luminance);
@@ -361,12 +462,8 @@ fn exr_declared(
                     declared.mapping = Some(Mapping::Latlong)
                 }
                 exr::meta::attribute::EnvironmentMap::Cube if options.mapping.is_none() => {
-                    return Err(Error::Input {
+                    return Err(Error::CubeMap {
                         path: path.to_path_buf(),
-                        message: "its envmap attribute says cube map, which probecut does not \
-                                  read; convert it to lat-long (e.g. with OpenEXR's \
-                                  exrenvmap -l), or give --mapping if the attribute is wrong"
-                            .into(),
                     });
                 }
                 exr::meta::attribute::EnvironmentMap::Cube => {}
@@ -525,15 +622,16 @@ impl Pixels<'_> {
 
 /// Decodes an EXR whose header `meta` [`exr_declared`] has checked.
 fn read_exr(
-    path: &Path,
+    input: Input<'_>,
     meta: &exr::meta::MetaData,
     options: &ReadOptions,
     luminance: [f64; 3],
     sink: &mut dyn RowSink,
 ) -> Result<Probe> {
     use exr::prelude::*;
+    let path = input.path();
     if let Some(layer) = &options.layer {
-        let mut p = read_exr_layer(path, meta, layer)?;
+        let mut p = read_exr_layer(input, meta, layer)?;
         sink.begin(p.width, p.height, luminance);
         feed_rows(&mut p, 0, sink);
         return Ok(p);
@@ -575,7 +673,7 @@ fn read_exr(
         .first_valid_layer()
         .all_attributes()
         .non_parallel()
-        .from_file(path)
+        .from_buffered(input.reader()?.0)
         .map_err(|e| match e {
             exr::error::Error::NotSupported(m) if m.contains("channel") || m.contains("layer") => {
                 crate::error::Error::NoLayer {
@@ -624,7 +722,8 @@ fn channel_summary(meta: &exr::meta::MetaData) -> String {
 /// Reads the layer `name`: either the channels `name.R`, `name.G`, `name.B` of any part
 /// (the single-part layout of most compositors), or the R, G, B channels of the part whose
 /// name is `name` (multi-part files).
-fn read_exr_layer(path: &Path, meta: &exr::meta::MetaData, name: &str) -> Result<Probe> {
+fn read_exr_layer(input: Input<'_>, meta: &exr::meta::MetaData, name: &str) -> Result<Probe> {
+    let path = input.path();
     use exr::prelude::*;
     let has = |h: &exr::meta::header::Header, c: &str| {
         h.channels.list.iter().any(|ch| ch.name.to_string() == c)
@@ -664,7 +763,7 @@ fn read_exr_layer(path: &Path, meta: &exr::meta::MetaData, name: &str) -> Result
         .all_layers()
         .all_attributes()
         .non_parallel()
-        .from_file(path)
+        .from_buffered(input.reader()?.0)
         .map_err(|e| exr_err(path, e))?;
     let layer = image.layer_data.get(part).ok_or_else(no_layer)?;
     let (w, h) = (layer.size.width(), layer.size.height());
@@ -712,10 +811,7 @@ fn hdr_err(path: &Path, e: image::ImageError) -> Error {
 }
 
 /// Decodes a Radiance .hdr file whose header [`read_header`] has checked.
-fn read_hdr(
-    path: &Path,
-    mut decoder: image::codecs::hdr::HdrDecoder<BufReader<std::fs::File>>,
-) -> Result<Probe> {
+fn read_hdr(path: &Path, mut decoder: image::codecs::hdr::HdrDecoder<Reader<'_>>) -> Result<Probe> {
     use image::ImageDecoder;
     let (w, h) = decoder.dimensions();
     // Our own limits have been applied; image's default 512 MiB cap would refuse 16k probes.

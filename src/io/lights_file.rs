@@ -176,6 +176,9 @@ pub struct FailedFrame {
     pub frame: i64,
     pub file: String,
     pub error: String,
+    /// The setting that would change the outcome (not stored in the file).
+    #[serde(skip)]
+    pub remedy: Option<crate::error::Remedy>,
 }
 
 impl FailedFrame {
@@ -186,6 +189,7 @@ impl FailedFrame {
             frame: source.frame,
             file: source.path.display().to_string(),
             error: error.to_string(),
+            remedy: error.remedy(),
         }
     }
 }

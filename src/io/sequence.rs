@@ -55,7 +55,7 @@ impl FrameSet {
     pub fn parse(text: &str) -> Result<Self> {
         let bad = |part: &str, why: &str| {
             Error::Sequence(format!(
-                "--frames {text:?}: {part:?} {why}; expected A-B, A-B:step or A-Bxstep, \
+                "frame range {text:?}: {part:?} {why}; expected A-B, A-B:step or A-Bxstep, \
                  comma-separated, e.g. 1001-1100, 1001-1100x2 or 1-10,20,30-40:5"
             ))
         };
@@ -105,7 +105,7 @@ impl FrameSet {
         let count: u128 = set.spans.iter().map(Span::len).sum();
         if count > MAX_FRAMES {
             return Err(Error::Sequence(format!(
-                "--frames {text:?} names {count} frames, more than the {MAX_FRAMES} probecut \
+                "frame range {text:?} names {count} frames, more than the {MAX_FRAMES} probecut \
                  reads in one run; cut a long shot in chunks"
             )));
         }
@@ -427,10 +427,10 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> 
         let what = inputs.join(" ");
         return Err(Error::Sequence(match range {
             Some(r) if resolved.missing.count > 0 => format!(
-                "{what}: none of the frames --frames {r} names has a file ({} missing)",
+                "{what}: none of the frames of {r} has a file ({} missing)",
                 resolved.missing
             ),
-            Some(r) => format!("{what}: no frame in --frames {r}"),
+            Some(r) => format!("{what}: no frame in the range {r}"),
             None => format!("{what}: no frames found"),
         }));
     }

@@ -2,4 +2,4 @@
 
 pub mod flicker;
 pub mod irradiance;
-pub mod sh9;
+pub(crate) mod sh9;

@@ -232,7 +232,7 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
         if r.settings.exact {
             " · compared with exact integration of every frame"
         } else {
-            " · lights only (give --frames for the exact comparisons)"
+            " · lights only (made without the frames, so no exact comparisons)"
         },
     );
     for (name, value, _) in super::check::measures(s) {

@@ -3,7 +3,7 @@
 
 pub mod check;
 pub mod eval_outputs;
-pub mod html;
+pub(crate) mod html;
 
 use crate::error::{Error, Result};
 use crate::measure::flicker::{

@@ -195,6 +195,7 @@ impl Search {
 
 /// Total cost of the allowed pairs of an assignment, and how many there are.
 #[must_use]
+#[cfg(test)]
 pub fn assignment_cost(cost: &[f64], cols: usize, assignment: &[Option<usize>]) -> (usize, f64) {
     assignment
         .iter()

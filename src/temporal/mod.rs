@@ -1,6 +1,6 @@
 //! Time: lights matched across frames into tracks, and smoothed along them.
 
-pub mod assign;
+pub(crate) mod assign;
 pub mod smooth;
 pub mod track;
 

@@ -29,6 +29,33 @@ pub struct MatchSettings {
     pub energy_weight: f64,
 }
 
+impl MatchSettings {
+    /// Matching with a gate of `gate_degrees` (None: the mean spacing of the lights) and
+    /// energy weight λ.
+    ///
+    /// # Errors
+    ///
+    /// A gate outside (0°, 180°], or a weight that is negative or not finite.
+    pub fn new(gate_degrees: Option<f64>, energy_weight: f64) -> crate::Result<Self> {
+        if let Some(g) = gate_degrees {
+            if !(g > 0.0 && g <= 180.0) {
+                return Err(crate::Error::Settings(format!(
+                    "a gate of {g}°: give an angle in (0, 180] degrees"
+                )));
+            }
+        }
+        if !(energy_weight >= 0.0 && energy_weight.is_finite()) {
+            return Err(crate::Error::Settings(format!(
+                "an energy weight of {energy_weight}: give a finite weight ≥ 0"
+            )));
+        }
+        Ok(MatchSettings {
+            gate_degrees,
+            energy_weight,
+        })
+    }
+}
+
 impl Default for MatchSettings {
     fn default() -> Self {
         MatchSettings {
@@ -195,14 +222,15 @@ pub struct TooCrowded {
 }
 
 impl TooCrowded {
-    /// The message, with the frames' numbers.
+    /// The error, with the frames' numbers.
     #[must_use]
-    pub fn message(&self, first: i64, second: i64) -> String {
-        format!(
-            "cannot track frames {first} and {second}: more than {} pairs of their lights \
-             lie within the gate of each other (at most {MAX_PAIRS}); give a smaller --gate",
-            self.pairs
-        )
+    pub fn error(&self, first: i64, second: i64) -> crate::Error {
+        crate::Error::Crowded {
+            first,
+            second,
+            pairs: self.pairs as u64,
+            limit: MAX_PAIRS as u64,
+        }
     }
 }
 

@@ -9,8 +9,8 @@ use probecut::probe::Probe;
 /// the slow sun.
 pub fn slow_sun(fixture: &Probe, f: i64) -> Probe {
     let mut p = fixture.clone();
-    for y in 0..p.height {
-        for x in 0..p.width {
+    for y in 0..p.height() {
+        for x in 0..p.width() {
             if fixture.at(x, y)[0] > 100.0 {
                 *p.at_mut(x, y) = fixture.at(x, y - 4);
             }
@@ -49,7 +49,7 @@ pub fn frame(kind: &str, base: &Probe, f: i64) -> Option<Probe> {
         "noise" => noise(base, f),
         "shadow" => shadow(base, f),
         "sun" => {
-            let (w, h) = (base.width as f64, base.height as f64);
+            let (w, h) = (base.width() as f64, base.height() as f64);
             disc(base, 0.3 * w + 0.1 * f as f64, h / 3.0, 1.6, 0.25)
         }
         "drift" => {
@@ -57,7 +57,7 @@ pub fn frame(kind: &str, base: &Probe, f: i64) -> Option<Probe> {
         }
         "lamp" if f < LAMP_ON => base.clone(),
         "lamp" => {
-            let (w, h) = (base.width as f64, base.height as f64);
+            let (w, h) = (base.width() as f64, base.height() as f64);
             disc(base, 0.7 * w, 0.62 * h, 3.0, 0.2)
         }
         _ => return None,
@@ -68,7 +68,7 @@ pub fn frame(kind: &str, base: &Probe, f: i64) -> Option<Probe> {
 pub fn noise(b: &Probe, f: i64) -> Probe {
     let mut p = b.clone();
     let mut seed = 0x9E37_79B9_7F4A_7C15u64 ^ (f as u64).wrapping_mul(0x1000_0000_01b3);
-    for px in &mut p.rgb {
+    for px in p.rgb_mut() {
         seed = seed
             .wrapping_mul(6364136223846793005)
             .wrapping_add(1442695040888963407);
@@ -80,14 +80,14 @@ pub fn noise(b: &Probe, f: i64) -> Probe {
 
 /// A soft shadow (down to 10%) of radius 12 px passing over the brightest pixel.
 pub fn shadow(b: &Probe, f: i64) -> Probe {
-    let i = (0..b.rgb.len())
-        .max_by(|&x, &y| b.y(b.rgb[x]).total_cmp(&b.y(b.rgb[y])))
+    let i = (0..b.rgb().len())
+        .max_by(|&x, &y| b.y(b.rgb()[x]).total_cmp(&b.y(b.rgb()[y])))
         .unwrap_or(0);
-    let (sx, sy) = ((i % b.width) as f64, (i / b.width) as f64);
+    let (sx, sy) = ((i % b.width()) as f64, (i / b.width()) as f64);
     let mut p = b.clone();
     let cx = sx - 36.0 + 3.0 * f as f64;
-    for y in 0..p.height {
-        for x in 0..p.width {
+    for y in 0..p.height() {
+        for x in 0..p.width() {
             let d = ((x as f64 - cx).powi(2) + (y as f64 - sy).powi(2)).sqrt();
             let shade = (0.1 + 0.9 * ((d - 12.0) / 6.0).clamp(0.0, 1.0)) as f32;
             *p.at_mut(x, y) = p.at(x, y).map(|c| c * shade);
@@ -102,7 +102,7 @@ pub fn disc(b: &Probe, cx: f64, cy: f64, radius: f64, share: f64) -> Probe {
     let mut p = b.clone();
     let total = {
         let t = b.total_rgb();
-        b.luminance[0] * t[0] + b.luminance[1] * t[1] + b.luminance[2] * t[2]
+        b.luminance()[0] * t[0] + b.luminance()[1] * t[1] + b.luminance()[2] * t[2]
     };
     // The covered area of each pixel, 8×8 samples.
     let mut cover = Vec::new();
@@ -114,16 +114,16 @@ pub fn disc(b: &Probe, cx: f64, cy: f64, radius: f64, share: f64) -> Probe {
         (cy - radius).floor() as i64 - 1,
         (cy + radius).ceil() as i64 + 1,
     );
-    for y in y0.max(0)..y1.min(b.height as i64) {
+    for y in y0.max(0)..y1.min(b.height() as i64) {
         for x in x0..x1 {
             let c = covered(x as f64, y as f64, cx, cy, radius);
             if c > 0.0 {
-                let xw = x.rem_euclid(b.width as i64) as usize;
+                let xw = x.rem_euclid(b.width() as i64) as usize;
                 cover.push((xw, y as usize, c));
             }
         }
     }
-    let d_omega = probecut::sphere::row_solid_angles(b.width, b.height);
+    let d_omega = probecut::sphere::row_solid_angles(b.width(), b.height());
     let area: f64 = cover.iter().map(|&(_, y, c)| c * d_omega[y]).sum();
     let radiance = (share / (1.0 - share) * total / area.max(1e-300)) as f32;
     for (x, y, c) in cover {
