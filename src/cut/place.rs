@@ -17,38 +17,52 @@ struct RegionSums {
     energy: f64,
 }
 
-/// Row sums over [x0, x1): radiance per channel, Y, Y·sin λ, Y·cos λ.
-/// Pixels go round-robin into four lanes of accumulators (independent addition chains the
-/// compiler can vectorise); the lanes are added in a fixed order at the end of the row, so
-/// the result is the same on every run and thread count.
+/// Adds weight × Σ over the pixels of `row` of (R, G, B, Y, Y sin λ, Y cos λ) to `acc`,
+/// with `sin_lon`/`cos_lon` the pixels' sin λ and cos λ: the one row kernel of every
+/// placement (per-frame and coherent).
+///
+/// Pixel i goes into partial sum i mod 4 (four independent addition chains the compiler
+/// can vectorise), and the four are added in a fixed order, so the result is the same on
+/// every run and thread count.
 #[inline]
-fn row_sums(row: &[[f32; 3]], sin_lon: &[f64], cos_lon: &[f64], lum_w: &[f64; 3]) -> [f64; 6] {
+pub(crate) fn accumulate_row(
+    row: &[[f32; 3]],
+    sin_lon: &[f64],
+    cos_lon: &[f64],
+    lum_w: &[f64; 3],
+    weight: f64,
+    acc: &mut [f64; 6],
+) {
     const LANES: usize = 4;
-    let mut acc = [[0.0f64; LANES]; 6];
-    let mut add = |j: usize, p: &[f32; 3], sp: f64, cp: f64| {
+    let n = row.len();
+    let (sin, cos) = (&sin_lon[..n], &cos_lon[..n]);
+    let mut s = [[0.0f64; 6]; LANES];
+    let add = |s: &mut [f64; 6], p: &[f32; 3], sp: f64, cp: f64| {
         let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
         let lum = (lum_w[0] * r + lum_w[1] * g + lum_w[2] * b).max(0.0);
-        acc[0][j] += r;
-        acc[1][j] += g;
-        acc[2][j] += b;
-        acc[3][j] += lum;
-        acc[4][j] += lum * sp;
-        acc[5][j] += lum * cp;
+        s[0] += r;
+        s[1] += g;
+        s[2] += b;
+        s[3] += lum;
+        s[4] += lum * sp;
+        s[5] += lum * cp;
     };
-    let full = row.len() / LANES * LANES;
-    for ((p, s), c) in row[..full]
+    let full = n / LANES * LANES;
+    for ((p, sp), cp) in row[..full]
         .chunks_exact(LANES)
-        .zip(sin_lon[..full].chunks_exact(LANES))
-        .zip(cos_lon[..full].chunks_exact(LANES))
+        .zip(sin[..full].chunks_exact(LANES))
+        .zip(cos[..full].chunks_exact(LANES))
     {
         for j in 0..LANES {
-            add(j, &p[j], s[j], c[j]);
+            add(&mut s[j], &p[j], sp[j], cp[j]);
         }
     }
-    for i in full..row.len() {
-        add(0, &row[i], sin_lon[i], cos_lon[i]);
+    for j in full..n {
+        add(&mut s[j - full], &row[j], sin[j], cos[j]);
     }
-    acc.map(|a| (a[0] + a[1]) + (a[2] + a[3]))
+    for (k, a) in acc.iter_mut().enumerate() {
+        *a += ((s[0][k] + s[1][k]) + (s[2][k] + s[3][k])) * weight;
+    }
 }
 
 /// Sums radiance, energy and energy-weighted direction over a region, row by row in f64.
@@ -57,12 +71,16 @@ fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) 
     let (x0, x1) = (r.x0 as usize, r.x1 as usize);
     for y in r.y0 as usize..r.y1 as usize {
         let row = &probe.rgb[y * probe.width + x0..y * probe.width + x1];
-        let [rr, gg, bb, ys, ysin, ycos] = row_sums(
+        let mut acc = [0.0f64; 6];
+        accumulate_row(
             row,
             &angles.sin_lon[x0..x1],
             &angles.cos_lon[x0..x1],
             &probe.luminance,
+            1.0,
+            &mut acc,
         );
+        let [rr, gg, bb, ys, ysin, ycos] = acc;
         let w = d_omega[y];
         let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
         sums.rgb[0] += rr * w;

@@ -7,8 +7,8 @@ pub(super) fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
     ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
 }
 
-/// Σ over the pixels of `row` (frame columns `x0..`, `sin λ`/`cos λ` from `angles`) of
-/// weight × (R, G, B, Y, Y sin λ, Y cos λ), added to `acc`.
+/// Σ over the pixels of `row` (frame columns `x0..`) of weight × (R, G, B, Y, Y sin λ,
+/// Y cos λ), added to `acc` (the per-frame placement's row kernel).
 pub(super) fn accumulate(
     row: &[[f32; 3]],
     x0: usize,
@@ -17,37 +17,14 @@ pub(super) fn accumulate(
     weight: f64,
     acc: &mut [f64; 6],
 ) {
-    let n = row.len();
-    let (sin, cos) = (&angles.sin_lon[x0..x0 + n], &angles.cos_lon[x0..x0 + n]);
-    // Four interleaved partial sums (pixel i into sum i mod 4), added in a fixed order:
-    // shorter dependency chains, and the same result every run.
-    let mut s = [[0.0f64; 6]; 4];
-    let add = |s: &mut [f64; 6], p: &[f32; 3], sp: f64, cp: f64| {
-        let (r, g, b) = (p[0] as f64, p[1] as f64, p[2] as f64);
-        let lum = (lum_w[0] * r + lum_w[1] * g + lum_w[2] * b).max(0.0);
-        s[0] += r;
-        s[1] += g;
-        s[2] += b;
-        s[3] += lum;
-        s[4] += lum * sp;
-        s[5] += lum * cp;
-    };
-    let quads = n / 4 * 4;
-    for ((p, sp), cp) in row[..quads]
-        .chunks_exact(4)
-        .zip(sin[..quads].chunks_exact(4))
-        .zip(cos[..quads].chunks_exact(4))
-    {
-        for j in 0..4 {
-            add(&mut s[j], &p[j], sp[j], cp[j]);
-        }
-    }
-    for j in quads..n {
-        add(&mut s[j - quads], &row[j], sin[j], cos[j]);
-    }
-    for (k, a) in acc.iter_mut().enumerate() {
-        *a += ((s[0][k] + s[1][k]) + (s[2][k] + s[3][k])) * weight;
-    }
+    crate::cut::place::accumulate_row(
+        row,
+        &angles.sin_lon[x0..],
+        &angles.cos_lon[x0..],
+        lum_w,
+        weight,
+        acc,
+    );
 }
 
 /// One light per fractional region: Σ coverage · L · dΩ per channel, and the energy
