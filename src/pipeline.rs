@@ -59,6 +59,27 @@ pub struct ExtractOptions {
     pub warmup: Vec<FrameSource>,
 }
 
+impl Default for ExtractOptions {
+    /// 64 lights per frame, median split, centroid placement; files read with the
+    /// defaults; non-finite pixels refused; every core; per-frame cuts; no budget or
+    /// warm-up (the command line's defaults).
+    fn default() -> Self {
+        ExtractOptions {
+            cut: CutSettings {
+                lights: 64,
+                placement: cut::Placement::Centroid,
+                split: cut::Split::Median,
+            },
+            read: ReadOptions::default(),
+            nonfinite: NonFinite::Error,
+            threads: None,
+            mode: CutMode::PerFrame,
+            budget: Budget::default(),
+            warmup: Vec::new(),
+        }
+    }
+}
+
 /// One frame read and sanitised, with what sanitising found.
 pub struct LoadedFrame {
     pub probe: Probe,
@@ -202,15 +223,7 @@ pub fn extract(
     options: &ExtractOptions,
     progress: Progress,
 ) -> Result<LightsFile> {
-    if options.mode == CutMode::Coherent
-        && (options.budget.max_error.is_some() || options.budget.min_share.is_some())
-    {
-        return Err(Error::Settings(
-            "the coherent cut keeps one tree of a fixed count from frame to frame: it cannot \
-             be combined with an error bound or a minimum share (adaptive counts)"
-                .into(),
-        ));
-    }
+    check_mode(options)?;
     let gate = Gate::new(options.read.max_memory);
     let run = || -> Vec<Result<FrameRecord, FailedFrame>> {
         if options.mode == CutMode::Coherent {
@@ -222,14 +235,7 @@ pub fn extract(
             .inspect(|_| progress())
             .collect()
     };
-    let results = match options.threads {
-        None => run(),
-        Some(n) => rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
-            .build()
-            .map_err(|e| Error::Settings(format!("cannot start {n} threads: {e}")))?
-            .install(run),
-    };
+    let results = in_pool(options.threads, run)?;
     let (mut done, mut failed) = (Vec::new(), Vec::new());
     for r in results {
         match r {
@@ -259,6 +265,113 @@ pub fn extract(
         failed,
         missing: Default::default(),
     })
+}
+
+/// Cuts frames held in memory (from any source: a renderer, a video decoder, a network
+/// stream), as [`extract`] cuts files: each frame sanitised under `options.nonfinite`, then
+/// cut by `options.mode` with `options.cut` and `options.budget`, on `options.threads`
+/// threads. Per-frame cuts take frames from the iterator as threads come free (at most a
+/// few frames ahead); the coherent cut takes them in order. Results are in the
+/// iterator's order and bit-identical for any thread count. (`options.read` and
+/// `options.warmup` are about files; a warm-up here is just the first frames of the
+/// iterator, whose cuts the caller drops.)
+///
+/// ```
+/// use probecut::pipeline::{cut_frames, quietly, CutMode, ExtractOptions};
+/// use probecut::{CutSettings, Placement, Probe, Split};
+/// let sky = |sun: usize| {
+///     let mut rgb = vec![[1.0f32; 3]; 64 * 32];
+///     rgb[10 * 64 + sun] = [5000.0; 3];
+///     Probe::new(64, 32, rgb)
+/// };
+/// let frames = (20..24).map(sky).collect::<Result<Vec<_>, _>>()?;
+/// let options = ExtractOptions {
+///     cut: CutSettings::new(16, Placement::Centroid, Split::Variance)?,
+///     mode: CutMode::Coherent,
+///     ..ExtractOptions::default()
+/// };
+/// let cuts = cut_frames(frames, &options, &quietly)?;
+/// assert_eq!(cuts.len(), 4);
+/// assert!(cuts.iter().all(|c| c.as_ref().is_ok_and(|c| c.lights.len() == 16)));
+/// # Ok::<(), probecut::Error>(())
+/// ```
+///
+/// # Errors
+///
+/// As [`extract`]: settings that cannot go together, or threads that cannot be started.
+/// A frame refused for its non-finite pixels is that frame's `Err`, not fatal.
+pub fn cut_frames<I>(
+    frames: I,
+    options: &ExtractOptions,
+    progress: Progress,
+) -> Result<Vec<Result<FrameCut, NonFinitePixels>>>
+where
+    I: IntoIterator<Item = Probe>,
+    I::IntoIter: Send,
+{
+    check_mode(options)?;
+    let frames = frames.into_iter();
+    let run = move || -> Vec<Result<FrameCut, NonFinitePixels>> {
+        match options.mode {
+            CutMode::Coherent => {
+                let mut coherent = CoherentCut::new(options.cut.lights, options.cut.split);
+                frames
+                    .map(|mut p| {
+                        p.sanitize(options.nonfinite)?;
+                        Ok(coherent.cut(&p))
+                    })
+                    .inspect(|_| progress())
+                    .collect()
+            }
+            CutMode::PerFrame => {
+                let mut cuts: Vec<(usize, Result<FrameCut, NonFinitePixels>)> = frames
+                    .enumerate()
+                    .par_bridge()
+                    .map(|(i, mut p)| {
+                        let cut = WORKSPACE.with_borrow_mut(|ws| {
+                            ws.sanitize_and_cut_budgeted(
+                                &mut p,
+                                options.nonfinite,
+                                &options.cut,
+                                &options.budget,
+                            )
+                        });
+                        progress();
+                        (i, cut.map(|(_, cut)| cut))
+                    })
+                    .collect();
+                cuts.sort_by_key(|c| c.0);
+                cuts.into_iter().map(|c| c.1).collect()
+            }
+        }
+    };
+    in_pool(options.threads, run)
+}
+
+/// Runs `work` on `threads` threads (None: rayon's global pool, one per core).
+fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T> {
+    match threads {
+        None => Ok(work()),
+        Some(n) => Ok(rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .map_err(|e| Error::Settings(format!("cannot start {n} threads: {e}")))?
+            .install(work)),
+    }
+}
+
+/// Refuses modes and budgets that cannot go together.
+fn check_mode(options: &ExtractOptions) -> Result<()> {
+    if options.mode == CutMode::Coherent
+        && (options.budget.max_error.is_some() || options.budget.min_share.is_some())
+    {
+        return Err(Error::Settings(
+            "the coherent cut keeps one tree of a fixed count from frame to frame: it cannot \
+             be combined with an error bound or a minimum share (adaptive counts)"
+                .into(),
+        ));
+    }
+    Ok(())
 }
 
 /// The coherent cut of a sequence: frames are decoded in parallel a group at a time, then

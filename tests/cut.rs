@@ -439,3 +439,46 @@ fn variance_split_beats_median_cut_on_real_probes() {
         }
     }
 }
+
+/// The pipeline over frames in memory gives, per frame and coherently, the cuts of the
+/// library's own cut functions, in the frames' order, for any thread count; a frame with
+/// a NaN is that frame's error only.
+#[test]
+fn cut_frames_over_an_iterator_equals_the_cuts_frame_by_frame() {
+    use probecut::pipeline::{cut_frames, quietly, CutMode, ExtractOptions};
+    use probecut::{CoherentCut, Split};
+    let frames: Vec<Probe> = (1001..=1006)
+        .map(|f| common::load(&format!("sun/sun.{f}.exr")))
+        .collect();
+    for (mode, split) in [
+        (CutMode::PerFrame, Split::Median),
+        (CutMode::PerFrame, Split::Variance),
+        (CutMode::Coherent, Split::Variance),
+    ] {
+        let settings = CutSettings::new(32, Placement::Centroid, split).unwrap();
+        let mut coherent = CoherentCut::new(32, split);
+        let want: Vec<_> = frames
+            .iter()
+            .map(|p| match mode {
+                CutMode::PerFrame => cut_probe(p, &settings).lights,
+                CutMode::Coherent => coherent.cut(p).lights,
+            })
+            .collect();
+        for threads in [1, 2, 3] {
+            let options = ExtractOptions {
+                cut: settings,
+                mode,
+                threads: Some(threads),
+                ..ExtractOptions::default()
+            };
+            let got = cut_frames(frames.clone(), &options, &quietly).unwrap();
+            let got: Vec<_> = got.into_iter().map(|c| c.unwrap().lights).collect();
+            assert_eq!(got, want, "{mode:?} {split:?} at {threads} threads");
+        }
+    }
+    let mut broken = frames.clone();
+    broken[2].rgb_mut()[7] = [f32::NAN, 0.0, 0.0];
+    let got = cut_frames(broken, &ExtractOptions::default(), &quietly).unwrap();
+    let failed: Vec<usize> = (0..got.len()).filter(|&i| got[i].is_err()).collect();
+    assert_eq!(failed, vec![2]);
+}

@@ -128,6 +128,24 @@ impl Workspace {
         Ok((counts, self.cut_tabled(probe, settings)))
     }
 
+    /// Sanitises a probe under `policy`, then cuts it under a budget (see
+    /// [`cut_budgeted`](Self::cut_budgeted)).
+    ///
+    /// # Errors
+    ///
+    /// Non-finite pixels under [`NonFinite::Error`].
+    pub fn sanitize_and_cut_budgeted(
+        &mut self,
+        probe: &mut Probe,
+        policy: NonFinite,
+        settings: &CutSettings,
+        budget: &adaptive::Budget,
+    ) -> Result<(PixelCounts, FrameCut), crate::probe::NonFinitePixels> {
+        let table = self.table.get_or_insert_with(Default::default);
+        let counts = table.rebuild_sanitizing(probe, policy)?;
+        Ok((counts, self.cut_budgeted(probe, settings, budget)))
+    }
+
     /// Cuts a sanitised probe into lights, reusing this workspace's tables.
     pub fn cut(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
         self.table
