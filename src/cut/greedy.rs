@@ -10,9 +10,11 @@
 //! 1. re-fits every split to the frame on its kept axis at a sub-pixel position: where the
 //!    parts' spreads are equal (the continuous form of the greedy's min–max, as I_a grows and
 //!    I_b shrinks along the split). The position is kept while the parts' imbalance
-//!    (I_a − I_b)/(I_a + I_b) stays within ±2·[`DEAD_BAND`], and past that moves only to the
-//!    band's edge, so it never jumps; the axis changes only when the other axis is better by
-//!    [`AXIS_SWITCH`];
+//!    (I_a − I_b)/(I_a + I_b) stays within ±2·[`DEAD_BAND`], and past that moves to the
+//!    band's edge, but only when that is within [`MAX_MOVE`] pixels of where it was: a
+//!    split follows content that moves (a sun, a shadow's edge), and holds still where the
+//!    content changes in place (a lamp switching on, a shadow arriving), which step 2 then
+//!    repairs locally. A kept split keeps its axis;
 //! 2. repairs the tree's discrete choices with hysteresis: while the largest leaf spread is
 //!    more than [`REPAIR`] × the smallest spread of a node whose parts are both leaves, that
 //!    node's parts are merged and the largest leaf is split (one light born, one gone, the
@@ -31,13 +33,14 @@ use super::median::Axis;
 use super::sat::EnergyTable;
 use super::variance::MomentTable;
 
-/// A node's axis changes only when the other axis's min–max spread is smaller by this
-/// factor.
-pub const AXIS_SWITCH: f64 = 1.25;
+/// The farthest, in pixels, a kept split is re-fitted in one frame. A split whose re-fit
+/// would move it farther keeps its position, so that a change in place does not move the
+/// splits above it and every region below them.
+pub const MAX_MOVE: f64 = 1.0;
 
 /// The repair's hysteresis: a merge-and-split happens only when the largest leaf spread is
 /// more than this × the smallest spread of a node whose parts are both leaves.
-pub const REPAIR: f64 = 1.5;
+pub const REPAIR: f64 = 1.25;
 
 /// Bisection steps for a split position (2⁻⁵⁰ of the region: below f64 resolution).
 const BISECTION: usize = 50;
@@ -174,10 +177,15 @@ impl Fit<'_> {
         let s = match kept.filter(|&k| k > start && k < end) {
             Some(k) => {
                 let i = self.imbalance(r, axis, k);
-                if i.abs() <= band {
+                let moved = if i.abs() <= band {
                     k
                 } else {
                     self.solve(r, axis, band.copysign(i))
+                };
+                if (moved - k).abs() <= MAX_MOVE {
+                    moved
+                } else {
+                    k
                 }
             }
             None => self.solve(r, axis, 0.0),
@@ -185,24 +193,19 @@ impl Fit<'_> {
         (s, cost(s))
     }
 
-    /// The axis and position of a split, the previous frame's axis kept unless the other is
-    /// better by [`AXIS_SWITCH`].
+    /// The axis and position of a split: a kept split's axis, else the better one.
     fn choose(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
         if self.m.is_none() {
             return self.halve(r, kept);
         }
         let to_abs = |axis: Axis, v: f64| if axis == Axis::X { v + self.seam } else { v };
-        let options = [Axis::X, Axis::Y].map(|axis| {
-            let k = kept.filter(|(a, _)| *a == axis).map(|(a, p)| to_abs(a, p));
-            let (s, c) = self.split(r, axis, k);
-            (axis, s, c)
-        });
-        let [x, y] = options;
-        let (axis, s, _) = match kept.map(|(a, _)| a) {
-            Some(Axis::X) if y.2 * AXIS_SWITCH >= x.2 => x,
-            Some(Axis::Y) if x.2 * AXIS_SWITCH >= y.2 => y,
-            _ if x.2 <= y.2 => x,
-            _ => y,
+        let (axis, s) = match kept {
+            Some((axis, p)) => (axis, self.split(r, axis, Some(to_abs(axis, p))).0),
+            None => {
+                let [x, y] = [Axis::X, Axis::Y].map(|axis| (axis, self.split(r, axis, None)));
+                let (axis, (s, _)) = if x.1 .1 <= y.1 .1 { x } else { y };
+                (axis, s)
+            }
         };
         let stored = if axis == Axis::X { s - self.seam } else { s };
         (axis, stored)
