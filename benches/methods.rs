@@ -19,7 +19,7 @@ fn methods(c: &mut Criterion) {
         let mut g = c.benchmark_group(format!("method_{size}"));
         g.sample_size(20).measurement_time(Duration::from_secs(3));
         let mut workspace = Workspace::default();
-        for method in Method::ALL {
+        for method in Method::ALL.into_iter().chain([Method::VarianceRefined]) {
             let counts: &[usize] = if method == Method::Sh9 {
                 &[9]
             } else {
@@ -27,7 +27,7 @@ fn methods(c: &mut Criterion) {
             };
             for &n in counts {
                 g.bench_with_input(BenchmarkId::new(method.name(), n), &n, |b, &n| {
-                    b.iter(|| run(method, black_box(&probe), n, 0, &mut workspace))
+                    b.iter(|| run(method, black_box(&probe), n, (0, 10), &mut workspace))
                 });
             }
         }

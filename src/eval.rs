@@ -26,6 +26,9 @@ pub enum Method {
     Sh9,
     /// N lights importance-sampled from the energy (errors are the mean over the seeds).
     Sampled,
+    /// The variance cut refined by Lloyd iterations (`--refine K`; see
+    /// [`crate::cut::refine`]), kept where they lower its error.
+    VarianceRefined,
 }
 
 impl Method {
@@ -45,13 +48,17 @@ impl Method {
             Method::Variance => "variance",
             Method::Sh9 => "sh9",
             Method::Sampled => "sampled",
+            Method::VarianceRefined => "variance-refined",
         }
     }
 
     /// The method of a name from [`name`](Self::name).
     #[must_use]
     pub fn from_name(name: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == name)
+        Method::ALL
+            .into_iter()
+            .chain([Method::VarianceRefined])
+            .find(|m| m.name() == name)
     }
 }
 
@@ -63,12 +70,13 @@ pub enum Output {
 
 /// Runs a method on a sanitised frame: the work that is timed. Cutting methods build their
 /// tables in `workspace` (as a sequence does, memory kept between frames); `seed` is used by
-/// [`Method::Sampled`] only.
+/// [`Method::Sampled`] only, `refine` (Lloyd iterations) by [`Method::VarianceRefined`]
+/// only.
 pub fn run(
     method: Method,
     probe: &Probe,
     lights: usize,
-    seed: u64,
+    (seed, refine): (u64, usize),
     workspace: &mut Workspace,
 ) -> Output {
     let (placement, split) = match method {
@@ -78,14 +86,21 @@ pub fn run(
         }
         Method::MedianCentroid => (Placement::Centroid, Split::Median),
         Method::MedianCenter => (Placement::Center, Split::Median),
-        Method::Variance => (Placement::Centroid, Split::Variance),
+        Method::Variance | Method::VarianceRefined => (Placement::Centroid, Split::Variance),
     };
     let settings = CutSettings {
         lights,
         placement,
         split,
     };
-    Output::Lights(workspace.cut(probe, &settings).lights)
+    let lights = workspace.cut(probe, &settings).lights;
+    if method == Method::VarianceRefined {
+        let reference = crate::cut::adaptive::ErrorReference::new(probe);
+        return Output::Lights(crate::cut::refine::refine_no_worse(
+            probe, &lights, refine, &reference,
+        ));
+    }
+    Output::Lights(lights)
 }
 
 /// What `eval` measures.
@@ -99,6 +114,8 @@ pub struct EvalSettings {
     pub repeats: usize,
     /// Seeds the sampled baseline's errors are averaged over.
     pub seeds: u64,
+    /// Lloyd iterations of [`Method::VarianceRefined`].
+    pub refine: usize,
 }
 
 impl Default for EvalSettings {
@@ -109,6 +126,7 @@ impl Default for EvalSettings {
             normals: 1024,
             repeats: 7,
             seeds: 16,
+            refine: 10,
         }
     }
 }
@@ -221,7 +239,7 @@ pub fn evaluate(name: &str, probe: &Probe, decode_ms: f64, settings: &EvalSettin
         };
         for &n in counts {
             let time_ms = median_ms(settings.repeats, || {
-                black_box(run(method, probe, n, 0, &mut workspace));
+                black_box(run(method, probe, n, (0, settings.refine), &mut workspace));
             });
             let seeds = if method == Method::Sampled {
                 settings.seeds.max(1)
@@ -237,7 +255,7 @@ pub fn evaluate(name: &str, probe: &Probe, decode_ms: f64, settings: &EvalSettin
                 0,
             );
             for seed in 0..seeds {
-                let out = run(method, probe, n, seed, &mut workspace);
+                let out = run(method, probe, n, (seed, settings.refine), &mut workspace);
                 produced = match &out {
                     Output::Lights(l) => l.len(),
                     Output::Sh9(_) => 9,

@@ -54,6 +54,9 @@ pub struct ExtractOptions {
     pub mode: CutMode,
     /// Adaptive count and merging of small lights.
     pub budget: Budget,
+    /// Lloyd iterations after each per-frame cut (see [`cut::refine`]), kept where they
+    /// lower the error; 0 for none.
+    pub refine: usize,
     /// Frames cut before the first, in order, and not written: a coherent chunk of a
     /// farm job then starts from the tree the frames before it settle on.
     pub warmup: Vec<FrameSource>,
@@ -75,6 +78,7 @@ impl Default for ExtractOptions {
             threads: None,
             mode: CutMode::PerFrame,
             budget: Budget::default(),
+            refine: 0,
             warmup: Vec::new(),
         }
     }
@@ -205,7 +209,11 @@ pub fn extract_frame_with(
                 count,
             })
         })?;
-    let cut = workspace.cut_budgeted(&probe, &options.cut, &options.budget);
+    let cut = refined(
+        &probe,
+        workspace.cut_budgeted(&probe, &options.cut, &options.budget),
+        options.refine,
+    );
     let loaded = LoadedFrame { probe, counts };
     Ok(frame_record(source, &loaded, &cut))
 }
@@ -260,6 +268,7 @@ pub fn extract(
             max_lights: options.budget.max_error.map(|_| options.budget.max_lights),
             min_share: options.budget.min_share,
             warmup: (!options.warmup.is_empty()).then_some(options.warmup.len()),
+            refine: (options.refine > 0).then_some(options.refine),
         },
         frames: done,
         failed,
@@ -337,7 +346,7 @@ where
                             )
                         });
                         progress();
-                        (i, cut.map(|(_, cut)| cut))
+                        (i, cut.map(|(_, cut)| refined(&p, cut, options.refine)))
                     })
                     .collect();
                 cuts.sort_by_key(|c| c.0);
@@ -360,8 +369,24 @@ fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> 
     }
 }
 
+/// A per-frame cut refined by `k` Lloyd iterations where that lowers its error.
+fn refined(probe: &Probe, mut cut: FrameCut, k: usize) -> FrameCut {
+    if k > 0 {
+        let reference = cut::adaptive::ErrorReference::new(probe);
+        cut.lights = cut::refine::refine_no_worse(probe, &cut.lights, k, &reference);
+    }
+    cut
+}
+
 /// Refuses modes and budgets that cannot go together.
 fn check_mode(options: &ExtractOptions) -> Result<()> {
+    if options.mode == CutMode::Coherent && options.refine > 0 {
+        return Err(Error::Settings(
+            "Lloyd refinement is for per-frame cuts: refined coherent cuts would move each \
+             frame's lights on their own"
+                .into(),
+        ));
+    }
     if options.mode == CutMode::Coherent
         && (options.budget.max_error.is_some() || options.budget.min_share.is_some())
     {

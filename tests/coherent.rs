@@ -245,6 +245,7 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
                 pipeline::CutMode::PerFrame
             },
             budget: Default::default(),
+            refine: 0,
             warmup: Vec::new(),
         };
         let mut file = pipeline::extract(&frames, &options, &pipeline::quietly).unwrap();

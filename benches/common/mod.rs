@@ -75,6 +75,7 @@ pub fn options_64(threads: Option<usize>) -> ExtractOptions {
         threads,
         mode: Default::default(),
         budget: Default::default(),
+        refine: 0,
         warmup: Vec::new(),
     }
 }

@@ -32,6 +32,9 @@ pub(crate) struct PictureInputs {
     /// Where each light sits in its region
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
     pub(crate) place: PlaceArg,
+    /// Refine the cut with up to K Lloyd iterations (each light to its cell's energy centroid)
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
+    pub(crate) refine: usize,
     #[command(flatten)]
     pub(crate) read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
@@ -363,6 +366,11 @@ pub(crate) fn whole(text: &str, low: u64, high: u64) -> Result<u64, String> {
             "{text:?} is not a whole number (from {low} to {high})"
         )),
     }
+}
+
+/// Lloyd iterations: 0 to 1000.
+pub(crate) fn refine_count(text: &str) -> Result<usize, String> {
+    whole(text, 0, 1000).map(|n| n as usize)
 }
 
 /// A light count: 1 to [`MAX_LIGHTS`].

@@ -25,6 +25,9 @@ pub(crate) struct EvalArgs {
         default_value = "median-centroid,median-center,variance,sh9,sampled"
     )]
     pub(crate) methods: Vec<String>,
+    /// Add the variance cut refined by up to K Lloyd iterations (method variance-refined)
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
+    pub(crate) refine: usize,
     /// Timed runs per measurement (the median is reported)
     #[arg(long, default_value_t = 7, allow_negative_numbers = true, value_parser = small_count)]
     pub(crate) repeats: usize,
@@ -48,7 +51,7 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         .map(|m| {
             Method::from_name(m.trim()).ok_or_else(|| {
                 probecut::Error::Settings(format!(
-                    "--methods: unknown method {m:?} (median-centroid, median-center, variance, sh9, sampled)"
+                    "--methods: unknown method {m:?} (median-centroid, median-center, variance, sh9, sampled, variance-refined)"
                 ))
             })
         })
@@ -67,7 +70,12 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         eprintln!("probecut: {} have no file", resolved.missing);
     }
     let frames = resolved.frames;
+    let mut methods = methods;
+    if args.refine > 0 && !methods.contains(&Method::VarianceRefined) {
+        methods.push(Method::VarianceRefined);
+    }
     let settings = EvalSettings {
+        refine: if args.refine > 0 { args.refine } else { 10 },
         methods,
         counts: args.lights,
         repeats: args.repeats.max(1),

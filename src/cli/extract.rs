@@ -28,6 +28,10 @@ pub(crate) struct ExtractArgs {
     /// for the same count, about 3× slower per frame)
     #[arg(long, value_enum, default_value_t = SplitArg::Median)]
     pub(crate) split: SplitArg,
+    /// Refine each frame's cut with up to K Lloyd iterations (each light moved to the energy
+    /// centroid of the pixels nearest it), kept where it lowers the error; per-frame cuts only
+    #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
+    pub(crate) refine: usize,
     /// Per frame, the fewest lights whose diffuse RMS error is at most this (1% or 0.01);
     /// --lights is then ignored
     #[arg(long, value_name = "ERROR")]
@@ -119,6 +123,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let options = ExtractOptions {
         warmup,
         cut: cut_settings(args.lights, args.place, args.split)?,
+        refine: args.refine,
         read: ReadOptions {
             max_pixels: args.max_pixels,
             ..args.read.options()?

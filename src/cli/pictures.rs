@@ -110,6 +110,20 @@ pub(crate) fn pictures(
     Ok(print_failures(&failed, &resolved.missing, named))
 }
 
+/// The cut refined by `k` Lloyd iterations where that lowers its error (see
+/// [`probecut::cut::refine`]).
+fn refined(
+    probe: &probecut::probe::Probe,
+    lights: Vec<probecut::cut::Light>,
+    k: usize,
+) -> Vec<probecut::cut::Light> {
+    if k == 0 {
+        return lights;
+    }
+    let reference = probecut::cut::adaptive::ErrorReference::new(probe);
+    probecut::cut::refine::refine_no_worse(probe, &lights, k, &reference)
+}
+
 pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
     use probecut::picture::preview::{preview, PreviewSettings};
     if let Some(ev) = args.exposure {
@@ -152,7 +166,10 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
                 let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
                 (lights, ids)
             }
-            None => (workspace.cut(&loaded.probe, &settings).lights, None),
+            None => {
+                let cut = workspace.cut(&loaded.probe, &settings).lights;
+                (refined(&loaded.probe, cut, args.source.refine), None)
+            }
         };
         let picture = PreviewSettings {
             width: args.width.unwrap_or((loaded.probe.width() as u32).max(512)),
@@ -188,7 +205,10 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
     pictures(&args.source, &args.output, "render", |_, loaded, path| {
         let sets: Vec<(usize, Vec<probecut::cut::Light>)> = settings
             .iter()
-            .map(|s| (s.lights, workspace.cut(&loaded.probe, s).lights))
+            .map(|s| {
+                let cut = workspace.cut(&loaded.probe, s).lights;
+                (s.lights, refined(&loaded.probe, cut, args.source.refine))
+            })
             .collect();
         let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
         for e in &errors {

@@ -7,6 +7,7 @@ pub mod coherent;
 pub(crate) mod greedy;
 pub mod median;
 pub mod place;
+pub mod refine;
 pub(crate) mod sampled;
 pub mod sat;
 pub(crate) mod variance;

@@ -61,6 +61,9 @@ pub struct Settings {
     /// settled tree: how many there were (`--warmup`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warmup: Option<usize>,
+    /// Lloyd iterations after each frame's cut (`--refine`), when there were any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub refine: Option<usize>,
 }
 
 fn is_zero(v: &f64) -> bool {
