@@ -95,10 +95,7 @@ pub fn run(
     };
     let lights = workspace.cut(probe, &settings).lights;
     if method == Method::VarianceRefined {
-        let reference = crate::cut::adaptive::ErrorReference::new(probe);
-        return Output::Lights(crate::cut::refine::refine_no_worse(
-            probe, &lights, refine, &reference,
-        ));
+        return Output::Lights(crate::cut::refine::refine_no_worse(probe, &lights, refine));
     }
     Output::Lights(lights)
 }

@@ -372,8 +372,7 @@ fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> 
 /// A per-frame cut refined by `k` Lloyd iterations where that lowers its error.
 fn refined(probe: &Probe, mut cut: FrameCut, k: usize) -> FrameCut {
     if k > 0 {
-        let reference = cut::adaptive::ErrorReference::new(probe);
-        cut.lights = cut::refine::refine_no_worse(probe, &cut.lights, k, &reference);
+        cut.lights = cut::refine::refine_no_worse(probe, &cut.lights, k);
     }
     cut
 }

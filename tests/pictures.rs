@@ -34,6 +34,7 @@ fn preview_has_the_asked_size_and_discs_where_lights_point() {
                 width,
                 exposure: None,
                 axes: false,
+                cells: false,
             },
         );
         assert_eq!((img.width(), img.height()), (width, width / 2));
@@ -71,6 +72,7 @@ fn disc_area_is_the_energy_share_and_tracks_colour_them() {
         width: 1024,
         exposure: Some(1.0),
         axes: false,
+        cells: false,
     };
     let (img, markers) = preview(&p, &l, Some(&ids), &settings);
     let total: f64 = l.iter().map(|l| l.energy()).sum();
@@ -198,4 +200,29 @@ fn commands_write_one_png_per_frame() {
         r.to_str().unwrap(),
     ]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// A preview of refined lights draws their Voronoi cells (boundary lines where the nearest
+/// light changes), a different picture from the rectangles of the same lights.
+#[test]
+fn preview_of_refined_lights_draws_their_cells() {
+    let p = common::load("probes/sunrise.exr");
+    let l = probecut::cut::refine::refine(&p, &lights(&p, 16), 5);
+    let settings = |cells| PreviewSettings {
+        width: 512,
+        exposure: Some(1e-9),
+        axes: false,
+        cells,
+    };
+    let (cells, _) = preview(&p, &l, None, &settings(true));
+    let (rects, _) = preview(&p, &l, None, &settings(false));
+    assert_ne!(cells, rects);
+    // With the frame exposed to black, boundary pixels are the only yellow ones.
+    let yellow = |img: &image::RgbImage, x: u32, y: u32| {
+        let px = img.get_pixel(x, y).0;
+        px[0] > 100 && px[1] > 80 && px[2] < 10 && px != [0, 0, 0]
+    };
+    let boundary = (0..256).flat_map(|y| (0..512).map(move |x| (x, y)));
+    let count = boundary.filter(|&(x, y)| yellow(&cells, x, y)).count();
+    assert!(count > 512, "{count} boundary pixels");
 }

@@ -1,7 +1,6 @@
 //! Lloyd refinement (`--refine K`): energy-weighted k-means on the sphere from a cut.
 mod common;
 
-use probecut::cut::adaptive::ErrorReference;
 use probecut::cut::refine::{refine, refine_no_worse};
 use probecut::cut::{cut_probe, total_rgb, CutSettings, Placement, Split};
 use probecut::measure::irradiance::{exact_irradiance, lights_irradiance, relative_errors};
@@ -55,10 +54,9 @@ fn sixty_four_refined_lights_are_within_0_4_percent_everywhere() {
     assert!(probes.len() > 2, "the fixture scenes are missing");
     for probe in &probes {
         let p = common::load(probe);
-        let reference = ErrorReference::new(&p);
         for split in [Split::Median, Split::Variance] {
             let start = cut(&p, 64, split);
-            let refined = refine_no_worse(&p, &start, 10, &reference);
+            let refined = refine_no_worse(&p, &start, 10);
             let (a, b) = (diffuse_error(&p, &start), diffuse_error(&p, &refined));
             eprintln!("{probe} {split:?}: {:.3}% → {:.3}%", a * 100.0, b * 100.0);
             assert!(

@@ -120,8 +120,7 @@ fn refined(
     if k == 0 {
         return lights;
     }
-    let reference = probecut::cut::adaptive::ErrorReference::new(probe);
-    probecut::cut::refine::refine_no_worse(probe, &lights, k, &reference)
+    probecut::cut::refine::refine_no_worse(probe, &lights, k)
 }
 
 pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
@@ -143,6 +142,11 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
     }
     let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
     let settings = cut_settings(args.lights, args.source.place, args.source.split)?;
+    // Refined lights have cells, not rectangles.
+    let refine_cells = match &tracks {
+        Some(file) => file.settings.refine.is_some(),
+        None => args.source.refine > 0,
+    };
     let mut workspace = probecut::cut::Workspace::default();
     pictures(&args.source, &args.output, "preview", |f, loaded, path| {
         let (lights, ids) = match &tracks {
@@ -175,6 +179,7 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
             width: args.width.unwrap_or((loaded.probe.width() as u32).max(512)),
             exposure: args.exposure.map(|ev| 2f64.powf(ev)),
             axes: args.axes,
+            cells: refine_cells,
         };
         let (img, _) = preview(&loaded.probe, &lights, ids.as_deref(), &picture);
         probecut::picture::save_png(&img, path)

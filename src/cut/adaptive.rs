@@ -126,6 +126,14 @@ impl ErrorReference {
         ErrorReference { normals, exact }
     }
 
+    /// The reference of a frame already downsampled into points (see [`downsample`]).
+    #[must_use]
+    pub fn of_points(points: &[Light]) -> Self {
+        let normals = sphere::fibonacci_sphere(ERROR_NORMALS);
+        let exact = lights_irradiance(points, &normals);
+        ErrorReference { normals, exact }
+    }
+
     /// Diffuse RMS error of the lights, relative to the mean (0 for a frame with no energy).
     #[must_use]
     pub fn error(&self, lights: &[Light]) -> f64 {

@@ -6,8 +6,8 @@
 //! Each iteration lowers Σ e·|d − c|² (the quantity the variance split greedily reduces),
 //! which moves the lights off the cut's rectangular grid to where the energy is.
 //!
-//! The iterations run on the frame downsampled by [`COARSE`] (one point per block at its
-//! energy centroid, carrying its Σ L·dΩ: [`super::adaptive::downsample`]), and one final
+//! The iterations run on the frame averaged over [`COARSE`]×[`COARSE`] blocks (a coarse
+//! lat-long with the frame's energy), and one final
 //! assignment runs on every pixel, so the lights' energies and centroids are the frame's
 //! own. At full resolution the nearest light is found per block of [`BLOCK`]×[`BLOCK`]
 //! pixels: with c the block's
@@ -27,8 +27,12 @@ use rayon::prelude::*;
 /// Side of the pixel blocks that share a candidate list.
 pub const BLOCK: usize = 8;
 
-/// The downsampling factor of the frame the iterations run on.
+/// The largest downsampling factor of the frame the iterations run on.
 pub const COARSE: usize = 8;
+
+/// The fewest coarse pixels per light: below it the coarse frame cannot place the lights
+/// nor measure whether refinement helped.
+pub const PIXELS_PER_LIGHT: usize = 64;
 
 /// An iteration in which no light moves farther than this (radians; 0.001°) ends the
 /// refinement.
@@ -74,12 +78,37 @@ impl Cell {
 /// The block grid of a W×H frame and each block's cone: centre direction and angular
 /// radius (the largest angle to a pixel centre of the block).
 struct Blocks {
+    width: usize,
+    height: usize,
     columns: usize,
     rows: usize,
     cones: Vec<(DVec3, f64)>,
 }
 
+/// The blocks of the last two frame sizes (a sequence's frames and their coarse copies),
+/// so that a sequence's cones are made once.
+static BLOCKS: std::sync::Mutex<Vec<std::sync::Arc<Blocks>>> = std::sync::Mutex::new(Vec::new());
+
 impl Blocks {
+    /// The blocks of a W×H frame, made once per size.
+    fn cached(angles: &PixelAngles, width: usize, height: usize) -> std::sync::Arc<Blocks> {
+        let mut cache = BLOCKS
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(b) = cache
+            .iter()
+            .find(|b| (b.width, b.height) == (width, height))
+        {
+            return b.clone();
+        }
+        let b = std::sync::Arc::new(Blocks::new(angles, width, height));
+        if cache.len() == 2 {
+            cache.remove(0);
+        }
+        cache.push(b.clone());
+        b
+    }
+
     fn new(angles: &PixelAngles, width: usize, height: usize) -> Self {
         let (columns, rows) = (width.div_ceil(BLOCK), height.div_ceil(BLOCK));
         let mut cones = Vec::with_capacity(columns * rows);
@@ -104,6 +133,8 @@ impl Blocks {
             }
         }
         Blocks {
+            width,
+            height,
             columns,
             rows,
             cones,
@@ -125,51 +156,62 @@ fn block_span(
 
 /// The lights a pixel of a block with cone (c, r) may be nearest to: every seed within
 /// a* + 2r of c, a* the angle from c to its nearest seed; in seed order.
-fn candidates(cone: (DVec3, f64), seeds: &[DVec3], out: &mut Vec<usize>) {
+fn candidates(cone: (DVec3, f64), seeds: &[DVec3], out: &mut Vec<usize>, dots: &mut Vec<f64>) {
     out.clear();
-    let angles: Vec<f64> = seeds
+    dots.clear();
+    dots.extend(seeds.iter().map(|s| cone.0.dot(*s)));
+    let nearest = dots
         .iter()
-        .map(|s| sphere::angle_between(cone.0, *s))
-        .collect();
-    let nearest = angles.iter().cloned().fold(f64::INFINITY, f64::min);
-    let reach = nearest + 2.0 * cone.1;
-    out.extend((0..seeds.len()).filter(|&i| angles[i] <= reach));
+        .cloned()
+        .fold(f64::NEG_INFINITY, f64::max)
+        .clamp(-1.0, 1.0);
+    let reach = nearest.acos() + 2.0 * cone.1;
+    if reach >= std::f64::consts::PI {
+        out.extend(0..seeds.len());
+        return;
+    }
+    // A little below cos(reach), so that rounding never leaves out the nearest light.
+    let threshold = reach.cos() - 1e-12;
+    out.extend((0..seeds.len()).filter(|&i| dots[i] >= threshold));
 }
 
-/// One Lloyd assignment of points (direction, rgb, energy) to their nearest seeds, as
-/// [`assign`] does for pixels.
-fn assign_points(points: &[(DVec3, [f64; 3], f64)], seeds: &[DVec3]) -> Vec<Cell> {
-    let chunk = |part: &[(DVec3, [f64; 3], f64)]| -> Vec<Cell> {
-        let mut cells = vec![Cell::default(); seeds.len()];
-        for &(d, rgb, e) in part {
-            let mut best = (f64::NEG_INFINITY, 0);
-            for (i, s) in seeds.iter().enumerate() {
-                let c = d.dot(*s);
-                if c > best.0 {
-                    best = (c, i);
+/// The frame averaged over f×f blocks into a (W/f)×(H/f) lat-long whose pixels hold each
+/// block's Σ L·dΩ spread over the coarse pixel's solid angle, so that its energy is the
+/// frame's; f is [`COARSE`], halved until it divides both sides and leaves at least
+/// [`PIXELS_PER_LIGHT`] pixels per light of `lights`.
+fn coarse_probe(probe: &Probe, lights: usize) -> Probe {
+    let (w, h) = (probe.width(), probe.height());
+    let mut f = COARSE;
+    while f > 1 && (w % f != 0 || h % f != 0 || (w / f) * (h / f) < PIXELS_PER_LIGHT * lights) {
+        f /= 2;
+    }
+    if f == 1 {
+        return probe.clone();
+    }
+    let (cw, ch) = (w / f, h / f);
+    let fine = sphere::row_solid_angles(w, h);
+    let coarse = sphere::row_solid_angles(cw, ch);
+    let mut rgb = vec![[0.0f32; 3]; cw * ch];
+    for cy in 0..ch {
+        let mut sums = vec![[0.0f64; 3]; cw];
+        for y in cy * f..(cy + 1) * f {
+            let row = &probe.rgb()[y * w..(y + 1) * w];
+            for (x, p) in row.iter().enumerate() {
+                for c in 0..3 {
+                    sums[x / f][c] += p[c] as f64 * fine[y];
                 }
             }
-            let cell = &mut cells[best.1];
-            for c in 0..3 {
-                cell.rgb[c] += rgb[c];
-            }
-            cell.moment += d * e;
-            cell.energy += e;
-            let far = e * (1.0 - best.0);
-            if far > cell.far.0 {
-                cell.far = (far, d);
-            }
         }
-        cells
-    };
-    let parts: Vec<Vec<Cell>> = points.par_chunks(1024).map(chunk).collect();
-    let mut cells = vec![Cell::default(); seeds.len()];
-    for part in &parts {
-        for (acc, c) in cells.iter_mut().zip(part) {
-            acc.add(c);
+        for (cx, s) in sums.iter().enumerate() {
+            rgb[cy * cw + cx] = s.map(|v| (v / coarse[cy]) as f32);
         }
     }
-    cells
+    Probe {
+        width: cw,
+        height: ch,
+        rgb,
+        luminance: probe.luminance(),
+    }
 }
 
 /// The next seeds: each cell's centroid, and lights without energy moved to the far
@@ -209,10 +251,15 @@ fn assign(probe: &Probe, angles: &PixelAngles, blocks: &Blocks, seeds: &[DVec3])
     let d_omega = sphere::row_solid_angles(w, h);
     let band = |by: usize| -> Vec<Cell> {
         let mut cells = vec![Cell::default(); seeds.len()];
-        let mut near = Vec::new();
+        let (mut near, mut dots) = (Vec::new(), Vec::new());
         for bx in 0..blocks.columns {
             let (xs, ys) = block_span(bx, by, w, h);
-            candidates(blocks.cones[by * blocks.columns + bx], seeds, &mut near);
+            candidates(
+                blocks.cones[by * blocks.columns + bx],
+                seeds,
+                &mut near,
+                &mut dots,
+            );
             for y in ys {
                 for x in xs.clone() {
                     let p = probe.at(x, y);
@@ -260,21 +307,44 @@ fn assign(probe: &Probe, angles: &PixelAngles, blocks: &Blocks, seeds: &[DVec3])
     cells
 }
 
-/// [`refine`], kept only where it lowers the diffuse error against `reference` (the
-/// error [`super::adaptive`] measures): refinement never makes its start worse.
+/// [`refine`], kept only where it lowers the diffuse error at [`super::adaptive`]'s
+/// normals against exact irradiance of the frame downsampled by [`COARSE`] (the points the
+/// iterations run on): refinement never makes its start worse.
 #[must_use]
-pub fn refine_no_worse(
-    probe: &Probe,
-    lights: &[Light],
-    iterations: usize,
-    reference: &super::adaptive::ErrorReference,
-) -> Vec<Light> {
-    let refined = refine(probe, lights, iterations);
+pub fn refine_no_worse(probe: &Probe, lights: &[Light], iterations: usize) -> Vec<Light> {
+    if iterations == 0 || lights.is_empty() {
+        return lights.to_vec();
+    }
+    let coarse = coarse_probe(probe, lights.len());
+    let refined = refine_with(probe, &coarse, lights, iterations);
+    let points: Vec<Light> = pixel_points(&coarse);
+    let reference = super::adaptive::ErrorReference::of_points(&points);
     if refined.len() == lights.len() && reference.error(&refined) <= reference.error(lights) {
         refined
     } else {
         lights.to_vec()
     }
+}
+
+/// Every pixel with energy of a probe as a point light at its centre with its Σ L·dΩ.
+fn pixel_points(probe: &Probe) -> Vec<Light> {
+    let (w, h) = (probe.width(), probe.height());
+    let angles = PixelAngles::new(w, h);
+    let d_omega = sphere::row_solid_angles(w, h);
+    let mut out = Vec::new();
+    for y in 0..h {
+        for x in 0..w {
+            let p = probe.at(x, y);
+            if p != [0.0; 3] {
+                out.push(Light {
+                    direction: angles.direction(x, y),
+                    rgb: p.map(|c| c as f64 * d_omega[y]),
+                    region: Region::new(x as u32, y as u32, x as u32 + 1, y as u32 + 1),
+                });
+            }
+        }
+    }
+    out
 }
 
 /// `lights` refined by up to `iterations` Lloyd iterations on a sanitised probe (see the
@@ -290,21 +360,25 @@ pub fn refine(probe: &Probe, lights: &[Light], iterations: usize) -> Vec<Light> 
     if iterations == 0 || lights.is_empty() {
         return lights.to_vec();
     }
+    refine_with(
+        probe,
+        &coarse_probe(probe, lights.len()),
+        lights,
+        iterations,
+    )
+}
+
+/// [`refine`], given the frame's [`coarse_probe`].
+fn refine_with(probe: &Probe, coarse: &Probe, lights: &[Light], iterations: usize) -> Vec<Light> {
     let (w, h) = (probe.width(), probe.height());
     let angles = PixelAngles::new(w, h);
-    let blocks = Blocks::new(&angles, w, h);
-    let points: Vec<(DVec3, [f64; 3], f64)> = super::adaptive::downsample(probe, COARSE)
-        .into_iter()
-        .map(|l| {
-            let w = probe.luminance();
-            let e = (w[0] * l.rgb[0] + w[1] * l.rgb[1] + w[2] * l.rgb[2]).max(0.0);
-            (l.direction, l.rgb, e)
-        })
-        .collect();
+    let blocks = Blocks::cached(&angles, w, h);
+    let coarse_angles = PixelAngles::new(coarse.width(), coarse.height());
+    let coarse_blocks = Blocks::cached(&coarse_angles, coarse.width(), coarse.height());
     let mut seeds: Vec<DVec3> = lights.iter().map(|l| l.direction).collect();
     // Iterations on the coarse points, the last one's seeds from every pixel.
     for _ in 1..iterations {
-        let cells = assign_points(&points, &seeds);
+        let cells = assign(coarse, &coarse_angles, &coarse_blocks, &seeds);
         let next = next_seeds(&seeds, &cells);
         let moved = seeds
             .iter()
@@ -335,4 +409,55 @@ pub fn refine(probe: &Probe, lights: &[Light], iterations: usize) -> Vec<Light> 
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The nearest light among a block's candidates is the nearest of all lights, for
+    /// every pixel, at the poles and the seam too.
+    #[test]
+    fn block_candidates_always_hold_the_nearest_light() {
+        for (w, h, n) in [(64usize, 32usize, 7usize), (256, 128, 64), (40, 20, 300)] {
+            let angles = PixelAngles::new(w, h);
+            let blocks = Blocks::new(&angles, w, h);
+            let seeds: Vec<DVec3> = sphere::fibonacci_sphere(n)
+                .into_iter()
+                .map(|d| (d + DVec3::new(0.01, 0.02, -0.03)).normalize())
+                .collect();
+            let (mut near, mut dots) = (Vec::new(), Vec::new());
+            let first_max = |ids: &mut dyn Iterator<Item = usize>, d: DVec3| {
+                let mut best = (f64::NEG_INFINITY, usize::MAX);
+                for i in ids {
+                    let c = d.dot(seeds[i]);
+                    if c > best.0 {
+                        best = (c, i);
+                    }
+                }
+                best.1
+            };
+            for by in 0..blocks.rows {
+                for bx in 0..blocks.columns {
+                    candidates(
+                        blocks.cones[by * blocks.columns + bx],
+                        &seeds,
+                        &mut near,
+                        &mut dots,
+                    );
+                    let (xs, ys) = block_span(bx, by, w, h);
+                    for y in ys {
+                        for x in xs.clone() {
+                            let d = angles.direction(x, y);
+                            assert_eq!(
+                                first_max(&mut near.iter().copied(), d),
+                                first_max(&mut (0..n), d),
+                                "{w}×{h}, {n} lights, pixel ({x}, {y})"
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
 }

@@ -17,6 +17,9 @@ pub struct PreviewSettings {
     /// Mark the axes of the lat-long convention ([`crate::sphere`]): +Z at the centre,
     /// +X at u = ¼, −X at u = ¾, −Z at the seam, +Y at the top, −Y at the bottom.
     pub axes: bool,
+    /// Draw each light's Voronoi cell (the directions nearer it than any other light)
+    /// instead of its rectangular region: the cells of refined lights.
+    pub cells: bool,
 }
 
 /// Colour of the axis marks.
@@ -122,20 +125,24 @@ pub fn preview(
             img.put_pixel(px, py, Rgb(acc.map(|v| srgb8(v / n * exposure))));
         }
     }
-    // Region boundaries: the left and top edge of every region (the right and bottom edges
-    // are the next region's left and top, or the frame's border). A region of the coherent
-    // cut may run past the right edge (x1 > W): it wraps round to the left.
-    let to_px = |x: u32| (x as f64 / probe.width.max(1) as f64 * w as f64).floor() as i64;
-    let to_py = |y: u32| (y as f64 / probe.height.max(1) as f64 * h as f64).floor() as i64;
-    for l in lights {
-        let r = l.region;
-        let (x0, x1, y0, y1) = (to_px(r.x0), to_px(r.x1), to_py(r.y0), to_py(r.y1));
-        let wrap = |x: i64| x.rem_euclid(w as i64);
-        for x in x0..x1.max(x0 + 1) {
-            blend(&mut img, wrap(x), y0, BOUNDARY_COLOUR, 0.7);
-        }
-        for y in y0..y1.max(y0 + 1) {
-            blend(&mut img, wrap(x0), y, BOUNDARY_COLOUR, 0.7);
+    if settings.cells {
+        draw_cells(&mut img, lights);
+    } else {
+        // Region boundaries: the left and top edge of every region (the right and bottom edges
+        // are the next region's left and top, or the frame's border). A region of the coherent
+        // cut may run past the right edge (x1 > W): it wraps round to the left.
+        let to_px = |x: u32| (x as f64 / probe.width.max(1) as f64 * w as f64).floor() as i64;
+        let to_py = |y: u32| (y as f64 / probe.height.max(1) as f64 * h as f64).floor() as i64;
+        for l in lights {
+            let r = l.region;
+            let (x0, x1, y0, y1) = (to_px(r.x0), to_px(r.x1), to_py(r.y0), to_py(r.y1));
+            let wrap = |x: i64| x.rem_euclid(w as i64);
+            for x in x0..x1.max(x0 + 1) {
+                blend(&mut img, wrap(x), y0, BOUNDARY_COLOUR, 0.7);
+            }
+            for y in y0..y1.max(y0 + 1) {
+                blend(&mut img, wrap(x0), y, BOUNDARY_COLOUR, 0.7);
+            }
         }
     }
     // Discs, largest first so that small lights stay visible on top.
@@ -177,6 +184,45 @@ pub fn preview(
         draw_axes(&mut img);
     }
     (img, markers)
+}
+
+/// The boundaries of the lights' Voronoi cells: a picture pixel whose nearest light (by
+/// angle, the first on ties) differs from its left or upper neighbour's, or across the
+/// seam from the last column's.
+fn draw_cells(img: &mut RgbImage, lights: &[Light]) {
+    if lights.is_empty() {
+        return;
+    }
+    let (w, h) = (img.width(), img.height());
+    let nearest = |px: u32, py: u32| -> usize {
+        let d = crate::sphere::direction_from_uv(
+            (px as f64 + 0.5) / w as f64,
+            (py as f64 + 0.5) / h as f64,
+        );
+        let mut best = (f64::NEG_INFINITY, 0);
+        for (i, l) in lights.iter().enumerate() {
+            let c = d.dot(l.direction);
+            if c > best.0 {
+                best = (c, i);
+            }
+        }
+        best.1
+    };
+    let cells: Vec<usize> = (0..h)
+        .flat_map(|py| (0..w).map(move |px| (px, py)))
+        .map(|(px, py)| nearest(px, py))
+        .collect();
+    let at = |px: u32, py: u32| cells[(py * w + px) as usize];
+    for py in 0..h {
+        for px in 0..w {
+            let here = at(px, py);
+            let left = at(if px == 0 { w - 1 } else { px - 1 }, py);
+            let up = if py == 0 { here } else { at(px, py - 1) };
+            if here != left || here != up {
+                blend(img, px as i64, py as i64, BOUNDARY_COLOUR, 0.7);
+            }
+        }
+    }
 }
 
 /// A filled disc with a dark outline, wrapping across the left–right seam.

@@ -74,6 +74,63 @@ per-channel error of the total. The sampled rows are the mean over the seeds.\n"
             );
         }
     }
+    s.push_str(&against_median(rows));
+    s
+}
+
+/// Each method's errors and time over the median cut's (`median-centroid`) at the same
+/// count, as the geometric mean over the probes: below 1 is better.
+fn against_median(rows: &[Row]) -> String {
+    let base = |r: &Row| {
+        rows.iter().find(|b| {
+            b.method == Method::MedianCentroid && b.probe == r.probe && b.lights == r.lights
+        })
+    };
+    let mut keys: Vec<(Method, usize)> = Vec::new();
+    for r in rows {
+        if r.method != Method::MedianCentroid
+            && r.method != Method::Sh9
+            && base(r).is_some()
+            && !keys.contains(&(r.method, r.lights))
+        {
+            keys.push((r.method, r.lights));
+        }
+    }
+    if keys.is_empty() {
+        return String::new();
+    }
+    let mut s = String::from(
+        "\n## Against the median cut\n\nGeometric mean over the probes of each method's value \
+over the median cut's (median-centroid) at the same count; below 1 is better.\n\n\
+| method | lights | diffuse RMS | glossy RMS | time |\n|---|---:|---:|---:|---:|\n",
+    );
+    for (method, lights) in keys {
+        let pairs: Vec<(&Row, &Row)> = rows
+            .iter()
+            .filter(|r| r.method == method && r.lights == lights)
+            .filter_map(|r| base(r).map(|b| (r, b)))
+            .collect();
+        let geo = |f: &dyn Fn(&Row) -> f64| {
+            let logs: Vec<f64> = pairs
+                .iter()
+                .map(|(r, b)| (f(r) / f(b)).ln())
+                .filter(|v| v.is_finite())
+                .collect();
+            if logs.is_empty() {
+                f64::NAN
+            } else {
+                (logs.iter().sum::<f64>() / logs.len() as f64).exp()
+            }
+        };
+        let _ = writeln!(
+            s,
+            "| {} | {lights} | {:.2} | {:.2} | {:.1}× |",
+            method.name(),
+            geo(&|r| r.diffuse_rms),
+            geo(&|r| r.glossy_rms),
+            geo(&|r| r.time_ms),
+        );
+    }
     s
 }
 
