@@ -136,3 +136,37 @@ fn extract_refine_records_its_setting_and_refuses_coherent_cuts() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("per-frame cuts"));
 }
+
+/// `preview --refine` and `render --refine` draw and render the refined lights.
+#[test]
+fn preview_and_render_take_refine() {
+    let probe = common::fixture("probes/courtyard.exr")
+        .display()
+        .to_string();
+    let dir = common::tempdir::TempDir::new();
+    let path = |name: &str| dir.path().join(name).display().to_string();
+    for (cmd, extra) in [
+        ("preview", vec!["--lights", "16"]),
+        ("render", vec!["--lights", "16", "--size", "32"]),
+    ] {
+        let (plain, refined) = (
+            path(&format!("{cmd}.png")),
+            path(&format!("{cmd}_refined.png")),
+        );
+        for (out, refine) in [(&plain, "0"), (&refined, "5")] {
+            let mut args = vec![cmd, probe.as_str(), "--refine", refine, "-o", out.as_str()];
+            args.extend(extra.iter().copied());
+            let o = common::probecut(&args);
+            assert!(
+                o.status.success(),
+                "{cmd}: {}",
+                String::from_utf8_lossy(&o.stderr)
+            );
+        }
+        assert_ne!(
+            std::fs::read(&plain).unwrap(),
+            std::fs::read(&refined).unwrap(),
+            "{cmd}"
+        );
+    }
+}
