@@ -9,35 +9,20 @@
 //! split** (the targets of docs/stability.md): error ratio, excess-flicker ratio, diffuse
 //! TV ratio, glossy TV against the split's rigid ideal (frame 0's per-frame lights turned
 //! with the probe) on the turn, error at the lamp's switch-on frame, and the light counts.
-#[path = "../tests/common/motions.rs"]
-mod motions;
+mod common;
+
+use common::{motions, tracked};
 
 use probecut::cut::coherent::CoherentCut;
 use probecut::cut::{CutSettings, Light, Placement, Split, Workspace};
 use probecut::io::frame::read_frame;
-use probecut::measure::flicker::{measure, ExactFrame, Measures, TrackedFrame};
+use probecut::measure::flicker::{measure, ExactFrame, Measures};
 use probecut::probe::NonFinite;
 use probecut::temporal::smooth::{smooth_with_probes, SmoothSettings};
-use probecut::temporal::track::{track_ids, MatchSettings};
 use rayon::prelude::*;
 
 const LIGHTS: usize = 64;
 const FRAMES: i64 = 24;
-
-fn tracked(lights: Vec<Vec<Light>>) -> Vec<TrackedFrame> {
-    let refs: Vec<&[Light]> = lights.iter().map(Vec::as_slice).collect();
-    let (ids, _) = track_ids(&refs, &MatchSettings::default()).expect("tracked");
-    lights
-        .into_iter()
-        .zip(ids)
-        .enumerate()
-        .map(|(f, (lights, tracks))| TrackedFrame {
-            frame: f as i64,
-            lights,
-            tracks,
-        })
-        .collect()
-}
 
 /// One split's results on one sequence.
 struct Row {

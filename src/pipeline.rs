@@ -323,7 +323,7 @@ where
     let run = move || -> Vec<Result<FrameCut, NonFinitePixels>> {
         match options.mode {
             CutMode::Coherent => {
-                let mut coherent = CoherentCut::new(options.cut.lights, options.cut.split);
+                let mut coherent = coherent_cut(options);
                 frames
                     .map(|mut p| {
                         p.sanitize(options.nonfinite)?;
@@ -357,6 +357,17 @@ where
     in_pool(options.threads, run)
 }
 
+/// The coherent cut the options ask for: of a fixed count, or under an error bound.
+fn coherent_cut(options: &ExtractOptions) -> CoherentCut {
+    match options.budget.max_error {
+        Some(max_error) => CoherentCut::adaptive(cut::coherent::CountBudget {
+            max_error,
+            max_lights: options.budget.max_lights,
+        }),
+        None => CoherentCut::new(options.cut.lights, options.cut.split),
+    }
+}
+
 /// Runs `work` on `threads` threads (None: rayon's global pool, one per core).
 fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T> {
     match threads {
@@ -386,12 +397,21 @@ fn check_mode(options: &ExtractOptions) -> Result<()> {
                 .into(),
         ));
     }
+    if options.mode == CutMode::Coherent && options.budget.min_share.is_some() {
+        return Err(Error::Settings(
+            "a minimum share merges lights frame by frame: it is for per-frame cuts, not the \
+             coherent cut"
+                .into(),
+        ));
+    }
     if options.mode == CutMode::Coherent
-        && (options.budget.max_error.is_some() || options.budget.min_share.is_some())
+        && options.budget.max_error.is_some()
+        && options.cut.split != cut::Split::Variance
     {
         return Err(Error::Settings(
-            "the coherent cut keeps one tree of a fixed count from frame to frame: it cannot \
-             be combined with an error bound or a minimum share (adaptive counts)"
+            "an error bound on the coherent cut needs the variance split: its kept tree gains \
+             and loses lights one split or merge at a time, where the median rule's balanced \
+             tree would be cut afresh"
                 .into(),
         ));
     }
@@ -409,7 +429,7 @@ fn extract_coherent(
     progress: Progress,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
     let chunk = 2 * rayon::current_num_threads().max(1);
-    let mut coherent = CoherentCut::new(options.cut.lights, options.cut.split);
+    let mut coherent = coherent_cut(options);
     let mut out = Vec::with_capacity(frames.len());
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();

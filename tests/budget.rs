@@ -179,3 +179,81 @@ fn settings_constructors_check_their_values() {
         assert!(!e.contains("--"), "{e}");
     }
 }
+
+/// `--max-error` on a sequence, in the coherent variance cut: on a turn and a lamp switching
+/// on (12 frames around the switch, both shipped probes, E = 1%), every frame meets 1.05 E
+/// with at most 1.15× the per-frame adaptive cut's count, the excess flicker is at least
+/// 3× lower than the per-frame adaptive cut's, and a birth changes one track.
+#[test]
+fn coherent_max_error_meets_the_bound_with_few_lights_and_no_popping() {
+    use probecut::cut::coherent::{CoherentCut, CountBudget};
+    use probecut::measure::flicker::{measure, ExactFrame};
+    use probecut::temporal::track::MatchSettings;
+    use rayon::prelude::*;
+    let target = 0.01;
+    let jobs: Vec<(&str, &str)> = ["probes/courtyard.exr", "probes/sunrise.exr"]
+        .iter()
+        .flat_map(|p| ["turn", "lamp"].map(move |k| (*p, k)))
+        .collect();
+    let failures: Vec<String> = jobs
+        .par_iter()
+        .flat_map(|&(probe, kind)| {
+            let base = common::load(probe);
+            let frames: Vec<Probe> = (6..18)
+                .map(|f| common::motions::frame(kind, &base, f).unwrap())
+                .collect();
+            let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
+            let budget = Budget::new(Some(target), 256, None).unwrap();
+            let per_frame: Vec<_> = frames
+                .iter()
+                .map(|p| budgeted(p, Split::Variance, &budget))
+                .collect();
+            let mut cc = CoherentCut::adaptive(CountBudget {
+                max_error: target,
+                max_lights: 256,
+            });
+            let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p)).collect();
+            let mut bad = Vec::new();
+            for (f, (a, b)) in per_frame.iter().zip(&coherent).enumerate() {
+                let e = b.error_estimate.unwrap();
+                if e > 1.05 * target {
+                    bad.push(format!("frame {f}: error {e}"));
+                }
+                if b.lights.len() as f64 > 1.15 * a.lights.len() as f64 {
+                    bad.push(format!(
+                        "frame {f}: {} lights against {}",
+                        b.lights.len(),
+                        a.lights.len()
+                    ));
+                }
+            }
+            let lights = |cuts: &[probecut::cut::FrameCut]| -> Vec<Vec<_>> {
+                cuts.iter().map(|c| c.lights.clone()).collect()
+            };
+            let settings = MatchSettings::default();
+            let a = measure(
+                &common::tracked(lights(&per_frame), &settings),
+                Some(&exact),
+            );
+            let b = measure(&common::tracked(lights(&coherent), &settings), Some(&exact));
+            let (fa, fb) = (
+                a.summary.diffuse_excess_flicker.unwrap(),
+                b.summary.diffuse_excess_flicker.unwrap(),
+            );
+            if fb * 3.0 > fa {
+                bad.push(format!("excess flicker {fb:.3e} against {fa:.3e}"));
+            }
+            for i in 1..coherent.len() {
+                let (n0, n1) = (coherent[i - 1].lights.len(), coherent[i].lights.len());
+                let p = &b.pairs[i - 1];
+                if n1 == n0 + 1 && p.ended + p.begun != 1 {
+                    bad.push(format!("birth at frame {i}: churn {}", p.ended + p.begun));
+                }
+            }
+            bad.into_iter()
+                .map(|b| format!("{probe} {kind}: {b}"))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}

@@ -124,13 +124,51 @@ fn adaptive_count_is_recorded_per_frame() {
     }
 }
 
+/// `--coherent --split variance --max-error` cuts a sequence with the count the bound
+/// needs, and records each frame's measured error.
+#[test]
+fn coherent_max_error_cuts_a_sequence() {
+    let dir = common::tempdir::TempDir::new();
+    let out = dir.path().join("l.json");
+    let o = probecut(
+        &[
+            "extract",
+            "sequences/sun/sun.####.exr",
+            "--coherent",
+            "--split",
+            "variance",
+            "--max-error",
+            "2%",
+            "-q",
+            "-o",
+            &out.display().to_string(),
+        ],
+        repo(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let file = probecut::io::lights_file::LightsFile::load(&out).unwrap();
+    assert!(file.settings.coherent && file.settings.max_error == Some(0.02));
+    for f in &file.frames {
+        let e = f.error_estimate.unwrap();
+        assert!(
+            e <= 0.02 && f.lights.len() < 64,
+            "frame {}: {e}, {}",
+            f.frame,
+            f.lights.len()
+        );
+    }
+}
+
 #[test]
 fn budget_arguments_are_checked() {
     for bad in [
         &["--max-error", "0%"][..],
         &["--max-error", "lots"],
         &["--min-share", "-1"],
+        // An error bound on the coherent cut needs the variance split; a minimum share is
+        // for per-frame cuts.
         &["--coherent", "--max-error", "1%"],
+        &["--coherent", "--split", "variance", "--min-share", "1%"],
         // Counts that could only exhaust memory are refused before any work.
         &["--lights", "0"],
         &["--lights", "100000000000"],

@@ -97,7 +97,24 @@ pub struct CoherentCut {
     split: Split,
     workspace: Workspace,
     tree: Option<CutTree>,
+    /// With an error bound: the bound, and the count the last frame was cut with.
+    budget: Option<(CountBudget, usize)>,
 }
+
+/// An error bound the coherent variance cut meets frame by frame with as few lights as it
+/// can ([`CoherentCut::adaptive`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CountBudget {
+    /// Diffuse RMS error (a fraction) every frame must meet, as `--max-error` measures it
+    /// ([`crate::cut::adaptive::ErrorReference`]).
+    pub max_error: f64,
+    /// The most lights a frame may have.
+    pub max_lights: usize,
+}
+
+/// A light dies (two leaves merge) only when the frame still meets this fraction of the
+/// bound without it, so that the count does not chatter around the bound.
+pub const DEATH_MARGIN: f64 = 0.8;
 
 impl CoherentCut {
     /// A cut of `lights` lights with the split rule `split`, with no history yet.
@@ -108,6 +125,23 @@ impl CoherentCut {
             split,
             workspace: Workspace::default(),
             tree: None,
+            budget: None,
+        }
+    }
+
+    /// The coherent variance cut with a count that follows the lighting: each frame has the
+    /// fewest lights (at most `budget.max_lights`) whose diffuse error meets
+    /// `budget.max_error`, found from the last frame's count. A light is born when the
+    /// frame needs it, by splitting the leaf with the largest spread of the kept tree
+    /// (every other region stays as it is), one at a time until the bound is met; one dies,
+    /// by merging the two leaves of the smallest spread, only when the frame meets
+    /// [`DEATH_MARGIN`] × the bound without it, at most one per frame. The first frame
+    /// searches its count as the per-frame adaptive cut does.
+    #[must_use]
+    pub fn adaptive(budget: CountBudget) -> Self {
+        CoherentCut {
+            budget: Some((budget, 0)),
+            ..CoherentCut::new(budget.max_lights, Split::Variance)
         }
     }
 
@@ -115,6 +149,9 @@ impl CoherentCut {
     /// keeps this frame's tree for the next. A frame without energy gives no lights and
     /// leaves the history as it was.
     pub fn cut(&mut self, probe: &Probe) -> FrameCut {
+        if let Some((budget, count)) = self.budget {
+            return self.cut_adaptive(probe, budget, count);
+        }
         let table = self.workspace.table.get_or_insert_with(Default::default);
         table.rebuild(probe);
         let (cut, tree) = cut_tabled(
@@ -128,6 +165,75 @@ impl CoherentCut {
             self.tree = Some(tree);
         }
         cut
+    }
+
+    /// [`cut`](Self::cut) under a count budget, from the last frame's count.
+    fn cut_adaptive(&mut self, probe: &Probe, budget: CountBudget, count: usize) -> FrameCut {
+        let ws = &mut self.workspace;
+        ws.table.get_or_insert_with(Default::default).rebuild(probe);
+        ws.prepare(probe, Split::Variance);
+        let (Some(table), moments) = (ws.table.as_ref(), ws.moments_for(Split::Variance)) else {
+            return FrameCut {
+                lights: Vec::new(),
+                energetic_pixels: 0,
+                error_estimate: None,
+            };
+        };
+        let energetic_pixels = table.count(table.full());
+        if energetic_pixels == 0 {
+            return FrameCut {
+                lights: Vec::new(),
+                energetic_pixels,
+                error_estimate: None,
+            };
+        }
+        let reference = super::adaptive::ErrorReference::new(probe);
+        let previous = self.tree.as_ref();
+        let target = budget.max_error;
+        let max = budget.max_lights.max(1);
+        let attempt = |n: usize, from: Option<&CutTree>| {
+            let (lights, tree) = coherent_lights(probe, table, moments, n, from);
+            let e = reference.error(&lights);
+            (lights, tree, e)
+        };
+        let (lights, tree, error) = match previous.filter(|_| count > 0) {
+            None => {
+                // The first frame: the smallest count, as the per-frame adaptive cut finds it.
+                let (lights, _) = super::adaptive::smallest_count(
+                    target,
+                    max,
+                    |n| attempt(n, None).0,
+                    |l| reference.error(l),
+                );
+                attempt(lights.len().max(1), None)
+            }
+            Some(prev) => {
+                let mut n = count.min(max);
+                let mut best = attempt(n, Some(prev));
+                if best.2 > target {
+                    // Births, one at a time, until the bound is met.
+                    while best.2 > target && n < max && best.0.len() == n {
+                        n += 1;
+                        best = attempt(n, Some(prev));
+                    }
+                } else if n > 1 {
+                    let fewer = attempt(n - 1, Some(prev));
+                    if fewer.2 <= DEATH_MARGIN * target {
+                        best = fewer;
+                    }
+                }
+                best
+            }
+        };
+        if !lights.is_empty() {
+            self.budget = Some((budget, lights.len()));
+            self.tree = Some(tree);
+        }
+        FrameCut {
+            lights,
+            energetic_pixels,
+            error_estimate: Some(error),
+        }
     }
 
     /// A cut that goes on from a frame's tree (kept from an earlier run, or another cut's).

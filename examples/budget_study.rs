@@ -1,0 +1,133 @@
+//! The count-budget study: `--max-error` on sequences. Each sequence kind of
+//! `tests/common/motions.rs` named below (a turn, a lamp switching on, the same lamp switching
+//! off, an exposure drift) is
+//! made from both shipped probes (1024×512, 24 frames) and cut at a diffuse error bound E
+//! (default 1%) two ways: the per-frame adaptive cut (each frame's smallest count, the
+//! variance split) and the coherent adaptive cut ([`CoherentCut::adaptive`]). Both are
+//! tracked and measured against exact integration of every frame.
+//!
+//! `cargo run --release --example budget_study [E]`
+//!
+//! It prints, for the coherent cut against the per-frame one: the worst frame's measured
+//! error over E, the largest per-frame ratio of light counts, the counts' range, the
+//! diffuse excess flicker of both and its ratio, and the churn (tracks ended + begun) at
+//! the frames where the coherent cut's count changed (frame:±n→churn).
+mod common;
+
+use common::{motions, tracked};
+
+use probecut::cut::adaptive::Budget;
+use probecut::cut::coherent::{CoherentCut, CountBudget};
+use probecut::cut::{CutSettings, Placement, Split, Workspace};
+use probecut::io::frame::read_frame;
+use probecut::measure::flicker::{measure, ExactFrame};
+use probecut::probe::NonFinite;
+use rayon::prelude::*;
+
+const FRAMES: i64 = 24;
+const MAX_LIGHTS: usize = 256;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let target: f64 = match std::env::args().nth(1) {
+        Some(t) => t.trim_end_matches('%').parse::<f64>()? / 100.0,
+        None => 0.01,
+    };
+    let jobs: Vec<(&str, &str)> = ["courtyard", "sunrise"]
+        .iter()
+        .flat_map(|p| ["turn", "lamp", "lamp-off", "drift"].map(move |k| (*p, k)))
+        .collect();
+    let rows: Vec<String> =
+        jobs.par_iter()
+            .map(|&(probe, kind)| {
+                let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+                    .join(format!("sequences/probes/{probe}.exr"));
+                let mut base = read_frame(&path, &Default::default()).expect("reads");
+                base.sanitize(NonFinite::Error).expect("finite");
+                // "lamp-off" is the lamp sequence backwards: the lamp switches off.
+                let order: Vec<i64> = match kind {
+                    "lamp-off" => (0..FRAMES).rev().collect(),
+                    _ => (0..FRAMES).collect(),
+                };
+                let made = if kind == "lamp-off" { "lamp" } else { kind };
+                let frames: Vec<_> = order
+                    .iter()
+                    .map(|&f| motions::frame(made, &base, f).expect("kind"))
+                    .collect();
+                let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
+                let settings = CutSettings::new(64, Placement::Centroid, Split::Variance).unwrap();
+                let budget = Budget::new(Some(target), MAX_LIGHTS, None).unwrap();
+                let mut ws = Workspace::default();
+                let per_frame: Vec<_> = frames
+                    .iter()
+                    .map(|p| {
+                        let mut p = p.clone();
+                        ws.sanitize_and_cut_budgeted(&mut p, NonFinite::Error, &settings, &budget)
+                            .expect("finite")
+                            .1
+                    })
+                    .collect();
+                let mut cc = CoherentCut::adaptive(CountBudget {
+                    max_error: target,
+                    max_lights: MAX_LIGHTS,
+                });
+                let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p)).collect();
+                let worst = coherent
+                    .iter()
+                    .filter_map(|c| c.error_estimate)
+                    .fold(0.0, f64::max);
+                let counts = |cuts: &[probecut::cut::FrameCut]| -> Vec<usize> {
+                    cuts.iter().map(|c| c.lights.len()).collect()
+                };
+                let (np, nc) = (counts(&per_frame), counts(&coherent));
+                let ratio = np
+                    .iter()
+                    .zip(&nc)
+                    .map(|(a, b)| *b as f64 / *a as f64)
+                    .fold(0.0, f64::max);
+                let a = measure(
+                    &tracked(per_frame.into_iter().map(|c| c.lights).collect()),
+                    Some(&exact),
+                );
+                let b = measure(
+                    &tracked(coherent.into_iter().map(|c| c.lights).collect()),
+                    Some(&exact),
+                );
+                let births: Vec<String> = (1..nc.len())
+                    .filter(|&i| nc[i] != nc[i - 1])
+                    .map(|i| {
+                        let p = &b.pairs[i - 1];
+                        let step = nc[i] as i64 - nc[i - 1] as i64;
+                        format!("{i}:{step:+}→{}", p.ended + p.begun)
+                    })
+                    .collect();
+                let range = |v: &[usize]| {
+                    format!(
+                        "{}–{}",
+                        v.iter().min().unwrap_or(&0),
+                        v.iter().max().unwrap_or(&0)
+                    )
+                };
+                let (fa, fb) = (
+                    a.summary.diffuse_excess_flicker.unwrap_or(f64::NAN),
+                    b.summary.diffuse_excess_flicker.unwrap_or(f64::NAN),
+                );
+                format!(
+                "| {probe} | {kind} | {:.3} | {:.2} | {} → {} | {fa:.2e} → {fb:.2e} ({:.1}) | {} |",
+                worst / target,
+                ratio,
+                range(&np),
+                range(&nc),
+                fa / fb,
+                if births.is_empty() { "none".into() } else { births.join(", ") },
+            )
+            })
+            .collect();
+    println!(
+        "| probe | kind | worst error / E | count ratio (max) | lights per-frame → coherent | excess flicker per-frame → coherent (÷) | count changes: frame:±n→churn |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    for r in rows {
+        println!("{r}");
+    }
+    Ok(())
+}
