@@ -38,92 +38,203 @@ impl Lobe {
     }
 }
 
-/// Every pixel with light as a point: direction and L·dΩ, stored by component so that the
-/// integration loop over pixels runs as straight vector arithmetic.
-struct PixelPoints {
-    x: Vec<f64>,
-    y: Vec<f64>,
-    z: Vec<f64>,
-    rgb: [Vec<f64>; 3],
+/// Rows integrated together by one task of [`exact_lobe`] (a fixed size, so that the sums
+/// do not depend on the thread count).
+const ROWS_PER_BAND: usize = 8;
+
+/// One row's prefix sums over columns of L·(1, sin λ, cos λ) per channel, so that the sum
+/// over any run of columns of L · (a sin λ + b cos λ + c) is three differences.
+struct RowPrefix {
+    /// `sums[x]` holds the sums over columns [0, x): [channel][1, sin λ, cos λ].
+    sums: Vec<[[f64; 3]; 3]>,
 }
 
-impl PixelPoints {
-    fn of(probe: &Probe) -> Self {
-        let angles = PixelAngles::new(probe.width, probe.height);
-        let d_omega = sphere::row_solid_angles(probe.width, probe.height);
-        let n = probe.rgb.iter().filter(|p| **p != [0.0; 3]).count();
-        let mut pts = PixelPoints {
-            x: Vec::with_capacity(n),
-            y: Vec::with_capacity(n),
-            z: Vec::with_capacity(n),
-            rgb: [
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-                Vec::with_capacity(n),
-            ],
+impl RowPrefix {
+    fn fill(&mut self, row: &[[f32; 3]], angles: &PixelAngles) {
+        self.sums.clear();
+        let mut acc = [[0.0f64; 3]; 3];
+        self.sums.push(acc);
+        for (x, p) in row.iter().enumerate() {
+            let (s, c) = (angles.sin_lon[x], angles.cos_lon[x]);
+            for ch in 0..3 {
+                let l = p[ch] as f64;
+                acc[ch][0] += l;
+                acc[ch][1] += l * s;
+                acc[ch][2] += l * c;
+            }
+            self.sums.push(acc);
+        }
+    }
+
+    /// Σ over columns [s, e) of L·(1, sin λ, cos λ) per channel.
+    fn span(&self, s: usize, e: usize) -> [[f64; 3]; 3] {
+        let (a, b) = (self.sums[s], self.sums[e]);
+        [0, 1, 2].map(|ch| [0, 1, 2].map(|k| b[ch][k] - a[ch][k]))
+    }
+}
+
+/// The columns of a row where n·d > 0, as at most two runs [s, e): with a = n_x sin θ,
+/// b = n_z sin θ, c = n_y cos θ, n·d = a sin λ + b cos λ + c = R cos(λ − φ) + c, positive
+/// on one arc of longitudes. The arc's ends come from the formula and are then settled
+/// pixel by pixel with `positive`, so a column is in exactly when n·d > 0 there.
+fn positive_runs(
+    a: f64,
+    b: f64,
+    c: f64,
+    width: usize,
+    positive: impl Fn(usize) -> bool,
+) -> [(usize, usize); 2] {
+    let none = [(0, 0), (0, 0)];
+    let r = a.hypot(b);
+    if r <= 1e-12 * c.abs().max(1e-300) || c.abs() > r * (1.0 + 1e-9) {
+        // The whole row is on one side of the axis's plane.
+        return if c > 0.0 { [(0, width), (0, 0)] } else { none };
+    }
+    // λ = π(1 − 2(x + ½)/W): x(λ) = (1 − λ/π) W/2 − ½, decreasing in λ.
+    let phi = a.atan2(b);
+    let alpha = (-c / r).clamp(-1.0, 1.0).acos();
+    let w = width as f64;
+    let to_x = |lambda: f64| (1.0 - lambda / std::f64::consts::PI) * w / 2.0 - 0.5;
+    let wide = width as i64;
+    // Columns from `start` on, `len` of them, cyclically.
+    let mut start = to_x(phi + alpha).ceil() as i64;
+    let mut len = (to_x(phi - alpha).floor() as i64 - start + 1).clamp(0, wide);
+    let at = |k: i64| positive(k.rem_euclid(wide) as usize);
+    // Settle the ends: shrink past columns that are not positive, grow over ones that are.
+    while len > 0 && !at(start) {
+        start += 1;
+        len -= 1;
+    }
+    while len > 0 && !at(start + len - 1) {
+        len -= 1;
+    }
+    if len == 0 {
+        // The arc is narrower than a column: at most the column nearest its middle.
+        let mid = to_x(phi).round() as i64;
+        return match (mid - 1..=mid + 1).find(|&k| at(k)) {
+            Some(k) => {
+                let s = k.rem_euclid(wide) as usize;
+                [(s, s + 1), (0, 0)]
+            }
+            None => none,
         };
-        for y in 0..probe.height {
-            for x in 0..probe.width {
-                let p = probe.at(x, y);
-                if p != [0.0; 3] {
-                    let d = angles.direction(x, y);
-                    pts.x.push(d.x);
-                    pts.y.push(d.y);
-                    pts.z.push(d.z);
-                    for c in 0..3 {
-                        pts.rgb[c].push(p[c] as f64 * d_omega[y]);
+    }
+    while len < wide && at(start - 1) {
+        start -= 1;
+        len += 1;
+    }
+    while len < wide && at(start + len) {
+        len += 1;
+    }
+    let s = start.rem_euclid(wide) as usize;
+    let e = s + len as usize;
+    if e <= width {
+        [(s, e), (0, 0)]
+    } else {
+        [(s, width), (0, e - width)]
+    }
+}
+
+/// Adds Σ over a run of a row's pixels (from column `x0`) of L · lobe(n·d) to `sum`, with
+/// n·d = a sin λ + b cos λ + c. The run holds only columns where n·d > 0; the reports'
+/// exponent 32 is five squarings, in a loop without branches.
+fn phong_run(
+    sum: &mut [f64; 3],
+    lobe: Lobe,
+    run: &[[f32; 3]],
+    (a, b, c): (f64, f64, f64),
+    angles: &PixelAngles,
+    x0: usize,
+) {
+    let n = run.len();
+    let (sin, cos) = (&angles.sin_lon[x0..x0 + n], &angles.cos_lon[x0..x0 + n]);
+    let mut acc = [0.0f64; 3];
+    if lobe == Lobe::Phong(32) {
+        let k = 33.0 / (2.0 * std::f64::consts::PI);
+        for ((p, s), co) in run.iter().zip(sin).zip(cos) {
+            let d = (a * s + b * co + c).max(0.0);
+            let d2 = d * d;
+            let d4 = d2 * d2;
+            let d8 = d4 * d4;
+            let d16 = d8 * d8;
+            let wt = k * (d16 * d16);
+            acc[0] += wt * p[0] as f64;
+            acc[1] += wt * p[1] as f64;
+            acc[2] += wt * p[2] as f64;
+        }
+    } else {
+        for ((p, s), co) in run.iter().zip(sin).zip(cos) {
+            let wt = lobe.weight(a * s + b * co + c);
+            for ch in 0..3 {
+                acc[ch] += wt * p[ch] as f64;
+            }
+        }
+    }
+    for ch in 0..3 {
+        sum[ch] += acc[ch];
+    }
+}
+
+/// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64.
+///
+/// Row by row: a row's pixels with n·d > 0 are one arc of longitudes (at most two runs of
+/// columns), found once per row and axis. For the diffuse lobe the row's sum is then
+/// a·Σ L sin λ + b·Σ L cos λ + c·Σ L over the runs, from the row's prefix sums: O(W) per
+/// row plus O(1) per axis. The Phong lobe is summed pixel by pixel over the runs only.
+/// Bands of [`ROWS_PER_BAND`] rows run in parallel and are added in row order, so the
+/// result is the same for any thread count.
+#[must_use]
+pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
+    let (w, h) = (probe.width, probe.height);
+    let angles = PixelAngles::new(w, h);
+    let d_omega = sphere::row_solid_angles(w, h);
+    let band = |first: usize| -> Vec<[f64; 3]> {
+        let mut acc = vec![[0.0f64; 3]; axes.len()];
+        let mut prefix = RowPrefix {
+            sums: Vec::with_capacity(w + 1),
+        };
+        for y in first..(first + ROWS_PER_BAND).min(h) {
+            let row = &probe.rgb[y * w..(y + 1) * w];
+            if row.iter().all(|p| *p == [0.0; 3]) {
+                continue;
+            }
+            let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
+            if lobe == Lobe::Diffuse {
+                prefix.fill(row, &angles);
+            }
+            for (n, out) in axes.iter().zip(acc.iter_mut()) {
+                let (a, b, c) = (n.x * st, n.z * st, n.y * ct);
+                let dot = |x: usize| a * angles.sin_lon[x] + b * angles.cos_lon[x] + c;
+                let runs = positive_runs(a, b, c, w, |x| dot(x) > 0.0);
+                let mut sum = [0.0f64; 3];
+                for (s, e) in runs.into_iter().filter(|(s, e)| s < e) {
+                    if lobe == Lobe::Diffuse {
+                        let p = prefix.span(s, e);
+                        for ch in 0..3 {
+                            sum[ch] += a * p[ch][1] + b * p[ch][2] + c * p[ch][0];
+                        }
+                    } else {
+                        phong_run(&mut sum, lobe, &row[s..e], (a, b, c), &angles, s);
                     }
                 }
-            }
-        }
-        pts
-    }
-
-    /// Σ over the points of rgb · lobe(n·d), in point order. Points behind the axis are
-    /// skipped by a branch that neighbouring pixels make predictable (they lie on the same
-    /// side of the axis in long runs).
-    fn integrate(&self, n: DVec3, lobe: Lobe) -> [f64; 3] {
-        match lobe {
-            Lobe::Diffuse => self.sum(n, |c| c),
-            // The reports' exponent, as five squarings.
-            Lobe::Phong(32) => {
-                let k = 33.0 / (2.0 * std::f64::consts::PI);
-                self.sum(n, |c| {
-                    let c2 = c * c;
-                    let c4 = c2 * c2;
-                    let c8 = c4 * c4;
-                    let c16 = c8 * c8;
-                    k * (c16 * c16)
-                })
-            }
-            Lobe::Phong(_) => self.sum(n, |c| lobe.weight(c)),
-        }
-    }
-
-    fn sum(&self, n: DVec3, weight: impl Fn(f64) -> f64) -> [f64; 3] {
-        let mut acc = [0.0f64; 3];
-        for k in 0..self.x.len() {
-            let c = n.x * self.x[k] + n.y * self.y[k] + n.z * self.z[k];
-            if c > 0.0 {
-                let w = weight(c);
                 for ch in 0..3 {
-                    acc[ch] += w * self.rgb[ch][k];
+                    out[ch] += sum[ch] * d_omega[y];
                 }
             }
         }
         acc
+    };
+    let firsts: Vec<usize> = (0..h).step_by(ROWS_PER_BAND).collect();
+    let bands: Vec<Vec<[f64; 3]>> = firsts.into_par_iter().map(band).collect();
+    let mut total = vec![[0.0f64; 3]; axes.len()];
+    for b in &bands {
+        for (t, v) in total.iter_mut().zip(b) {
+            for ch in 0..3 {
+                t[ch] += v[ch];
+            }
+        }
     }
-}
-
-/// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64, the
-/// axes in parallel (each axis summed in a fixed order on one thread: the same result for
-/// any thread count).
-#[must_use]
-pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
-    let points = PixelPoints::of(probe);
-    axes.par_iter()
-        .map(|n| points.integrate(*n, lobe))
-        .collect()
+    total
 }
 
 /// Lobe integral at each axis from point lights: Σ rgb · lobe(n·d).
@@ -182,6 +293,73 @@ pub fn relative_errors(approx: &[[f64; 3]], exact: &[[f64; 3]]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Σ over every pixel of L dΩ · lobe(n·d), one pixel at a time.
+    fn brute_force(p: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
+        let angles = PixelAngles::new(p.width, p.height);
+        let d_omega = sphere::row_solid_angles(p.width, p.height);
+        axes.iter()
+            .map(|n| {
+                let mut e = [0.0f64; 3];
+                for y in 0..p.height {
+                    for x in 0..p.width {
+                        let wt = lobe.weight(n.dot(angles.direction(x, y)));
+                        for c in 0..3 {
+                            e[c] += wt * p.at(x, y)[c] as f64 * d_omega[y];
+                        }
+                    }
+                }
+                e
+            })
+            .collect()
+    }
+
+    /// The row-wise integration equals the pixel-by-pixel sum to rounding, for axes in
+    /// every direction (the poles, the seam, the horizon, tangent to a row) and frame
+    /// sizes odd and even, with a bright sun and noise.
+    #[test]
+    fn row_integration_equals_the_pixel_sum() {
+        let mut axes = crate::sphere::fibonacci_sphere(97);
+        axes.extend([
+            DVec3::X,
+            DVec3::Y,
+            DVec3::Z,
+            -DVec3::X,
+            -DVec3::Y,
+            -DVec3::Z,
+        ]);
+        axes.push(DVec3::new(1.0, 1e-13, 0.0).normalize());
+        axes.push(crate::sphere::direction_from_uv(0.0, 0.5));
+        axes.push(crate::sphere::direction_from_uv(0.999, 0.01));
+        for (w, h) in [(64usize, 32usize), (50, 25), (7, 3), (512, 256)] {
+            let mut state = 12345u64;
+            let mut rgb = Vec::with_capacity(w * h);
+            for _ in 0..w * h {
+                state = state
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                let v = (state >> 40) as f32 / (1u64 << 24) as f32;
+                rgb.push([v, 0.5 * v + 0.1, 1.0 - v]);
+            }
+            rgb[(h / 3) * w + w / 5] = [5e4, 4e4, 3e4];
+            let p = Probe::new(w, h, rgb).unwrap();
+            for lobe in [Lobe::Diffuse, Lobe::Phong(32)] {
+                let (fast, slow) = (exact_lobe(&p, &axes, lobe), brute_force(&p, &axes, lobe));
+                let scale = slow.iter().flatten().fold(0.0f64, |m, v| m.max(v.abs()));
+                for (i, (f, s)) in fast.iter().zip(&slow).enumerate() {
+                    for c in 0..3 {
+                        assert!(
+                            (f[c] - s[c]).abs() <= 1e-12 * scale,
+                            "{w}×{h} {lobe:?} axis {i} {:?}: {} against {}",
+                            axes[i],
+                            f[c],
+                            s[c]
+                        );
+                    }
+                }
+            }
+        }
+    }
 
     #[test]
     fn constant_environment_lobes() {
