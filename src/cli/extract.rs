@@ -33,14 +33,16 @@ pub(crate) struct ExtractArgs {
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
     pub(crate) refine: usize,
     /// Per frame, the fewest lights whose diffuse RMS error is at most this (1% or 0.01);
-    /// --lights is then ignored
+    /// --lights is then ignored. With --coherent --split variance the count follows the
+    /// lighting without popping: a light is born by splitting one region, and dies by
+    /// merging two only when the frame meets 0.8 × the bound without it
     #[arg(long, value_name = "ERROR")]
     pub(crate) max_error: Option<String>,
     /// The most lights --max-error may use per frame
     #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = count)]
     pub(crate) max_lights: usize,
     /// Merge lights holding less than this share of their frame's energy (0.1% or 0.001)
-    /// into their nearest neighbour
+    /// into their nearest neighbour (per-frame cuts)
     #[arg(long, value_name = "SHARE")]
     pub(crate) min_share: Option<String>,
     #[command(flatten)]

@@ -38,6 +38,8 @@ pub(crate) enum Command {
         probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n  \
         probecut extract 'shot/probe.####.exr' --coherent --split variance --track -o tracks.json   # stable over time\n  \
         probecut extract probe.exr --split variance --max-error 1% --max-lights 256 -o lights.json\n  \
+        probecut extract 'shot/probe.####.exr' --coherent --split variance --max-error 1% -o lights.json   # fewest lights, no popping\n  \
+        probecut extract probe.exr --split variance --refine 10 -o lights.json   # Lloyd refinement\n  \
         probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n\n\
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
         the others are still written, and the exit status is 1.")]
