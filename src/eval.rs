@@ -95,7 +95,7 @@ pub fn run(
     };
     let lights = workspace.cut(probe, &settings).lights;
     if method == Method::VarianceRefined {
-        return Output::Lights(crate::cut::refine::refine_no_worse(probe, &lights, refine));
+        return Output::Lights(crate::cut::refine::refine_no_worse(probe, lights, refine));
     }
     Output::Lights(lights)
 }

@@ -382,9 +382,7 @@ fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> 
 
 /// A per-frame cut refined by `k` Lloyd iterations where that lowers its error.
 fn refined(probe: &Probe, mut cut: FrameCut, k: usize) -> FrameCut {
-    if k > 0 {
-        cut.lights = cut::refine::refine_no_worse(probe, &cut.lights, k);
-    }
+    cut.lights = cut::refine::refine_no_worse(probe, std::mem::take(&mut cut.lights), k);
     cut
 }
 

@@ -56,7 +56,7 @@ fn sixty_four_refined_lights_are_within_0_4_percent_everywhere() {
         let p = common::load(probe);
         for split in [Split::Median, Split::Variance] {
             let start = cut(&p, 64, split);
-            let refined = refine_no_worse(&p, &start, 10);
+            let refined = refine_no_worse(&p, start.clone(), 10);
             let (a, b) = (diffuse_error(&p, &start), diffuse_error(&p, &refined));
             eprintln!("{probe} {split:?}: {:.3}% → {:.3}%", a * 100.0, b * 100.0);
             assert!(

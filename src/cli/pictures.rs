@@ -1,6 +1,7 @@
 //! `probecut preview` and `probecut render`: pictures of frames and their lights.
 
 use super::*;
+use probecut::cut::refine::refine_no_worse;
 use probecut::io::lights_file::LightsFile;
 use probecut::io::sequence::{self, FrameSet};
 use probecut::pipeline::{self};
@@ -110,19 +111,6 @@ pub(crate) fn pictures(
     Ok(print_failures(&failed, &resolved.missing, named))
 }
 
-/// The cut refined by `k` Lloyd iterations where that lowers its error (see
-/// [`probecut::cut::refine`]).
-fn refined(
-    probe: &probecut::probe::Probe,
-    lights: Vec<probecut::cut::Light>,
-    k: usize,
-) -> Vec<probecut::cut::Light> {
-    if k == 0 {
-        return lights;
-    }
-    probecut::cut::refine::refine_no_worse(probe, &lights, k)
-}
-
 pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
     use probecut::picture::preview::{preview, PreviewSettings};
     if let Some(ev) = args.exposure {
@@ -172,7 +160,10 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
             }
             None => {
                 let cut = workspace.cut(&loaded.probe, &settings).lights;
-                (refined(&loaded.probe, cut, args.source.refine), None)
+                (
+                    refine_no_worse(&loaded.probe, cut, args.source.refine),
+                    None,
+                )
             }
         };
         let picture = PreviewSettings {
@@ -212,7 +203,10 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
             .iter()
             .map(|s| {
                 let cut = workspace.cut(&loaded.probe, s).lights;
-                (s.lights, refined(&loaded.probe, cut, args.source.refine))
+                (
+                    s.lights,
+                    refine_no_worse(&loaded.probe, cut, args.source.refine),
+                )
             })
             .collect();
         let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);

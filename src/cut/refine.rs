@@ -7,12 +7,10 @@
 //! which moves the lights off the cut's rectangular grid to where the energy is.
 //!
 //! The iterations run on the frame averaged over [`COARSE`]×[`COARSE`] blocks (a coarse
-//! lat-long with the frame's energy), and one final
-//! assignment runs on every pixel, so the lights' energies and centroids are the frame's
-//! own. At full resolution the nearest light is found per block of [`BLOCK`]×[`BLOCK`]
-//! pixels: with c the block's
-//! centre direction, r the largest angle from c to a pixel of the block and a* the angle
-//! from c to its nearest light, a pixel's nearest light is within a* + 2r of c (triangle
+//! lat-long with the frame's energy), and one final assignment runs on every pixel, so the
+//! lights' energies and centroids are the frame's own. The nearest light is found per
+//! block of [`BLOCK`]×[`BLOCK`] pixels: with c the block's centre direction, r the largest
+//! angle from c to a pixel of the block and a* the angle from c to its nearest light, a pixel's nearest light is within a* + 2r of c (triangle
 //! inequality), so only those lights are tested. That is a handful per block, not N per
 //! pixel. Blocks are summed in a fixed order, so the result does not depend on the thread
 //! count.
@@ -263,10 +261,10 @@ fn assign(probe: &Probe, angles: &PixelAngles, blocks: &Blocks, seeds: &[DVec3])
             for y in ys {
                 for x in xs.clone() {
                     let p = probe.at(x, y);
-                    let e = probe.y(p) * d_omega[y];
                     if p == [0.0; 3] {
                         continue;
                     }
+                    let e = probe.y(p) * d_omega[y];
                     let d = angles.direction(x, y);
                     let mut best = (f64::NEG_INFINITY, near[0]);
                     for &i in &near {
@@ -308,43 +306,24 @@ fn assign(probe: &Probe, angles: &PixelAngles, blocks: &Blocks, seeds: &[DVec3])
 }
 
 /// [`refine`], kept only where it lowers the diffuse error at [`super::adaptive`]'s
-/// normals against exact irradiance of the frame downsampled by [`COARSE`] (the points the
-/// iterations run on): refinement never makes its start worse.
+/// normals against exact irradiance of the coarse frame the iterations run on: refinement
+/// never makes its start worse. `lights` come back unchanged when `iterations` is 0 or
+/// refinement does not help.
 #[must_use]
-pub fn refine_no_worse(probe: &Probe, lights: &[Light], iterations: usize) -> Vec<Light> {
+pub fn refine_no_worse(probe: &Probe, lights: Vec<Light>, iterations: usize) -> Vec<Light> {
     if iterations == 0 || lights.is_empty() {
-        return lights.to_vec();
+        return lights;
     }
     let coarse = coarse_probe(probe, lights.len());
-    let refined = refine_with(probe, &coarse, lights, iterations);
-    let points: Vec<Light> = pixel_points(&coarse);
-    let reference = super::adaptive::ErrorReference::of_points(&points);
-    if refined.len() == lights.len() && reference.error(&refined) <= reference.error(lights) {
+    let refined = refine_with(probe, &coarse, &lights, iterations);
+    // Every coarse pixel with energy as a point (a 1×1 block of the coarse frame).
+    let reference =
+        super::adaptive::ErrorReference::of_points(&super::adaptive::downsample(&coarse, 1));
+    if refined.len() == lights.len() && reference.error(&refined) <= reference.error(&lights) {
         refined
     } else {
-        lights.to_vec()
+        lights
     }
-}
-
-/// Every pixel with energy of a probe as a point light at its centre with its Σ L·dΩ.
-fn pixel_points(probe: &Probe) -> Vec<Light> {
-    let (w, h) = (probe.width(), probe.height());
-    let angles = PixelAngles::new(w, h);
-    let d_omega = sphere::row_solid_angles(w, h);
-    let mut out = Vec::new();
-    for y in 0..h {
-        for x in 0..w {
-            let p = probe.at(x, y);
-            if p != [0.0; 3] {
-                out.push(Light {
-                    direction: angles.direction(x, y),
-                    rgb: p.map(|c| c as f64 * d_omega[y]),
-                    region: Region::new(x as u32, y as u32, x as u32 + 1, y as u32 + 1),
-                });
-            }
-        }
-    }
-    out
 }
 
 /// `lights` refined by up to `iterations` Lloyd iterations on a sanitised probe (see the

@@ -165,12 +165,12 @@ pub fn read_frame_from_reader(
         .read_to_end(&mut bytes)
         .map_err(|source| io_err(name, source))?;
     if bytes.len() as u64 > options.max_memory {
-        return Err(Error::OverBudget {
+        return Err(Error::Input {
             path: name.to_path_buf(),
-            width: 0,
-            height: 0,
-            needed: format!("more than {}", memory::human(options.max_memory)),
-            budget: memory::human(options.max_memory),
+            message: format!(
+                "the stream is longer than the memory budget of {}",
+                memory::human(options.max_memory)
+            ),
         });
     }
     read_frame_from_bytes(name, &bytes, options)

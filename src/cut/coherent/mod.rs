@@ -172,21 +172,15 @@ impl CoherentCut {
         let ws = &mut self.workspace;
         ws.table.get_or_insert_with(Default::default).rebuild(probe);
         ws.prepare(probe, Split::Variance);
-        let (Some(table), moments) = (ws.table.as_ref(), ws.moments_for(Split::Variance)) else {
-            return FrameCut {
-                lights: Vec::new(),
-                energetic_pixels: 0,
-                error_estimate: None,
-            };
-        };
-        let energetic_pixels = table.count(table.full());
-        if energetic_pixels == 0 {
+        let moments = ws.moments_for(Split::Variance);
+        let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.count(t.full()));
+        let Some(table) = ws.table.as_ref().filter(|_| energetic_pixels > 0) else {
             return FrameCut {
                 lights: Vec::new(),
                 energetic_pixels,
                 error_estimate: None,
             };
-        }
+        };
         let reference = super::adaptive::ErrorReference::new(probe);
         let previous = self.tree.as_ref();
         let target = budget.max_error;
