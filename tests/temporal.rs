@@ -326,6 +326,52 @@ fn smoothing_a_track_with_a_gap_does_not_snap_back() {
     }
 }
 
+/// Directions are fitted by a local straight line: a light moving at constant speed keeps
+/// its own position (no lag, at the track's ends too), and an alternating wobble about
+/// that motion is smoothed at the ends as well as inside, where a symmetric mean would
+/// leave the first and last frames as they were.
+#[test]
+fn smoothing_fits_constant_motion_without_lag_and_smooths_the_track_ends() {
+    use probecut::measure::flicker::TrackedFrame;
+    use probecut::temporal::smooth::smooth_directions;
+    let at = |azimuth: f64, elevation: f64| {
+        let (a, e) = (azimuth.to_radians(), elevation.to_radians());
+        Light {
+            direction: DVec3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos()),
+            rgb: [1.0; 3],
+            region: probecut::cut::Region::new(0, 0, 1, 1),
+        }
+    };
+    let sequence = |wobble: f64| -> Vec<TrackedFrame> {
+        (0..16)
+            .map(|f| TrackedFrame {
+                frame: f,
+                lights: vec![at(f as f64, wobble * if f % 2 == 0 { 1.0 } else { -1.0 })],
+                tracks: vec![1],
+            })
+            .collect()
+    };
+    let steady = sequence(0.0);
+    let d = smooth_directions(&steady, &SmoothSettings { radius: 4 });
+    for (f, dirs) in steady.iter().zip(&d) {
+        let off = probecut::sphere::angle_between(dirs[0], f.lights[0].direction).to_degrees();
+        assert!(off < 1e-3, "frame {}: lags {off}°", f.frame);
+    }
+    let wobbly = sequence(0.5);
+    let d = smooth_directions(&wobbly, &SmoothSettings { radius: 4 });
+    for (f, dirs) in wobbly.iter().zip(&d) {
+        let off = probecut::sphere::angle_between(dirs[0], at(f.frame as f64, 0.0).direction)
+            .to_degrees();
+        // 0.21° at a track's ends (a one-sided fit over 5 frames), 0.02° inside.
+        let limit = if f.frame == 0 || f.frame == 15 {
+            0.25
+        } else {
+            0.1
+        };
+        assert!(off < limit, "frame {}: {off}° off the motion", f.frame);
+    }
+}
+
 /// `smooth --frames` on a per-frame cut (directions smoothed along the tracks, each frame's
 /// energy and positions from the frame itself): at least 2× less excess flicker than its
 /// input and no more error, on the sequences where it was measured to (sunrise, 64 lights,

@@ -83,7 +83,7 @@ pub(crate) struct ExtractArgs {
     #[arg(long)]
     pub(crate) smooth: bool,
     /// Smoothing window radius in frames
-    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = radius)]
+    #[arg(long, default_value_t = probecut::temporal::smooth::DEFAULT_RADIUS, allow_negative_numbers = true, value_parser = radius)]
     pub(crate) radius: usize,
 }
 

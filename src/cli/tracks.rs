@@ -79,7 +79,7 @@ pub(crate) struct SmoothArgs {
     #[command(flatten)]
     pub(crate) sources: SourceArgs,
     /// Window radius in frames (the window is 2r + 1 frames)
-    #[arg(long, default_value_t = 2, allow_negative_numbers = true, value_parser = radius)]
+    #[arg(long, default_value_t = probecut::temporal::smooth::DEFAULT_RADIUS, allow_negative_numbers = true, value_parser = radius)]
     pub(crate) radius: usize,
     #[command(flatten)]
     pub(crate) out: OutputArgs,

@@ -3,13 +3,16 @@
 //! each frame's own energy; without them ([`smooth`]) the lights' energies are smoothed too.
 //!
 //! For a light of track t at frame f, over the frames g of the same track with
-//! |g − f| ≤ r, the window cut symmetrically at the track's ends (so a window never leans
-//! to one side, which is what would make it lag):
-//! - energy: the median of ln E. A median passes a real step through unchanged, at the
-//!   frame it happens (a light that switches on is at full strength at once), and removes
-//!   the one-frame wobbles of split boundaries.
-//! - direction: the normalised mean of directions weighted by energy × (r + 1 − |g − f|).
-//!   For a light moving at constant speed that mean is its position now: no lag.
+//! |g − f| ≤ r:
+//! - direction: the local linear fit d(g) ≈ a + b·(g − f), weighted by energy ×
+//!   (r + 1 − |g − f|), taken at g = f and normalised. For a light moving at constant speed
+//!   that is its position now, with no lag, also at a track's ends, where the window is
+//!   one-sided. (A plain weighted mean has no lag only in a symmetric window, which leaves a
+//!   track's first and last frames unsmoothed.)
+//! - energy (without the frames): the median of ln E over the window cut symmetrically at
+//!   the track's ends, so that it never leans to one side. A median passes a real step
+//!   through unchanged, at the frame it happens (a light that switches on is at full
+//!   strength at once), and removes the one-frame wobbles of split boundaries.
 //!
 //! Each light keeps its own colour, scaled to the smoothed energy; then each frame's
 //! lights are scaled per channel so that their Σ rgb is again that frame's ∫ L dΩ.
@@ -29,9 +32,15 @@ pub struct SmoothSettings {
     pub radius: usize,
 }
 
+/// The default window radius: 4 frames (measured in docs/stability.md: on the per-frame
+/// cuts of the study it lowers excess flicker more than 2 did, and never raised the error).
+pub const DEFAULT_RADIUS: usize = 4;
+
 impl Default for SmoothSettings {
     fn default() -> Self {
-        SmoothSettings { radius: 2 }
+        SmoothSettings {
+            radius: DEFAULT_RADIUS,
+        }
     }
 }
 
@@ -57,32 +66,38 @@ fn tracks_of(frames: &[TrackedFrame]) -> BTreeMap<u64, Vec<(usize, usize)>> {
     tracks
 }
 
-/// The members of a track's window around its k-th member (frame `f`): as many before as
-/// after within the track, and only those at most r frames away (a track that skips frames
-/// has fewer), each with its triangle weight r + 1 − |g − f| ≥ 1.
+/// The members of a track within r frames of its k-th member (frame f), each with its
+/// frame offset t = g − f and triangle weight r + 1 − |t| ≥ 1: on both sides as far as the
+/// track reaches (one-sided at its ends), or, `symmetric`, as many frames before as after
+/// (a window that never leans to one side). A track that skips frames has fewer.
 fn window<'m>(
     members: &'m [(usize, usize)],
     frames: &'m [TrackedFrame],
     k: usize,
     r: usize,
-) -> impl Iterator<Item = (&'m (usize, usize), f64)> + 'm {
-    let f = members[k].0;
+    symmetric: bool,
+) -> impl Iterator<Item = (&'m (usize, usize), f64, f64)> + 'm {
     let number = move |g: usize| frames[g].frame;
-    let reach = r.min(k).min(members.len() - 1 - k);
-    let near = move |m: &&(usize, usize)| number(m.0).abs_diff(number(f)) <= r as u64;
-    // Symmetric in frames too: the reach on either side is the smaller of the two.
-    let before = members[k - reach..k].iter().rev().take_while(near).count();
-    let after = members[k + 1..=k + reach].iter().take_while(near).count();
-    let reach = before.min(after);
-    members[k - reach..=k + reach].iter().map(move |m| {
-        let d = number(m.0).abs_diff(number(f)) as f64;
-        (m, r as f64 + 1.0 - d)
+    let f = number(members[k].0);
+    let near = move |m: &&(usize, usize)| number(m.0).abs_diff(f) <= r as u64;
+    let mut before = members[..k].iter().rev().take(r).take_while(near).count();
+    let mut after = members[k + 1..].iter().take(r).take_while(near).count();
+    if symmetric {
+        before = before.min(after);
+        after = before;
+    }
+    members[k - before..=k + after].iter().map(move |m| {
+        let t = (number(m.0) - f) as f64;
+        (m, t, r as f64 + 1.0 - t.abs())
     })
 }
 
-/// The smoothed direction of every light: along its track, the normalised mean of
-/// directions over the window, weighted by energy × (r + 1 − |g − f|). For a light moving
-/// at constant speed that mean is its position now: no lag.
+/// The smoothed direction of every light: along its track, the value at the light's own
+/// frame of the straight line d(t) = a + b·t fitted to the directions of the frames within
+/// r of it by least squares weighted by energy × (r + 1 − |t|), normalised (a local linear
+/// fit). For a light moving at constant speed that is its position now: no lag, also at a
+/// track's ends, where the window is one-sided. Where the window holds one frame, the
+/// light's own direction.
 #[must_use]
 pub fn smooth_directions(frames: &[TrackedFrame], settings: &SmoothSettings) -> Vec<Vec<DVec3>> {
     let mut out: Vec<Vec<DVec3>> = frames
@@ -91,12 +106,27 @@ pub fn smooth_directions(frames: &[TrackedFrame], settings: &SmoothSettings) -> 
         .collect();
     for members in tracks_of(frames).values() {
         for (k, &(f, i)) in members.iter().enumerate() {
-            let mut dir = DVec3::ZERO;
-            for (&(g, j), tri) in window(members, frames, k, settings.radius) {
+            // Weighted sums S = Σw, S_t = Σw·t, S_tt = Σw·t², S_d = Σw·d, S_td = Σw·t·d.
+            let (mut s, mut s_t, mut s_tt) = (0.0, 0.0, 0.0);
+            let (mut s_d, mut s_td) = (DVec3::ZERO, DVec3::ZERO);
+            for (&(g, j), t, tri) in window(members, frames, k, settings.radius, false) {
                 let l = &frames[g].lights[j];
-                dir += l.direction * l.energy() * tri;
+                let w = l.energy() * tri;
+                s += w;
+                s_t += w * t;
+                s_tt += w * t * t;
+                s_d += l.direction * w;
+                s_td += l.direction * (w * t);
             }
-            if let Some(d) = dir.try_normalize() {
+            // a = (S_tt·S_d − S_t·S_td) / (S·S_tt − S_t²); with one frame (or no energy)
+            // the determinant is 0 and the weighted mean is the fit.
+            let det = s * s_tt - s_t * s_t;
+            let fit = if det > 1e-12 * s * s_tt {
+                (s_d * s_tt - s_td * s_t) / det
+            } else {
+                s_d
+            };
+            if let Some(d) = fit.try_normalize() {
                 out[f][i] = d;
             }
         }
@@ -121,8 +151,8 @@ pub fn smooth(
     let mut out: Vec<TrackedFrame> = frames.to_vec();
     for members in tracks_of(frames).values() {
         for (k, &(f, i)) in members.iter().enumerate() {
-            let mut logs: Vec<f64> = window(members, frames, k, settings.radius)
-                .map(|(&(g, j), _)| frames[g].lights[j].energy().max(f64::MIN_POSITIVE).ln())
+            let mut logs: Vec<f64> = window(members, frames, k, settings.radius, true)
+                .map(|(&(g, j), _, _)| frames[g].lights[j].energy().max(f64::MIN_POSITIVE).ln())
                 .collect();
             let energy = median(&mut logs).exp();
             let own = &frames[f].lights[i];
