@@ -12,6 +12,13 @@
 //! error over E, the largest per-frame ratio of light counts, the counts' range, the
 //! diffuse excess flicker of both and its ratio, and the churn (tracks ended + begun) at
 //! the frames where the coherent cut's count changed (frame:±n→churn).
+//!
+//! `cargo run --release --example budget_study -- --min-share S` does the same for a
+//! minimum share S of each frame's energy per light at 64 lights: the per-frame variance
+//! cut with `--min-share` against the coherent variance cut with it
+//! ([`CoherentCut::with_min_share`]); the first column is then the smallest light's share
+//! over S (at least 1 everywhere, by construction), and the error column the mean diffuse
+//! errors of both.
 mod common;
 
 use common::{motions, tracked};
@@ -27,14 +34,22 @@ use rayon::prelude::*;
 const FRAMES: i64 = 24;
 const MAX_LIGHTS: usize = 256;
 
+/// A percentage ("1%", "0.5") as a fraction.
+fn percent(t: &str) -> Result<f64, std::num::ParseFloatError> {
+    Ok(t.trim_end_matches('%').parse::<f64>()? / 100.0)
+}
+
 fn main() -> Result<(), Box<dyn std::error::Error>> {
-    let target: f64 = match std::env::args().nth(1) {
-        Some(t) => t.trim_end_matches('%').parse::<f64>()? / 100.0,
-        None => 0.01,
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    // (error bound, minimum share): one of the two is studied.
+    let (target, share) = match args.as_slice() {
+        [flag, s] if flag == "--min-share" => (None, Some(percent(s)?)),
+        [e] => (Some(percent(e)?), None),
+        _ => (Some(0.01), None),
     };
     let jobs: Vec<(&str, &str)> = ["courtyard", "sunrise"]
         .iter()
-        .flat_map(|p| ["turn", "lamp", "lamp-off", "drift"].map(move |k| (*p, k)))
+        .flat_map(|p| ["turn", "lamp", "lamp-off", "drift", "noise"].map(move |k| (*p, k)))
         .collect();
     let rows: Vec<String> =
         jobs.par_iter()
@@ -55,7 +70,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     .collect();
                 let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
                 let settings = CutSettings::new(64, Placement::Centroid, Split::Variance).unwrap();
-                let budget = Budget::new(Some(target), MAX_LIGHTS, None).unwrap();
+                let budget = Budget::new(target, MAX_LIGHTS, share).unwrap();
                 let mut ws = Workspace::default();
                 let per_frame: Vec<_> = frames
                     .iter()
@@ -66,15 +81,39 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             .1
                     })
                     .collect();
-                let mut cc = CoherentCut::adaptive(CountBudget {
-                    max_error: target,
-                    max_lights: MAX_LIGHTS,
-                });
+                let mut cc = match target {
+                    Some(max_error) => CoherentCut::adaptive(CountBudget {
+                        max_error,
+                        max_lights: MAX_LIGHTS,
+                    }),
+                    None => CoherentCut::new(64, Split::Variance),
+                };
+                if let Some(s) = share {
+                    cc = cc.with_min_share(s).expect("a share");
+                }
                 let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p)).collect();
-                let worst = coherent
-                    .iter()
-                    .filter_map(|c| c.error_estimate)
-                    .fold(0.0, f64::max);
+                // Error bound: the worst frame's error over E. Minimum share: the smallest
+                // light's share of its frame over S.
+                let worst = match (target, share) {
+                    (Some(e), _) => {
+                        coherent
+                            .iter()
+                            .filter_map(|c| c.error_estimate)
+                            .fold(0.0, f64::max)
+                            / e
+                    }
+                    (None, Some(s)) => {
+                        coherent
+                            .iter()
+                            .flat_map(|c| {
+                                let total: f64 = c.lights.iter().map(|l| l.energy()).sum();
+                                c.lights.iter().map(move |l| l.energy() / total)
+                            })
+                            .fold(f64::INFINITY, f64::min)
+                            / s
+                    }
+                    (None, None) => f64::NAN,
+                };
                 let counts = |cuts: &[probecut::cut::FrameCut]| -> Vec<usize> {
                     cuts.iter().map(|c| c.lights.len()).collect()
                 };
@@ -111,9 +150,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     a.summary.diffuse_excess_flicker.unwrap_or(f64::NAN),
                     b.summary.diffuse_excess_flicker.unwrap_or(f64::NAN),
                 );
+                let errors = format!(
+                    "{:.3}% → {:.3}%",
+                    100.0 * a.summary.diffuse_error.unwrap_or(f64::NAN),
+                    100.0 * b.summary.diffuse_error.unwrap_or(f64::NAN)
+                );
                 format!(
-                "| {probe} | {kind} | {:.3} | {:.2} | {} → {} | {fa:.2e} → {fb:.2e} ({:.1}) | {} |",
-                worst / target,
+                "| {probe} | {kind} | {worst:.3} | {errors} | {:.2} | {} → {} | {fa:.2e} → {fb:.2e} ({:.1}) | {} |",
                 ratio,
                 range(&np),
                 range(&nc),
@@ -122,10 +165,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             )
             })
             .collect();
+    let first = if target.is_some() {
+        "worst error / E"
+    } else {
+        "least share / S"
+    };
     println!(
-        "| probe | kind | worst error / E | count ratio (max) | lights per-frame → coherent | excess flicker per-frame → coherent (÷) | count changes: frame:±n→churn |"
+        "| probe | kind | {first} | mean error per-frame → coherent | count ratio (max) | lights per-frame → coherent | excess flicker per-frame → coherent (÷) | count changes: frame:±n→churn |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!("{r}");
     }

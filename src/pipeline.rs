@@ -233,9 +233,12 @@ pub fn extract(
 ) -> Result<LightsFile> {
     check_mode(options)?;
     let gate = Gate::new(options.read.max_memory);
-    let run = || -> Vec<Result<FrameRecord, FailedFrame>> {
-        if options.mode == CutMode::Coherent {
-            return extract_coherent(frames, options, progress);
+    let coherent = (options.mode == CutMode::Coherent)
+        .then(|| coherent_cut(options))
+        .transpose()?;
+    let run = move || -> Vec<Result<FrameRecord, FailedFrame>> {
+        if let Some(coherent) = coherent {
+            return extract_coherent(frames, options, coherent, progress);
         }
         frames
             .par_iter()
@@ -320,19 +323,19 @@ where
 {
     check_mode(options)?;
     let frames = frames.into_iter();
+    let coherent = (options.mode == CutMode::Coherent)
+        .then(|| coherent_cut(options))
+        .transpose()?;
     let run = move || -> Vec<Result<FrameCut, NonFinitePixels>> {
-        match options.mode {
-            CutMode::Coherent => {
-                let mut coherent = coherent_cut(options);
-                frames
-                    .map(|mut p| {
-                        p.sanitize(options.nonfinite)?;
-                        Ok(coherent.cut(&p))
-                    })
-                    .inspect(|_| progress())
-                    .collect()
-            }
-            CutMode::PerFrame => {
+        match coherent {
+            Some(mut coherent) => frames
+                .map(|mut p| {
+                    p.sanitize(options.nonfinite)?;
+                    Ok(coherent.cut(&p))
+                })
+                .inspect(|_| progress())
+                .collect(),
+            None => {
                 let mut cuts: Vec<(usize, Result<FrameCut, NonFinitePixels>)> = frames
                     .enumerate()
                     .par_bridge()
@@ -357,14 +360,19 @@ where
     in_pool(options.threads, run)
 }
 
-/// The coherent cut the options ask for: of a fixed count, or under an error bound.
-fn coherent_cut(options: &ExtractOptions) -> CoherentCut {
-    match options.budget.max_error {
+/// The coherent cut the options ask for: of a fixed count, or under an error bound, with
+/// or without a minimum share.
+fn coherent_cut(options: &ExtractOptions) -> Result<CoherentCut> {
+    let cut = match options.budget.max_error {
         Some(max_error) => CoherentCut::adaptive(cut::coherent::CountBudget {
             max_error,
             max_lights: options.budget.max_lights,
         }),
         None => CoherentCut::new(options.cut.lights, options.cut.split),
+    };
+    match options.budget.min_share {
+        Some(share) => cut.with_min_share(share),
+        None => Ok(cut),
     }
 }
 
@@ -395,13 +403,6 @@ fn check_mode(options: &ExtractOptions) -> Result<()> {
                 .into(),
         ));
     }
-    if options.mode == CutMode::Coherent && options.budget.min_share.is_some() {
-        return Err(Error::Settings(
-            "a minimum share merges lights frame by frame: it is for per-frame cuts, not the \
-             coherent cut"
-                .into(),
-        ));
-    }
     if options.mode == CutMode::Coherent
         && options.budget.max_error.is_some()
         && options.cut.split != cut::Split::Variance
@@ -424,10 +425,10 @@ fn check_mode(options: &ExtractOptions) -> Result<()> {
 fn extract_coherent(
     frames: &[FrameSource],
     options: &ExtractOptions,
+    mut coherent: CoherentCut,
     progress: Progress,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
     let chunk = 2 * rayon::current_num_threads().max(1);
-    let mut coherent = coherent_cut(options);
     let mut out = Vec::with_capacity(frames.len());
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();

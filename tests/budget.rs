@@ -257,3 +257,79 @@ fn coherent_max_error_meets_the_bound_with_few_lights_and_no_popping() {
         .collect();
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+/// `--min-share` on the coherent cut (both splits), on sunrise under 3% noise and turning:
+/// every light holds the share of its frame, the lights sum to the frame's ∫ L dΩ, the
+/// count changes at most once more than without the share (a light near the share does not
+/// come and go: it must hold 1.25× the share to come back), and the excess flicker is at least 3× lower than the
+/// per-frame cut with the same share (measured with the variance split: 11.7× under the
+/// noise, 16.8× on the turn).
+#[test]
+fn coherent_min_share_keeps_every_light_above_the_share_without_chatter() {
+    use probecut::cut::coherent::CoherentCut;
+    use probecut::measure::flicker::{measure, ExactFrame};
+    use probecut::temporal::track::MatchSettings;
+    use rayon::prelude::*;
+    let share = 0.005;
+    let base = common::load("probes/sunrise.exr");
+    let jobs: Vec<(&str, Split)> = ["noise", "turn"]
+        .iter()
+        .flat_map(|k| [Split::Variance, Split::Median].map(move |s| (*k, s)))
+        .collect();
+    let failures: Vec<String> = jobs
+        .par_iter()
+        .flat_map(|&(kind, split)| {
+            let frames: Vec<Probe> = (0..12)
+                .map(|f| common::motions::frame(kind, &base, f).unwrap())
+                .collect();
+            let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
+            let budget = Budget::new(None, 256, Some(share)).unwrap();
+            let per_frame: Vec<_> = frames
+                .iter()
+                .map(|p| budgeted(p, split, &budget).lights)
+                .collect();
+            let mut cc = CoherentCut::new(64, split).with_min_share(share).unwrap();
+            let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p).lights).collect();
+            let mut bad = Vec::new();
+            for (f, (lights, p)) in coherent.iter().zip(&frames).enumerate() {
+                if common::rel3(total_rgb(lights), p.total_rgb()) > 1e-9 {
+                    bad.push(format!("frame {f}: energy not kept"));
+                }
+                let total: f64 = lights.iter().map(|l| l.energy()).sum();
+                let least = lights.iter().map(|l| l.energy()).fold(f64::MAX, f64::min);
+                if least < share * total * (1.0 - 1e-9) || lights.len() >= 64 {
+                    bad.push(format!("frame {f}: least share {}", least / total));
+                }
+            }
+            // The median rule's own count moves with its sources' slots: the share may add
+            // one change to those of the same cut without it.
+            let changes = |cuts: &[Vec<probecut::cut::Light>]| {
+                cuts.windows(2).filter(|w| w[0].len() != w[1].len()).count()
+            };
+            let mut plain = CoherentCut::new(64, split);
+            let own: Vec<_> = frames.iter().map(|p| plain.cut(p).lights).collect();
+            if changes(&coherent) > changes(&own) + 1 {
+                bad.push(format!(
+                    "the count changed {} times, {} without the share",
+                    changes(&coherent),
+                    changes(&own)
+                ));
+            }
+            let settings = MatchSettings::default();
+            let a = measure(&common::tracked(per_frame, &settings), Some(&exact));
+            let b = measure(&common::tracked(coherent, &settings), Some(&exact));
+            let (fa, fb) = (
+                a.summary.diffuse_excess_flicker.unwrap(),
+                b.summary.diffuse_excess_flicker.unwrap(),
+            );
+            eprintln!("{kind} {split:?}: excess {fa:.3e} -> {fb:.3e}");
+            if fb * 3.0 > fa {
+                bad.push(format!("excess flicker {fb:.3e} against {fa:.3e}"));
+            }
+            bad.into_iter()
+                .map(|b| format!("{kind} {split:?}: {b}"))
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    assert!(failures.is_empty(), "{failures:#?}");
+}

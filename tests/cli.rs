@@ -124,29 +124,24 @@ fn adaptive_count_is_recorded_per_frame() {
     }
 }
 
+/// The lights file of `extract sequences/sun/sun.####.exr --coherent` with `args`.
+fn coherent_sun(args: &[&str]) -> probecut::io::lights_file::LightsFile {
+    let dir = common::tempdir::TempDir::new();
+    let out = dir.path().join("l.json");
+    let out_arg = out.display().to_string();
+    let mut all = vec!["extract", "sequences/sun/sun.####.exr", "--coherent", "-q"];
+    all.extend_from_slice(args);
+    all.extend(["-o", out_arg.as_str()]);
+    let o = probecut(&all, repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    probecut::io::lights_file::LightsFile::load(&out).unwrap()
+}
+
 /// `--coherent --split variance --max-error` cuts a sequence with the count the bound
 /// needs, and records each frame's measured error.
 #[test]
 fn coherent_max_error_cuts_a_sequence() {
-    let dir = common::tempdir::TempDir::new();
-    let out = dir.path().join("l.json");
-    let o = probecut(
-        &[
-            "extract",
-            "sequences/sun/sun.####.exr",
-            "--coherent",
-            "--split",
-            "variance",
-            "--max-error",
-            "2%",
-            "-q",
-            "-o",
-            &out.display().to_string(),
-        ],
-        repo(),
-    );
-    assert!(o.status.success(), "{}", stderr(&o));
-    let file = probecut::io::lights_file::LightsFile::load(&out).unwrap();
+    let file = coherent_sun(&["--split", "variance", "--max-error", "2%"]);
     assert!(file.settings.coherent && file.settings.max_error == Some(0.02));
     for f in &file.frames {
         let e = f.error_estimate.unwrap();
@@ -159,16 +154,29 @@ fn coherent_max_error_cuts_a_sequence() {
     }
 }
 
+/// `--coherent --min-share` cuts a sequence with no light under the share, and records it.
+#[test]
+fn coherent_min_share_cuts_a_sequence() {
+    let file = coherent_sun(&["--min-share", "2%"]);
+    assert!(file.settings.coherent && file.settings.min_share == Some(0.02));
+    let y = |rgb: [f64; 3]| 0.2125 * rgb[0] + 0.7154 * rgb[1] + 0.0721 * rgb[2];
+    for f in &file.frames {
+        let total: f64 = f.lights.iter().map(|l| y(l.rgb)).sum();
+        assert!(f.lights.len() < 64, "frame {}: nothing merged", f.frame);
+        for l in &f.lights {
+            assert!(y(l.rgb) >= 0.02 * total * (1.0 - 1e-9), "frame {}", f.frame);
+        }
+    }
+}
+
 #[test]
 fn budget_arguments_are_checked() {
     for bad in [
         &["--max-error", "0%"][..],
         &["--max-error", "lots"],
         &["--min-share", "-1"],
-        // An error bound on the coherent cut needs the variance split; a minimum share is
-        // for per-frame cuts.
+        // An error bound on the coherent cut needs the variance split.
         &["--coherent", "--max-error", "1%"],
-        &["--coherent", "--split", "variance", "--min-share", "1%"],
         // Counts that could only exhaust memory are refused before any work.
         &["--lights", "0"],
         &["--lights", "100000000000"],

@@ -41,8 +41,9 @@ pub(crate) struct ExtractArgs {
     /// The most lights --max-error may use per frame
     #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = count)]
     pub(crate) max_lights: usize,
-    /// Merge lights holding less than this share of their frame's energy (0.1% or 0.001)
-    /// into their nearest neighbour (per-frame cuts)
+    /// No light holds less than this share of its frame's energy (0.1% or 0.001): per
+    /// frame, such lights merge into their nearest neighbour; in a coherent variance cut,
+    /// each dies into its sibling's lights and births need 1.25× the share
     #[arg(long, value_name = "SHARE")]
     pub(crate) min_share: Option<String>,
     #[command(flatten)]

@@ -187,35 +187,56 @@ pub fn smallest_count(
 /// light holds at least that share or one light is left. Energy is Y = `luminance` · rgb.
 /// Σ rgb is unchanged.
 #[must_use]
-pub fn merge_small(mut lights: Vec<Light>, share: f64, luminance: [f64; 3]) -> Vec<Light> {
+pub fn merge_small(lights: Vec<Light>, share: f64, luminance: [f64; 3]) -> Vec<Light> {
+    let shares = vec![share; lights.len()];
+    merge_below(lights, &shares, luminance).0
+}
+
+/// [`merge_small`] with a share of its own for each light (`shares[i]` for `lights[i]`):
+/// the light furthest under its share, relative to it, is merged first. Also returns which
+/// of the given lights were merged away.
+#[must_use]
+pub fn merge_below(
+    lights: Vec<Light>,
+    shares: &[f64],
+    luminance: [f64; 3],
+) -> (Vec<Light>, Vec<bool>) {
     let energy = |l: &Light| l.energy_with(luminance);
     let total: f64 = lights.iter().map(energy).sum();
-    if share.is_nan() || share <= 0.0 || total.is_nan() || total <= 0.0 {
-        return lights;
+    let mut merged = vec![false; lights.len()];
+    if total.is_nan() || total <= 0.0 || shares.len() != lights.len() {
+        return (lights, merged);
     }
+    // (input index, light, its least energy)
+    let mut live: Vec<(usize, Light, f64)> = lights
+        .into_iter()
+        .zip(shares)
+        .enumerate()
+        .map(|(i, (l, &s))| (i, l, if s > 0.0 { s * total } else { 0.0 }))
+        .collect();
     loop {
-        if lights.len() < 2 {
-            return lights;
+        if live.len() < 2 {
+            break;
         }
-        let weakest = (0..lights.len()).min_by(|&a, &b| {
-            energy(&lights[a])
-                .total_cmp(&energy(&lights[b]))
-                .then(a.cmp(&b))
-        });
-        let Some(i) = weakest.filter(|&i| energy(&lights[i]) < share * total) else {
-            return lights;
+        let below = |k: usize| energy(&live[k].1) / live[k].2;
+        let poorest = (0..live.len())
+            .filter(|&k| live[k].2 > 0.0 && energy(&live[k].1) < live[k].2)
+            .min_by(|&a, &b| below(a).total_cmp(&below(b)).then(a.cmp(&b)));
+        let Some(k) = poorest else {
+            break;
         };
-        let small = lights.remove(i);
-        let Some(j) = (0..lights.len()).max_by(|&a, &b| {
+        let (index, small, _) = live.remove(k);
+        merged[index] = true;
+        let Some(j) = (0..live.len()).max_by(|&a, &b| {
             let (da, db) = (
-                lights[a].direction.dot(small.direction),
-                lights[b].direction.dot(small.direction),
+                live[a].1.direction.dot(small.direction),
+                live[b].1.direction.dot(small.direction),
             );
             da.total_cmp(&db).then(b.cmp(&a))
         }) else {
-            return vec![small];
+            break;
         };
-        let receiver = &mut lights[j];
+        let receiver = &mut live[j].1;
         let (ea, eb) = (energy(receiver), energy(&small));
         let d = receiver.direction * ea + small.direction * eb;
         if d.length() > 1e-12 * (ea + eb) && d.is_finite() {
@@ -225,4 +246,5 @@ pub fn merge_small(mut lights: Vec<Light>, share: f64, luminance: [f64; 3]) -> V
             receiver.rgb[c] += small.rgb[c];
         }
     }
+    (live.into_iter().map(|(_, l, _)| l).collect(), merged)
 }

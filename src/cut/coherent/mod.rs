@@ -99,6 +99,33 @@ pub struct CoherentCut {
     tree: Option<CutTree>,
     /// With an error bound: the bound, and the count the last frame was cut with.
     budget: Option<(CountBudget, usize)>,
+    /// The least share of a frame's energy a light may hold (0: none).
+    min_share: f64,
+    /// The last frame's lights before the minimum share's merges: each one's direction,
+    /// and whether it was merged away.
+    last_merge: Vec<(DVec3, bool)>,
+}
+
+/// A light merged away under a minimum share comes back only when it holds this × the
+/// share, so that a light near the share does not come and go from frame to frame.
+pub const SHARE_MARGIN: f64 = 1.25;
+
+/// Each light's least share under a minimum share `share`: [`SHARE_MARGIN`] × it for a
+/// light whose nearest light of the last frame was merged away (see
+/// [`CoherentCut::with_min_share`]), the share itself otherwise.
+fn shares_after(lights: &[Light], share: f64, last: &[(DVec3, bool)]) -> Vec<f64> {
+    lights
+        .iter()
+        .map(|l| {
+            let nearest = last
+                .iter()
+                .max_by(|a, b| l.direction.dot(a.0).total_cmp(&l.direction.dot(b.0)));
+            match nearest {
+                Some(&(_, true)) => SHARE_MARGIN * share,
+                _ => share,
+            }
+        })
+        .collect()
 }
 
 /// An error bound the coherent variance cut meets frame by frame with as few lights as it
@@ -126,7 +153,32 @@ impl CoherentCut {
             workspace: Workspace::default(),
             tree: None,
             budget: None,
+            min_share: 0.0,
+            last_merge: Vec::new(),
         }
+    }
+
+    /// The same cut with no light under `share` of its frame's energy: each frame's lights
+    /// under it are merged into their nearest neighbour as the per-frame
+    /// [`super::adaptive::merge_small`] does, while the kept tree goes on with every
+    /// region, so that a light that rises above the share again comes back where it was.
+    /// With hysteresis: a light whose nearest light of the last frame was merged away needs
+    /// [`SHARE_MARGIN`] × the share to stay. Under an error bound the bound is met after
+    /// the merges.
+    ///
+    /// # Errors
+    ///
+    /// A share outside [0, 1].
+    pub fn with_min_share(self, share: f64) -> crate::Result<Self> {
+        if !(0.0..=1.0).contains(&share) {
+            return Err(crate::Error::Settings(format!(
+                "a minimum share of {share}: a share of the frame's energy is at most 100% (1.0)"
+            )));
+        }
+        Ok(CoherentCut {
+            min_share: share,
+            ..self
+        })
     }
 
     /// The coherent variance cut with a count that follows the lighting: each frame has the
@@ -161,14 +213,21 @@ impl CoherentCut {
             self.split,
             self.tree.as_ref(),
         );
-        if !cut.lights.is_empty() {
-            self.tree = Some(tree);
+        if cut.lights.is_empty() || self.min_share <= 0.0 {
+            if !cut.lights.is_empty() {
+                self.tree = Some(tree);
+            }
+            return cut;
         }
-        cut
+        self.tree = Some(tree);
+        let (lights, last) = merged(cut.lights, self.min_share, &self.last_merge, probe);
+        self.last_merge = last;
+        FrameCut { lights, ..cut }
     }
 
     /// [`cut`](Self::cut) under a count budget, from the last frame's count.
     fn cut_adaptive(&mut self, probe: &Probe, budget: CountBudget, count: usize) -> FrameCut {
+        let min_share = self.min_share;
         let ws = &mut self.workspace;
         ws.table.get_or_insert_with(Default::default).rebuild(probe);
         ws.prepare(probe, Split::Variance);
@@ -185,19 +244,24 @@ impl CoherentCut {
         let previous = self.tree.as_ref();
         let target = budget.max_error;
         let max = budget.max_lights.max(1);
+        let last_merge = &self.last_merge;
+        // A cut of n lights from `from`: its lights after the minimum share's merges (and
+        // what was merged), its tree, their error, and how many lights the tree cut.
         let attempt = |n: usize, from: Option<&CutTree>| {
             let (lights, tree) = coherent_lights(probe, table, moments, n, from);
+            let cut = lights.len();
+            let (lights, last) = merged(lights, min_share, last_merge, probe);
             let e = reference.error(&lights);
-            (lights, tree, e)
+            (lights, tree, e, cut, last)
         };
-        let (lights, tree, error) = match previous.filter(|_| count > 0) {
+        let (lights, tree, error, cut, last) = match previous.filter(|_| count > 0) {
             None => {
                 // The first frame: the smallest count, as the per-frame adaptive cut finds it.
                 let (lights, _) = super::adaptive::smallest_count(
                     target,
                     max,
-                    |n| attempt(n, None).0,
-                    |l| reference.error(l),
+                    |n| coherent_lights(probe, table, moments, n, None).0,
+                    |l| reference.error(&merged(l.to_vec(), min_share, last_merge, probe).0),
                 );
                 attempt(lights.len().max(1), None)
             }
@@ -206,7 +270,7 @@ impl CoherentCut {
                 let mut best = attempt(n, Some(prev));
                 if best.2 > target {
                     // Births, one at a time, until the bound is met.
-                    while best.2 > target && n < max && best.0.len() == n {
+                    while best.2 > target && n < max && best.3 == n {
                         n += 1;
                         best = attempt(n, Some(prev));
                     }
@@ -220,8 +284,9 @@ impl CoherentCut {
             }
         };
         if !lights.is_empty() {
-            self.budget = Some((budget, lights.len()));
+            self.budget = Some((budget, cut));
             self.tree = Some(tree);
+            self.last_merge = last;
         }
         FrameCut {
             lights,
@@ -248,6 +313,7 @@ impl CoherentCut {
     /// Forgets the history: the next frame is cut as a first frame (a shot cut).
     pub fn restart(&mut self) {
         self.tree = None;
+        self.last_merge.clear();
     }
 }
 
@@ -332,6 +398,24 @@ fn cut_tabled(
             .map(|(l, rgb)| Light { rgb, ..l }),
     );
     (frame_cut(out), tree)
+}
+
+/// `lights` with those under the minimum share `share` merged away, each light's share
+/// from [`shares_after`] the last frame's merges `last`; and what this frame merged, for
+/// the next.
+fn merged(
+    lights: Vec<Light>,
+    share: f64,
+    last: &[(DVec3, bool)],
+    probe: &Probe,
+) -> (Vec<Light>, Vec<(DVec3, bool)>) {
+    if share <= 0.0 {
+        return (lights, Vec::new());
+    }
+    let directions: Vec<DVec3> = lights.iter().map(|l| l.direction).collect();
+    let shares = shares_after(&lights, share, last);
+    let (lights, gone) = super::adaptive::merge_below(lights, &shares, probe.luminance);
+    (lights, directions.into_iter().zip(gone).collect())
 }
 
 /// The coherent cut's lights of `probe`, from its energy table `table` and, for
