@@ -137,6 +137,55 @@ fn coherent_sun(args: &[&str]) -> probecut::io::lights_file::LightsFile {
     probecut::io::lights_file::LightsFile::load(&out).unwrap()
 }
 
+/// A sequence is cut coherently with the variance split by default; a single frame,
+/// `--independent` and `--refine` cut per frame with the median split; `--split` and
+/// `--coherent` override.
+#[test]
+fn a_sequence_is_cut_coherently_by_default() {
+    let dir = common::tempdir::TempDir::new();
+    let cases: [(&[&str], bool, &str); 7] = [
+        (&["sequences/sun/sun.####.exr"], true, "variance"),
+        (
+            &["sequences/sun/sun.####.exr", "--frames", "1001"],
+            true,
+            "variance",
+        ),
+        (&["sequences/sun/sun.1001.exr"], false, "median"),
+        (
+            &["sequences/sun/sun.####.exr", "--independent"],
+            false,
+            "median",
+        ),
+        (
+            &["sequences/sun/sun.####.exr", "--refine", "2"],
+            false,
+            "median",
+        ),
+        (
+            &["sequences/sun/sun.####.exr", "--split", "median"],
+            true,
+            "median",
+        ),
+        (
+            &["sequences/sun/sun.1001.exr", "--coherent"],
+            true,
+            "variance",
+        ),
+    ];
+    for (k, (input, coherent, split)) in cases.iter().enumerate() {
+        let out = dir.path().join(format!("{k}.json"));
+        let out_arg = out.display().to_string();
+        let mut args = vec!["extract", "-q", "-n", "16", "-o", out_arg.as_str()];
+        args.extend_from_slice(input);
+        let o = probecut(&args, repo());
+        assert!(o.status.success(), "{input:?}: {}", stderr(&o));
+        let file = probecut::io::lights_file::LightsFile::load(&out).unwrap();
+        assert_eq!(file.settings.coherent, *coherent, "{input:?}");
+        let recorded = serde_json::to_value(file.settings.split).unwrap();
+        assert_eq!(recorded, *split, "{input:?}");
+    }
+}
+
 /// `--coherent --split variance --max-error` cuts a sequence with the count the bound
 /// needs, and records each frame's measured error.
 #[test]
@@ -175,8 +224,10 @@ fn budget_arguments_are_checked() {
         &["--max-error", "0%"][..],
         &["--max-error", "lots"],
         &["--min-share", "-1"],
-        // An error bound on the coherent cut needs the variance split.
-        &["--coherent", "--max-error", "1%"],
+        // An error bound on the coherent cut needs the variance split; --coherent and
+        // --independent exclude each other.
+        &["--coherent", "--split", "median", "--max-error", "1%"],
+        &["--coherent", "--independent"],
         // Counts that could only exhaust memory are refused before any work.
         &["--lights", "0"],
         &["--lights", "100000000000"],
@@ -631,7 +682,18 @@ fn merge_joins_disjoint_ranges_and_refuses_overlaps() {
         ("1009-1010", "9", "d.json"),
     ] {
         assert!(probecut(
-            &["extract", &seq, "--frames", range, "-n", n, "-q", "-o", out],
+            &[
+                "extract",
+                &seq,
+                "--frames",
+                range,
+                "--independent",
+                "-n",
+                n,
+                "-q",
+                "-o",
+                out,
+            ],
             d
         )
         .status
@@ -643,6 +705,7 @@ fn merge_joins_disjoint_ranges_and_refuses_overlaps() {
             &seq,
             "--frames",
             "1001-1008",
+            "--independent",
             "-n",
             "8",
             "-q",

@@ -25,16 +25,17 @@ pub(crate) struct ExtractArgs {
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
     pub(crate) place: PlaceArg,
     /// How regions are cut: Debevec's median cut, or variance minimisation (more accurate
-    /// for the same count, about 3× slower per frame)
-    #[arg(long, value_enum, default_value_t = SplitArg::Median)]
-    pub(crate) split: SplitArg,
+    /// for the same count, about 3× slower per frame). Default: variance for coherent cuts
+    /// (a sequence), median for per-frame cuts (a single frame, --independent, --refine)
+    #[arg(long, value_enum)]
+    pub(crate) split: Option<SplitArg>,
     /// Refine each frame's cut with up to K Lloyd iterations (each light moved to the energy
     /// centroid of the pixels nearest it), kept where it lowers the error; per-frame cuts only
     #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
     pub(crate) refine: usize,
     /// Per frame, the fewest lights whose diffuse RMS error is at most this (1% or 0.01);
-    /// --lights is then ignored. With --coherent --split variance the count follows the
-    /// lighting without popping: a light is born by splitting one region, and dies by
+    /// --lights is then ignored. On a coherent variance cut (a sequence's default) the
+    /// count follows the lighting without popping: a light is born by splitting one region, and dies by
     /// merging two only when the frame meets 0.8 × the bound without it
     #[arg(long, value_name = "ERROR")]
     pub(crate) max_error: Option<String>,
@@ -62,15 +63,20 @@ pub(crate) struct ExtractArgs {
     /// No progress bar
     #[arg(short, long)]
     pub(crate) quiet: bool,
-    /// Temporally coherent cut: the split tree kept from frame to frame (axes and positions
-    /// with hysteresis, the seam turning with the lighting, sub-pixel split positions), so
-    /// lights move continuously; frames are cut in order. With `--split variance` it keeps
-    /// the per-frame greedy variance tree (exactly N lights, the variance cut's accuracy):
-    /// the recommended mode for sequences. With the median split a pixel holding about a
+    /// Temporally coherent cut, the default for a sequence (more than one frame, a
+    /// --frames range, or --warmup): the split tree kept from frame to frame (axes and
+    /// positions with hysteresis, the seam turning with the lighting, sub-pixel split
+    /// positions), so lights move continuously; frames are cut in order. With the variance
+    /// split (the default here) it keeps the per-frame greedy variance tree: exactly N
+    /// lights, the variance cut's accuracy. With `--split median` a pixel holding about a
     /// light's share of the energy is a light of its own, and a few of the N lights may be
     /// held in reserve for a growing sun
-    #[arg(long)]
+    #[arg(long, conflicts_with = "independent")]
     pub(crate) coherent: bool,
+    /// Cut every frame on its own, in parallel (the default for a single frame and with
+    /// --refine): the paper's cut, with no state from frame to frame
+    #[arg(long)]
+    pub(crate) independent: bool,
     /// Cut the K frames before the first (by frame number, those that exist) without
     /// writing them, so that a coherent chunk of a farm job starts from a settled tree
     #[arg(long, value_name = "K", default_value_t = 0)]
@@ -120,12 +126,21 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if let Some(out) = &args.out.output {
         probecut::io::check_output(out, frames.iter().chain(&warmup).map(|f| f.path.as_path()))?;
     }
-    if !warmup.is_empty() && !args.coherent {
+    // A sequence is cut coherently unless per-frame cuts are asked for (Lloyd refinement
+    // is per frame).
+    let sequence = frames.len() > 1 || range.is_some() || args.warmup > 0;
+    let coherent = args.coherent || (sequence && !args.independent && args.refine == 0);
+    if args.warmup > 0 && !coherent {
         eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
     }
+    let split = args.split.unwrap_or(if coherent {
+        SplitArg::Variance
+    } else {
+        SplitArg::Median
+    });
     let options = ExtractOptions {
         warmup,
-        cut: cut_settings(args.lights, args.place, args.split)?,
+        cut: cut_settings(args.lights, args.place, split)?,
         refine: args.refine,
         read: ReadOptions {
             max_pixels: args.max_pixels,
@@ -133,7 +148,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         },
         nonfinite: nonfinite(args.nonfinite),
         threads: args.threads,
-        mode: if args.coherent {
+        mode: if coherent {
             CutMode::Coherent
         } else {
             CutMode::PerFrame

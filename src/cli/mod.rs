@@ -29,16 +29,17 @@ pub(crate) struct Cli {
 
 #[derive(Subcommand)]
 pub(crate) enum Command {
-    /// Cut every frame of a lat-long HDR sequence into N lights of equal energy
+    /// Cut every frame of a lat-long HDR sequence into N lights (coherently over a sequence)
     #[command(after_help = "Examples:\n  \
-        probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json\n  \
+        probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json   # coherent: a sequence's default\n  \
         probecut extract 'shot/probe.%04d.exr' --frames 1001-1100:2 -o lights.json\n  \
         probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  \
         probecut extract probe.hdr --lights 16            # one frame is a sequence of one\n  \
         probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n  \
-        probecut extract 'shot/probe.####.exr' --coherent --split variance --track -o tracks.json   # stable over time\n  \
+        probecut extract 'shot/probe.####.exr' --track -o tracks.json   # stable over time, with track ids\n  \
+        probecut extract 'shot/probe.####.exr' --independent -o lights.json   # every frame on its own\n  \
         probecut extract probe.exr --split variance --max-error 1% --max-lights 256 -o lights.json\n  \
-        probecut extract 'shot/probe.####.exr' --coherent --split variance --max-error 1% -o lights.json   # fewest lights, no popping\n  \
+        probecut extract 'shot/probe.####.exr' --max-error 1% -o lights.json   # fewest lights, no popping\n  \
         probecut extract probe.exr --split variance --refine 10 -o lights.json   # Lloyd refinement\n  \
         probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n\n\
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
