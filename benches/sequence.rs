@@ -1,6 +1,8 @@
 //! Whole-sequence throughput on 2 threads: decode only against the full extraction
 //! (decode + cut at 64 lights), 16 ZIP frames at 2048×1024. The target: the
-//! extraction runs at ≥ 85% of the decode-only throughput.
+//! extraction runs at ≥ 85% of the decode-only throughput. Also the coherent cut (cut in
+//! order, the next frames decoded meanwhile) against independent per-frame cuts of the
+//! same split: the target is ≤ 1.25× their time.
 
 mod common;
 
@@ -42,6 +44,17 @@ fn sequence(c: &mut Criterion) {
     g.bench_function("extract_64", |b| {
         b.iter(|| pipeline::extract(&frames, &options, &pipeline::quietly).expect("ok"))
     });
+    for split in [probecut::cut::Split::Variance, probecut::cut::Split::Median] {
+        for mode in [pipeline::CutMode::PerFrame, pipeline::CutMode::Coherent] {
+            let mut options = common::options_64(Some(2));
+            options.cut.split = split;
+            options.mode = mode;
+            let name = format!("extract_64_{split:?}_{mode:?}").to_lowercase();
+            g.bench_function(name, |b| {
+                b.iter(|| pipeline::extract(&frames, &options, &pipeline::quietly).expect("ok"))
+            });
+        }
+    }
     g.finish();
 }
 

@@ -417,11 +417,12 @@ fn check_mode(options: &ExtractOptions) -> Result<()> {
     Ok(())
 }
 
-/// The coherent cut of a sequence: frames are decoded in parallel a group at a time, then
-/// cut in frame order, each following the previous frame's tree (see
-/// [`crate::cut::coherent`]). A group holds up to two frames per thread, and no more than
-/// the memory budget has room for, so memory stays bounded. A failed frame is skipped; the
-/// next one follows the last frame that was cut.
+/// The coherent cut of a sequence: frames are decoded in parallel a group at a time, each
+/// group while the one before it is cut, in frame order, each frame following the
+/// previous frame's tree (see [`crate::cut::coherent`]). A group holds up to two frames per
+/// thread; two groups are in flight at once, so each holds at most half the memory budget
+/// (a frame larger than that is a group of its own). A failed frame is skipped; the next
+/// one follows the last frame that was cut.
 fn extract_coherent(
     frames: &[FrameSource],
     options: &ExtractOptions,
@@ -429,47 +430,82 @@ fn extract_coherent(
     progress: Progress,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
     let chunk = 2 * rayon::current_num_threads().max(1);
+    let budget = options.read.max_memory / 2;
     let mut out = Vec::with_capacity(frames.len());
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();
     let mut headers = all.iter().map(|f| read_header(&f.path, &options.read));
     let mut pending = headers.next();
-    let mut index = 0;
-    while let Some(first) = pending.take() {
-        // Each header's estimate counts the frame and the tables it is cut with.
+    // The next group of headers: up to `chunk` frames within `budget` bytes (frame and
+    // tables, as each header estimates them).
+    let mut next_group = || -> Option<(Vec<Result<Header>>, u64)> {
+        let first = pending.take()?;
         let mut bytes = first.as_ref().map_or(0, |h| h.memory);
         let mut group = vec![first];
         for h in headers.by_ref() {
             let m = h.as_ref().map_or(0, |h| h.memory);
-            if group.len() == chunk || bytes.saturating_add(m) > options.read.max_memory {
+            if group.len() == chunk || bytes.saturating_add(m) > budget {
                 pending = Some(h);
                 break;
             }
             bytes += m;
             group.push(h);
         }
-        let sources = &all[index..index + group.len()];
-        let loaded: Vec<Result<LoadedFrame>> = group
+        Some((group, bytes))
+    };
+    let decode = |group: Vec<Result<Header>>,
+                  sources: &[&FrameSource]|
+     -> Vec<Result<LoadedFrame>> {
+        group
             .into_par_iter()
             .zip(sources)
             .map(|(h, f)| h.and_then(|h| load_with_header(f, h, &options.read, options.nonfinite)))
-            .collect();
-        for (source, l) in sources.iter().zip(loaded) {
-            let warming = index < warm;
-            index += 1;
-            let result = match l {
-                Err(e) => Err(FailedFrame::new(source, &e)),
-                Ok(loaded) => {
-                    let cut = coherent.cut(&loaded.probe);
-                    Ok(frame_record(source, &loaded, &cut))
-                }
-            };
+            .collect()
+    };
+    let mut index = 0;
+    let mut current = next_group().map(|(g, bytes)| {
+        let n = g.len();
+        (decode(g, &all[..n]), bytes)
+    });
+    while let Some((loaded, held)) = current.take() {
+        let start = index;
+        let end = start + loaded.len();
+        let cut_group = || -> Vec<Result<FrameRecord, FailedFrame>> {
+            all[start..end]
+                .iter()
+                .zip(loaded)
+                .map(|(source, l)| match l {
+                    Err(e) => Err(FailedFrame::new(source, &e)),
+                    Ok(loaded) => {
+                        let cut = coherent.cut(&loaded.probe);
+                        Ok(frame_record(source, &loaded, &cut))
+                    }
+                })
+                .collect()
+        };
+        let decode_next = |(g, bytes): (Vec<Result<Header>>, u64)| {
+            let n = g.len();
+            (decode(g, &all[end..end + n]), bytes)
+        };
+        // The next group is decoded while this one is cut, when both fit the budget.
+        let (records, next) = match next_group() {
+            Some(group) if held.saturating_add(group.1) <= options.read.max_memory => {
+                rayon::join(cut_group, || Some(decode_next(group)))
+            }
+            group => {
+                let records = cut_group();
+                (records, group.map(decode_next))
+            }
+        };
+        for result in records {
             // A warm-up frame only moves the tree on; one that fails is passed over.
-            if !warming {
+            if index >= warm {
                 out.push(result);
                 progress();
             }
+            index += 1;
         }
+        current = next;
     }
     out
 }
