@@ -1,6 +1,7 @@
 //! Per-frame cost of each stage at 1024×512 and 2048×1024: decode (ZIP half), the energy
 //! image with its summed-area tables, the cut (regions and lights) for N = 16, 64, 256,
-//! everything after decoding, and the whole frame.
+//! everything after decoding, the whole frame, and the reports' exact reference (every
+//! pixel against the 64 report normals, diffuse and Phong-32 lobes).
 
 mod common;
 
@@ -84,6 +85,20 @@ fn stages(c: &mut Criterion) {
                     .expect("ok")
             })
         });
+        g.finish();
+
+        let normals = probecut::sphere::fibonacci_sphere(64);
+        let mut g = c.benchmark_group("exact_64_normals");
+        for (name, lobe) in [
+            ("diffuse", probecut::measure::irradiance::Lobe::Diffuse),
+            ("phong32", probecut::measure::irradiance::Lobe::Phong(32)),
+        ] {
+            g.bench_function(format!("{size}/{name}"), |b| {
+                b.iter(|| {
+                    probecut::measure::irradiance::exact_lobe(black_box(&probe), &normals, lobe)
+                })
+            });
+        }
         g.finish();
     }
 }

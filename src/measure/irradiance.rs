@@ -135,39 +135,80 @@ fn positive_runs(
     }
 }
 
-/// Adds Σ over a run of a row's pixels (from column `x0`) of L · lobe(n·d) to `sum`, with
-/// n·d = a sin λ + b cos λ + c. The run holds only columns where n·d > 0; the reports'
-/// exponent 32 is five squarings, in a loop without branches.
+/// One row's pixels as f64 channel planes, so that a lobe's run over them reads
+/// contiguous memory.
+#[derive(Default)]
+struct RowPlanes {
+    rgb: [Vec<f64>; 3],
+}
+
+impl RowPlanes {
+    fn fill(&mut self, row: &[[f32; 3]]) {
+        for (ch, plane) in self.rgb.iter_mut().enumerate() {
+            plane.clear();
+            plane.extend(row.iter().map(|p| p[ch] as f64));
+        }
+    }
+}
+
+/// Adds Σ L · lobe(n·d) over the columns x0..x1 of a row (its channel planes `row`), a run
+/// where n·d = a sin λ + b cos λ + c is positive. The reports' exponent 32 is five
+/// squarings, in a loop without branches.
 fn phong_run(
     sum: &mut [f64; 3],
     lobe: Lobe,
-    run: &[[f32; 3]],
+    row: &RowPlanes,
     (a, b, c): (f64, f64, f64),
     angles: &PixelAngles,
-    x0: usize,
+    (x0, x1): (usize, usize),
 ) {
-    let n = run.len();
-    let (sin, cos) = (&angles.sin_lon[x0..x0 + n], &angles.cos_lon[x0..x0 + n]);
+    let (sin, cos) = (&angles.sin_lon[x0..x1], &angles.cos_lon[x0..x1]);
+    let [r, g, bl] = [0, 1, 2].map(|ch| &row.rgb[ch][x0..x1]);
     let mut acc = [0.0f64; 3];
     if lobe == Lobe::Phong(32) {
-        let k = 33.0 / (2.0 * std::f64::consts::PI);
-        for ((p, s), co) in run.iter().zip(sin).zip(cos) {
+        // (n·d)³², by squaring; summed in four interleaved lanes (pixel i in lane i mod 4,
+        // the lanes added in order), so that consecutive pixels' sums do not wait on each
+        // other and the lanes can share vector registers; 33/2π is applied once.
+        const LANES: usize = 4;
+        let weight = |s: f64, co: f64| {
             let d = (a * s + b * co + c).max(0.0);
             let d2 = d * d;
             let d4 = d2 * d2;
             let d8 = d4 * d4;
             let d16 = d8 * d8;
-            let wt = k * (d16 * d16);
-            acc[0] += wt * p[0] as f64;
-            acc[1] += wt * p[1] as f64;
-            acc[2] += wt * p[2] as f64;
+            d16 * d16
+        };
+        let mut lanes = [[0.0f64; LANES]; 3];
+        let n = sin.len();
+        let whole = n - n % LANES;
+        for i in (0..whole).step_by(LANES) {
+            let mut wt = [0.0f64; LANES];
+            for j in 0..LANES {
+                wt[j] = weight(sin[i + j], cos[i + j]);
+            }
+            for j in 0..LANES {
+                lanes[0][j] += wt[j] * r[i + j];
+                lanes[1][j] += wt[j] * g[i + j];
+                lanes[2][j] += wt[j] * bl[i + j];
+            }
+        }
+        for (j, i) in (whole..n).enumerate() {
+            let wt = weight(sin[i], cos[i]);
+            lanes[0][j] += wt * r[i];
+            lanes[1][j] += wt * g[i];
+            lanes[2][j] += wt * bl[i];
+        }
+        let k = 33.0 / (2.0 * std::f64::consts::PI);
+        for ch in 0..3 {
+            let l = &lanes[ch];
+            acc[ch] = k * (((l[0] + l[1]) + l[2]) + l[3]);
         }
     } else {
-        for ((p, s), co) in run.iter().zip(sin).zip(cos) {
-            let wt = lobe.weight(a * s + b * co + c);
-            for ch in 0..3 {
-                acc[ch] += wt * p[ch] as f64;
-            }
+        for i in 0..sin.len() {
+            let wt = lobe.weight(a * sin[i] + b * cos[i] + c);
+            acc[0] += wt * r[i];
+            acc[1] += wt * g[i];
+            acc[2] += wt * bl[i];
         }
     }
     for ch in 0..3 {
@@ -193,6 +234,7 @@ pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
         let mut prefix = RowPrefix {
             sums: Vec::with_capacity(w + 1),
         };
+        let mut planes = RowPlanes::default();
         for y in first..(first + ROWS_PER_BAND).min(h) {
             let row = &probe.rgb[y * w..(y + 1) * w];
             if row.iter().all(|p| *p == [0.0; 3]) {
@@ -201,6 +243,8 @@ pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
             let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
             if lobe == Lobe::Diffuse {
                 prefix.fill(row, &angles);
+            } else {
+                planes.fill(row);
             }
             for (n, out) in axes.iter().zip(acc.iter_mut()) {
                 let (a, b, c) = (n.x * st, n.z * st, n.y * ct);
@@ -214,7 +258,7 @@ pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {
                             sum[ch] += a * p[ch][1] + b * p[ch][2] + c * p[ch][0];
                         }
                     } else {
-                        phong_run(&mut sum, lobe, &row[s..e], (a, b, c), &angles, s);
+                        phong_run(&mut sum, lobe, &planes, (a, b, c), &angles, (s, e));
                     }
                 }
                 for ch in 0..3 {
