@@ -42,9 +42,9 @@ pub(crate) struct ExtractArgs {
     /// The most lights --max-error may use per frame
     #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = count)]
     pub(crate) max_lights: usize,
-    /// No light holds less than this share of its frame's energy (0.1% or 0.001): per
-    /// frame, such lights merge into their nearest neighbour; in a coherent variance cut,
-    /// each dies into its sibling's lights and births need 1.25× the share
+    /// No light holds less than this share of its frame's energy (0.1% or 0.001): such
+    /// lights merge into their nearest neighbour. On a coherent cut the tree keeps every
+    /// region, and a light merged away in the last frame needs 1.25× the share to return
     #[arg(long, value_name = "SHARE")]
     pub(crate) min_share: Option<String>,
     #[command(flatten)]
