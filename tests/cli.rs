@@ -58,11 +58,13 @@ fn thread_count_does_not_change_a_byte() {
         assert!(o.status.success(), "{}", stderr(&o));
         std::fs::read(out).unwrap()
     };
-    let one = run("1", "t1.json", &[]);
-    assert_eq!(one, run("2", "t2.json", &[]));
-    assert_eq!(one, run("7", "t7.json", &[]));
-    // The variance split, the adaptive count and merging too.
+    // Per-frame cuts (in parallel), then the same with the variance split, the adaptive
+    // count and merging.
+    let one = run("1", "t1.json", &["--independent"]);
+    assert_eq!(one, run("2", "t2.json", &["--independent"]));
+    assert_eq!(one, run("7", "t7.json", &["--independent"]));
     let extra = [
+        "--independent",
         "--split",
         "variance",
         "--max-error",
@@ -73,10 +75,12 @@ fn thread_count_does_not_change_a_byte() {
     let one = run("1", "v1.json", &extra);
     assert_eq!(one, run("2", "v2.json", &extra));
     assert_eq!(one, run("7", "v7.json", &extra));
-    // The coherent cut (frames decoded in parallel, cut in order), with its sources.
+    // The coherent cut (frames decoded in parallel, cut in order): the median rule with its
+    // sources, the default variance rule, and it under an error bound and a share.
     for (k, extra) in [
-        &["--coherent"][..],
+        &["--coherent", "--split", "median"][..],
         &["--coherent", "--split", "variance", "--track"][..],
+        &["--max-error", "1%", "--min-share", "0.1%"][..],
     ]
     .into_iter()
     .enumerate()

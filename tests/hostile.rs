@@ -82,9 +82,11 @@ fn a_frame_that_claims_to_be_huge_fails_alone() {
     std::fs::write(dir.path().join("p.1004.exr"), exr_declaring(23170, 11585)).unwrap();
     for coherent in [false, true] {
         let mut args = vec!["extract", "p.####.exr", "-n", "8", "-o", "out.json"];
-        if coherent {
-            args.push("--coherent");
-        }
+        args.push(if coherent {
+            "--coherent"
+        } else {
+            "--independent"
+        });
         let o = probecut_limited(4194304, &args, dir.path());
         let err = stderr(&o);
         assert_eq!(code(&o), Some(1), "{err}");
@@ -148,7 +150,7 @@ fn max_memory_refuses_a_frame_that_does_not_fit() {
         assert_eq!(code(&o), Some(0), "{}", stderr(&o));
         std::fs::read(dir.path().join(out)).unwrap()
     };
-    for coherent in [&[][..], &["--coherent"]] {
+    for coherent in [&["--independent"][..], &["--coherent"]] {
         let tight = run(&[&["--max-memory", "1M"], coherent].concat(), "tight.json");
         assert_eq!(tight, run(coherent, "free.json"));
     }
