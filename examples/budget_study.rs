@@ -34,6 +34,13 @@ use rayon::prelude::*;
 const FRAMES: i64 = 24;
 const MAX_LIGHTS: usize = 256;
 
+/// What is studied: an error bound E, or a minimum share S at 64 lights.
+#[derive(Clone, Copy)]
+enum Study {
+    MaxError(f64),
+    MinShare(f64),
+}
+
 /// A percentage ("1%", "0.5") as a fraction.
 fn percent(t: &str) -> Result<f64, std::num::ParseFloatError> {
     Ok(t.trim_end_matches('%').parse::<f64>()? / 100.0)
@@ -41,11 +48,14 @@ fn percent(t: &str) -> Result<f64, std::num::ParseFloatError> {
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    // (error bound, minimum share): one of the two is studied.
-    let (target, share) = match args.as_slice() {
-        [flag, s] if flag == "--min-share" => (None, Some(percent(s)?)),
-        [e] => (Some(percent(e)?), None),
-        _ => (Some(0.01), None),
+    let study = match args.as_slice() {
+        [flag, s] if flag == "--min-share" => Study::MinShare(percent(s)?),
+        [e] => Study::MaxError(percent(e)?),
+        _ => Study::MaxError(0.01),
+    };
+    let (target, share) = match study {
+        Study::MaxError(e) => (Some(e), None),
+        Study::MinShare(s) => (None, Some(s)),
     };
     let jobs: Vec<(&str, &str)> = ["courtyard", "sunrise"]
         .iter()
@@ -94,15 +104,15 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p)).collect();
                 // Error bound: the worst frame's error over E. Minimum share: the smallest
                 // light's share of its frame over S.
-                let worst = match (target, share) {
-                    (Some(e), _) => {
+                let worst = match study {
+                    Study::MaxError(e) => {
                         coherent
                             .iter()
                             .filter_map(|c| c.error_estimate)
                             .fold(0.0, f64::max)
                             / e
                     }
-                    (None, Some(s)) => {
+                    Study::MinShare(s) => {
                         coherent
                             .iter()
                             .flat_map(|c| {
@@ -112,7 +122,6 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                             .fold(f64::INFINITY, f64::min)
                             / s
                     }
-                    (None, None) => f64::NAN,
                 };
                 let counts = |cuts: &[probecut::cut::FrameCut]| -> Vec<usize> {
                     cuts.iter().map(|c| c.lights.len()).collect()
@@ -165,10 +174,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             )
             })
             .collect();
-    let first = if target.is_some() {
-        "worst error / E"
-    } else {
-        "least share / S"
+    let first = match study {
+        Study::MaxError(_) => "worst error / E",
+        Study::MinShare(_) => "least share / S",
     };
     println!(
         "| probe | kind | {first} | mean error per-frame → coherent | count ratio (max) | lights per-frame → coherent | excess flicker per-frame → coherent (÷) | count changes: frame:±n→churn |"

@@ -231,11 +231,8 @@ pub fn extract(
     options: &ExtractOptions,
     progress: Progress,
 ) -> Result<LightsFile> {
-    check_mode(options)?;
+    let coherent = coherent_cut(options)?;
     let gate = Gate::new(options.read.max_memory);
-    let coherent = (options.mode == CutMode::Coherent)
-        .then(|| coherent_cut(options))
-        .transpose()?;
     let run = move || -> Vec<Result<FrameRecord, FailedFrame>> {
         if let Some(coherent) = coherent {
             return extract_coherent(frames, options, coherent, progress);
@@ -321,11 +318,8 @@ where
     I: IntoIterator<Item = Probe>,
     I::IntoIter: Send,
 {
-    check_mode(options)?;
+    let coherent = coherent_cut(options)?;
     let frames = frames.into_iter();
-    let coherent = (options.mode == CutMode::Coherent)
-        .then(|| coherent_cut(options))
-        .transpose()?;
     let run = move || -> Vec<Result<FrameCut, NonFinitePixels>> {
         match coherent {
             Some(mut coherent) => frames
@@ -360,9 +354,14 @@ where
     in_pool(options.threads, run)
 }
 
-/// The coherent cut the options ask for: of a fixed count, or under an error bound, with
-/// or without a minimum share.
-fn coherent_cut(options: &ExtractOptions) -> Result<CoherentCut> {
+/// Checks that the options' mode and budget go together, and gives the coherent cut they
+/// ask for (of a fixed count or under an error bound, with or without a minimum share);
+/// None for per-frame cuts.
+fn coherent_cut(options: &ExtractOptions) -> Result<Option<CoherentCut>> {
+    check_mode(options)?;
+    if options.mode != CutMode::Coherent {
+        return Ok(None);
+    }
     let cut = match options.budget.max_error {
         Some(max_error) => CoherentCut::adaptive(cut::coherent::CountBudget {
             max_error,
@@ -371,8 +370,8 @@ fn coherent_cut(options: &ExtractOptions) -> Result<CoherentCut> {
         None => CoherentCut::new(options.cut.lights, options.cut.split),
     };
     match options.budget.min_share {
-        Some(share) => cut.with_min_share(share),
-        None => Ok(cut),
+        Some(share) => cut.with_min_share(share).map(Some),
+        None => Ok(Some(cut)),
     }
 }
 
@@ -453,20 +452,17 @@ fn extract_coherent(
         }
         Some((group, bytes))
     };
-    let decode = |group: Vec<Result<Header>>,
-                  sources: &[&FrameSource]|
-     -> Vec<Result<LoadedFrame>> {
-        group
+    // A group decoded in parallel, its first frame being all[start]; its bytes go along.
+    let decode = |start: usize, (group, bytes): (Vec<Result<Header>>, u64)| {
+        let loaded: Vec<Result<LoadedFrame>> = group
             .into_par_iter()
-            .zip(sources)
+            .zip(&all[start..])
             .map(|(h, f)| h.and_then(|h| load_with_header(f, h, &options.read, options.nonfinite)))
-            .collect()
+            .collect();
+        (loaded, bytes)
     };
     let mut index = 0;
-    let mut current = next_group().map(|(g, bytes)| {
-        let n = g.len();
-        (decode(g, &all[..n]), bytes)
-    });
+    let mut current = next_group().map(|g| decode(0, g));
     while let Some((loaded, held)) = current.take() {
         let start = index;
         let end = start + loaded.len();
@@ -483,18 +479,14 @@ fn extract_coherent(
                 })
                 .collect()
         };
-        let decode_next = |(g, bytes): (Vec<Result<Header>>, u64)| {
-            let n = g.len();
-            (decode(g, &all[end..end + n]), bytes)
-        };
         // The next group is decoded while this one is cut, when both fit the budget.
         let (records, next) = match next_group() {
             Some(group) if held.saturating_add(group.1) <= options.read.max_memory => {
-                rayon::join(cut_group, || Some(decode_next(group)))
+                rayon::join(cut_group, || Some(decode(end, group)))
             }
             group => {
                 let records = cut_group();
-                (records, group.map(decode_next))
+                (records, group.map(|g| decode(end, g)))
             }
         };
         for result in records {

@@ -213,10 +213,7 @@ impl CoherentCut {
             self.split,
             self.tree.as_ref(),
         );
-        if cut.lights.is_empty() || self.min_share <= 0.0 {
-            if !cut.lights.is_empty() {
-                self.tree = Some(tree);
-            }
+        if cut.lights.is_empty() {
             return cut;
         }
         self.tree = Some(tree);
