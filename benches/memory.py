@@ -3,9 +3,10 @@
 
 For each width (2048, 8192, 16384; height half of it) it writes one half-float ZIP frame of
 the shipped sunrise probe, pixel-repeated to that size (OpenImageIO), then runs
-`probecut extract --threads 1` on it under `/usr/bin/time -v` and prints the peak resident
-set size against the size of the frame as f32 RGB (what the decoder must hold), and the
-wall time.
+`probecut extract --threads 1` on it under `/usr/bin/time -v`, once with each split (the
+median split is a single frame's default, the variance split a sequence's), and prints the
+peak resident set size against the size of the frame as f32 RGB (what the decoder must
+hold), and the wall time.
 
     cargo build --release && python3 benches/memory.py [WIDTH ...]
 
@@ -42,10 +43,11 @@ def write_frame(path, width):
     out.close()
 
 
-def peak(frame, out):
+def peak(frame, split, out):
     """Peak RSS (bytes) and wall time (s) of extracting `frame` on one thread."""
     r = subprocess.run(
         ["/usr/bin/time", "-v", PROBECUT, "extract", frame, "--threads", "1", "-q",
+         "--split", split,
          "--max-pixels", str(1 << 30), "--max-memory", "20G", "-o", out],
         capture_output=True, text=True)
     if r.returncode != 0:
@@ -58,16 +60,17 @@ def peak(frame, out):
 
 def main():
     widths = [int(w) for w in sys.argv[1:]] or [2048, 8192, 16384]
-    print("| frame | f32 RGB frame | peak RSS | peak / frame | wall |")
-    print("|---|---:|---:|---:|---:|")
+    print("| frame | split | f32 RGB frame | peak RSS | peak / frame | wall |")
+    print("|---|---|---:|---:|---:|---:|")
     with tempfile.TemporaryDirectory() as d:
         for w in widths:
             frame = os.path.join(d, f"sunrise_{w}.exr")
             write_frame(frame, w)
-            rss, seconds = peak(frame, os.path.join(d, "lights.json"))
             size = w * (w // 2) * 3 * 4
-            print(f"| {w}×{w // 2} | {size / MIB:.0f} MiB | {rss / MIB:.0f} MiB | "
-                  f"{rss / size:.2f}× | {seconds:.1f} s |", flush=True)
+            for split in ["median", "variance"]:
+                rss, seconds = peak(frame, split, os.path.join(d, "lights.json"))
+                print(f"| {w}×{w // 2} | {split} | {size / MIB:.0f} MiB | {rss / MIB:.0f} MiB | "
+                      f"{rss / size:.2f}× | {seconds:.1f} s |", flush=True)
             os.remove(frame)
 
 

@@ -37,7 +37,8 @@ fn stages(c: &mut Criterion) {
         });
         g.finish();
 
-        let table = EnergyTable::new(&probe);
+        let tables = EnergyTable::new(&probe);
+        let table = tables.over(&probe);
         let mut g = c.benchmark_group("cut");
         for n in [16usize, 64, 256] {
             g.bench_with_input(BenchmarkId::new(&size, n), &n, |b, &n| {

@@ -36,7 +36,7 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
         for n in [1, 3, 16, 64, 100] {
             let (lights, _) = coherent(&p, n, None);
             // Every light but the slots held in reserve for a growing source.
-            let s = sources(&p, &EnergyTable::new(&p), n, None);
+            let s = sources(&p, &EnergyTable::new(&p).over(&p), n, None);
             assert_eq!(lights.len(), n - s.slots + s.pixels.len(), "{rel} N = {n}");
             assert!(lights.len() + 1 + n / 4 >= n, "{rel} N = {n}");
             // Fractional coverage splits pixels between neighbours; the weights sum to 1.
@@ -50,7 +50,8 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
 fn fractional_energy_is_exact_for_piecewise_constant_images() {
     // Half a pixel of a pixel holds half its energy; fractional regions add up.
     let p = common::load("codecs/half_zip.exr");
-    let t = EnergyTable::new(&p);
+    let table = EnergyTable::new(&p);
+    let t = table.over(&p);
     let whole = frac_energy(
         &t,
         FracRegion {
@@ -196,7 +197,8 @@ fn zero_energy_gives_no_lights() {
 #[test]
 fn regions_cover_the_frame() {
     let p = common::load("probes/sunrise.exr");
-    let t = EnergyTable::new(&p);
+    let table = EnergyTable::new(&p);
+    let t = table.over(&p);
     let (regions, _) = coherent_regions(&t, None, 64, None);
     let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
     assert!((area / (1024.0 * 512.0) - 1.0).abs() < 1e-12);
@@ -374,7 +376,7 @@ fn a_source_grows_continuously() {
         let mut p = Probe::constant(w, h, [1.0; 3]);
         let v = step as f32;
         *p.at_mut(10, 16) = [v; 3];
-        let s = sources(&p, &EnergyTable::new(&p), n, None);
+        let s = sources(&p, &EnergyTable::new(&p).over(&p), n, None);
         let weight = s
             .pixels
             .iter()

@@ -311,7 +311,8 @@ fn f64_table_stays_exact_at_8k_with_a_bright_sun() {
             *p.at_mut(x, y) = [1e6; 3];
         }
     }
-    let table = EnergyTable::new(&p);
+    let tables = EnergyTable::new(&p);
+    let table = tables.over(&p);
     // An f32 summed-area table built the same way, for contrast.
     let stride = w + 1;
     let d = probecut::sphere::row_solid_angles(w, h);

@@ -30,8 +30,8 @@ use super::coherent::{
     FracRegion, DEAD_BAND,
 };
 use super::median::Axis;
-use super::sat::EnergyTable;
-use super::variance::MomentTable;
+use super::sat::Energy;
+use super::variance::Moments;
 
 /// The farthest, in pixels, a kept split is re-fitted in one frame. A split whose re-fit
 /// would move it farther keeps its position, so that a change in place does not move the
@@ -78,9 +78,9 @@ impl GreedyTree {
 }
 
 struct Fit<'a> {
-    t: &'a EnergyTable,
+    t: &'a Energy<'a>,
     /// With moment tables, the variance rule (spread I); without, the median rule (energy).
-    m: Option<&'a MomentTable>,
+    m: Option<&'a Moments<'a>>,
     seam: f64,
 }
 
@@ -214,7 +214,7 @@ impl Fit<'_> {
 
 /// How many pixels with energy have their centres in `r` (columns past the frame's right
 /// edge, after a turned seam, wrap round).
-fn centres_with_energy(t: &EnergyTable, r: FracRegion) -> u64 {
+fn centres_with_energy(t: &Energy, r: FracRegion) -> u64 {
     let w = t.width() as i64;
     // Pixel i's centre i + ½ lies in [lo, hi) for i in [⌈lo − ½⌉, ⌈hi − ½⌉).
     let first = |v: f64| (v - 0.5).ceil().max(0.0) as i64;
@@ -245,8 +245,8 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
 /// (depth first) and this frame's tree.
 #[must_use]
 pub fn greedy_regions(
-    t: &EnergyTable,
-    m: Option<&MomentTable>,
+    t: &Energy,
+    m: Option<&Moments>,
     n: usize,
     previous: Option<&GreedyTree>,
 ) -> (Vec<FracRegion>, GreedyTree) {

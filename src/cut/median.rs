@@ -12,7 +12,7 @@
 //! - The split position is the pixel boundary whose left (upper) part is nearest the target
 //!   energy, found by binary search over the summed-area table.
 
-use super::sat::EnergyTable;
+use super::sat::Energy;
 use super::Region;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
@@ -22,7 +22,7 @@ use std::f64::consts::PI;
 /// Returns min(N, pixels with energy) regions, each holding at least one pixel with energy;
 /// none for a frame with no energy.
 #[must_use]
-pub fn median_cut(table: &EnergyTable, n: usize) -> Vec<Region> {
+pub fn median_cut(table: &Energy, n: usize) -> Vec<Region> {
     let root = table.full();
     if n == 0 || table.count(root) == 0 {
         return Vec::new();
@@ -40,7 +40,7 @@ pub fn median_cut(table: &EnergyTable, n: usize) -> Vec<Region> {
 /// Cuts `region` for `owed` lights, depth first, appending the final regions to `leaves`.
 /// Lights that single-pixel regions cannot take are added to `unplaced`.
 fn split_owed(
-    table: &EnergyTable,
+    table: &Energy,
     region: Region,
     owed: usize,
     leaves: &mut Vec<Region>,
@@ -84,7 +84,7 @@ impl Ord for Candidate {
 
 /// Splits the splittable leaves with the most energy in two, one extra light per split,
 /// until `unplaced` lights are placed or every leaf holds a single pixel with energy.
-fn give_to_brightest(table: &EnergyTable, leaves: &mut Vec<Region>, mut unplaced: usize) {
+fn give_to_brightest(table: &Energy, leaves: &mut Vec<Region>, mut unplaced: usize) {
     let mut heap: BinaryHeap<Candidate> = leaves
         .iter()
         .enumerate()
@@ -170,7 +170,7 @@ fn first_boundary(mut lo: u32, mut hi: u32, pred: impl Fn(u32) -> bool) -> u32 {
 /// as the inclusive range [lo, hi]: lo is just after the first column (row) holding energy,
 /// hi is at the last one. None when all such pixels share one column (row).
 #[must_use]
-pub fn feasible_boundaries(table: &EnergyTable, region: Region, axis: Axis) -> Option<(u32, u32)> {
+pub fn feasible_boundaries(table: &Energy, region: Region, axis: Axis) -> Option<(u32, u32)> {
     let (start, end) = extent(region, axis);
     let total = table.count(region);
     let before = |s: u32| table.count(halves(region, axis, s).0);
@@ -183,7 +183,7 @@ pub fn feasible_boundaries(table: &EnergyTable, region: Region, axis: Axis) -> O
 /// fraction `fraction` of its energy, as nearly as a pixel boundary allows; both parts keep
 /// at least one pixel with energy.
 #[must_use]
-pub fn split(table: &EnergyTable, region: Region, fraction: f64) -> (Region, Region) {
+pub fn split(table: &Energy, region: Region, fraction: f64) -> (Region, Region) {
     let preferred = longest_axis(region, table.height());
     let other = match preferred {
         Axis::X => Axis::Y,
@@ -214,22 +214,22 @@ mod tests {
     use super::*;
     use crate::probe::Probe;
 
-    fn table_of(p: &Probe) -> EnergyTable {
-        EnergyTable::new(p)
-    }
+    use crate::cut::sat::EnergyTable;
 
     #[test]
     fn boundaries_keep_energy_on_both_sides() {
         let mut p = Probe::constant(16, 8, [0.0; 3]);
         *p.at_mut(3, 2) = [1.0; 3];
         *p.at_mut(9, 5) = [1.0; 3];
-        let t = table_of(&p);
+        let table = EnergyTable::new(&p);
+        let t = table.over(&p);
         assert_eq!(feasible_boundaries(&t, t.full(), Axis::X), Some((4, 9)));
         assert_eq!(feasible_boundaries(&t, t.full(), Axis::Y), Some((3, 5)));
         let mut q = Probe::constant(16, 8, [0.0; 3]);
         *q.at_mut(3, 2) = [1.0; 3];
         *q.at_mut(3, 6) = [1.0; 3];
-        let t = table_of(&q);
+        let table = EnergyTable::new(&q);
+        let t = table.over(&q);
         assert_eq!(feasible_boundaries(&t, t.full(), Axis::X), None);
         let (a, b) = split(&t, t.full(), 0.5);
         assert_eq!((t.count(a), t.count(b)), (1, 1));
@@ -240,7 +240,8 @@ mod tests {
         let mut p = Probe::constant(8, 4, [0.0; 3]);
         *p.at_mut(4, 1) = [1.0; 3];
         *p.at_mut(5, 1) = [1.0; 3];
-        let t = table_of(&p);
+        let table = EnergyTable::new(&p);
+        let t = table.over(&p);
         assert_eq!(feasible_boundaries(&t, t.full(), Axis::X), Some((5, 5)));
         let (a, b) = split(&t, t.full(), 0.5);
         assert_eq!((a.x1, b.x0), (5, 5));
@@ -249,7 +250,8 @@ mod tests {
     #[test]
     fn split_halves_energy_of_a_constant_row_band() {
         let p = Probe::constant(64, 32, [1.0; 3]);
-        let t = table_of(&p);
+        let table = EnergyTable::new(&p);
+        let t = table.over(&p);
         let (a, b) = split(&t, t.full(), 0.5);
         assert_eq!((a.x1, b.x0), (32, 32));
         let (a, _) = split(&t, t.full(), 0.25);

@@ -194,19 +194,20 @@ impl Workspace {
                 error_estimate: None,
             };
         };
+        let table = table.over(probe);
         let regions = match (settings.split, moments) {
             (Split::Variance, Some(moments)) => variance::variance_cut(
                 &variance::VarianceTables {
                     energy: table,
-                    moments,
+                    moments: moments.over(probe),
                 },
                 settings.lights,
             ),
-            _ => median::median_cut(table, settings.lights),
+            _ => median::median_cut(&table, settings.lights),
         };
         FrameCut {
             lights: place::place_lights(probe, &regions, settings.placement),
-            energetic_pixels: table.count(table.full()),
+            energetic_pixels: table.count_all(),
             error_estimate: None,
         }
     }

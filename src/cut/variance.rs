@@ -24,24 +24,29 @@
 //! make that region's split position poor but never makes a value NaN or a count wrong.
 
 use super::median::{feasible_boundaries, halves, Axis, Candidate};
-use super::sat::EnergyTable;
+use super::sat::{CoarseTable, Energy, Tabled};
 use super::Region;
-use crate::probe::Probe;
+use crate::probe::{luminance_with, Probe};
 use crate::sphere;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 
-/// Summed-area tables of e·x, e·y, e·x², e·y² (e = Y·dΩ, x and y the pixel centre's
-/// coordinates about the frame's centre), interleaved per entry.
+/// Coarse summed-area tables (see [`super::sat`]) of e·x, e·y, e·x², e·y² (e = Y·dΩ, x and
+/// y the pixel centre's coordinates about the frame's centre), queried through
+/// [`over`](Self::over) with the frame they were built from.
 #[derive(Debug, Clone, Default)]
 pub struct MomentTable {
+    table: CoarseTable<[f64; 4]>,
+    d_omega: Vec<f64>,
+    weights: [f64; 3],
     width: usize,
     height: usize,
-    table: Vec<[f64; 4]>,
+    row: Vec<[f64; 4]>,
 }
 
 impl MomentTable {
     /// The moment tables of a sanitised probe.
+    #[cfg(test)]
     #[must_use]
     pub fn new(probe: &Probe) -> Self {
         let mut t = MomentTable::default();
@@ -52,62 +57,104 @@ impl MomentTable {
     /// Rebuilds the tables for another sanitised probe, reusing their memory.
     pub fn rebuild(&mut self, probe: &Probe) {
         let (w, h) = (probe.width, probe.height);
-        let stride = w + 1;
         self.width = w;
         self.height = h;
-        self.table.resize(stride * (h + 1), [0.0; 4]);
-        self.table[..stride].fill([0.0; 4]);
-        let d_omega = sphere::row_solid_angles(w, h);
-        let (cx, cy) = (w as f64 * 0.5, h as f64 * 0.5);
+        self.weights = probe.luminance;
+        self.d_omega = sphere::row_solid_angles(w, h);
+        self.table.begin(w, h);
+        self.row.resize(w, [0.0; 4]);
         for y in 0..h {
-            let yc = y as f64 + 0.5 - cy;
-            let mut run = [0.0f64; 4];
-            let (above, here) = self.table.split_at_mut((y + 1) * stride);
-            let above = &above[y * stride..];
-            here[0] = [0.0; 4];
             for x in 0..w {
-                let e = probe.y(probe.rgb[y * w + x]) * d_omega[y];
-                let xc = x as f64 + 0.5 - cx;
-                let ex = e * xc;
-                let ey = e * yc;
-                run[0] += ex;
-                run[1] += ey;
-                run[2] += ex * xc;
-                run[3] += ey * yc;
-                let a = above[x + 1];
-                here[x + 1] = [a[0] + run[0], a[1] + run[1], a[2] + run[2], a[3] + run[3]];
+                self.row[x] = moment_of(
+                    &self.weights,
+                    &self.d_omega,
+                    w,
+                    h,
+                    probe.rgb[y * w + x],
+                    x,
+                    y,
+                );
             }
+            self.table.push_row(&self.row);
         }
+    }
+
+    /// The tables with the frame they were built from, to be queried.
+    #[must_use]
+    pub fn over<'a>(&'a self, probe: &'a Probe) -> Moments<'a> {
+        Moments {
+            table: self,
+            rgb: &probe.rgb,
+        }
+    }
+}
+
+/// (e·x, e·y, e·x², e·y²) of a pixel, with x and y its centre about the frame's centre.
+#[inline]
+fn moment_of(
+    weights: &[f64; 3],
+    d_omega: &[f64],
+    w: usize,
+    h: usize,
+    rgb: [f32; 3],
+    x: usize,
+    y: usize,
+) -> [f64; 4] {
+    let e = luminance_with(weights, rgb) * d_omega[y];
+    let xc = x as f64 + 0.5 - w as f64 * 0.5;
+    let yc = y as f64 + 0.5 - h as f64 * 0.5;
+    let (ex, ey) = (e * xc, e * yc);
+    [ex, ey, ex * xc, ey * yc]
+}
+
+/// A [`MomentTable`] with the frame it was built from.
+#[derive(Debug, Clone, Copy)]
+pub struct Moments<'a> {
+    table: &'a MomentTable,
+    rgb: &'a [[f32; 3]],
+}
+
+impl Moments<'_> {
+    #[inline]
+    fn value(&self, x: usize, y: usize) -> [f64; 4] {
+        let t = self.table;
+        moment_of(
+            &t.weights,
+            &t.d_omega,
+            t.width,
+            t.height,
+            self.rgb[y * t.width + x],
+            x,
+            y,
+        )
     }
 
     /// The table entry at grid corner (x, y), 0 ≤ x ≤ W, 0 ≤ y ≤ H.
     #[inline]
     #[must_use]
     pub fn corner(&self, x: usize, y: usize) -> [f64; 4] {
-        self.table[y * (self.width + 1) + x]
+        self.table.table.prefix(x, y, |x, y| self.value(x, y))
     }
 
     /// Σ e·x, Σ e·y, Σ e·x², Σ e·y² over the region.
     #[inline]
     #[must_use]
     pub fn moments(&self, r: Region) -> [f64; 4] {
-        let s = self.width + 1;
-        let (x0, y0, x1, y1) = (r.x0 as usize, r.y0 as usize, r.x1 as usize, r.y1 as usize);
-        let t = &self.table;
-        let (a, b, c, d) = (
-            t[y1 * s + x1],
-            t[y1 * s + x0],
-            t[y0 * s + x1],
-            t[y0 * s + x0],
-        );
-        std::array::from_fn(|k| (a[k] - b[k]) - (c[k] - d[k]))
+        self.table.table.sum(r, |x, y| self.value(x, y))
+    }
+
+    /// The table along a line of corners (see [`super::sat::CoarseTable::line`]).
+    pub fn line(&self, along: Axis, at: usize, from: usize, to: usize, out: &mut Vec<[f64; 4]>) {
+        self.table
+            .table
+            .line(along, at, from, to, |x, y| self.value(x, y), out);
     }
 }
 
 /// The energy and moment tables a variance cut consults.
 pub struct VarianceTables<'t> {
-    pub energy: &'t EnergyTable,
-    pub moments: &'t MomentTable,
+    pub energy: Energy<'t>,
+    pub moments: Moments<'t>,
 }
 
 impl VarianceTables<'_> {
@@ -115,20 +162,13 @@ impl VarianceTables<'_> {
     #[must_use]
     pub fn variance(&self, r: Region) -> f64 {
         let e = self.energy.energy(r);
-        if e <= 0.0 || self.energy.count(r) < 2 {
-            return 0.0;
-        }
-        let [mx, my, mxx, myy] = self.moments.moments(r);
-        let theta = PI * (r.y0 as f64 + r.y1 as f64) * 0.5 / self.energy.height() as f64;
-        let s = theta.sin();
-        let var_x = (mxx / e - (mx / e) * (mx / e)).max(0.0);
-        let var_y = (myy / e - (my / e) * (my / e)).max(0.0);
-        let v = s * s * var_x + var_y;
-        if v.is_finite() {
-            v
-        } else {
-            0.0
-        }
+        variance_of(
+            e,
+            self.energy.count(r),
+            self.moments.moments(r),
+            r,
+            self.energy.height(),
+        )
     }
 
     /// I(r) = E(r)·V(r): the energy-weighted squared spread of the region.
@@ -142,14 +182,74 @@ impl VarianceTables<'_> {
     /// boundary on ties: X before Y, left to right).
     #[must_use]
     pub fn split(&self, r: Region) -> (Region, Region) {
+        let h = self.energy.height();
+        let dense = self.energy.is_dense();
         let mut best: Option<(f64, Region, Region)> = None;
+        let (mut e0, mut e1, mut m0, mut m1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for axis in [Axis::X, Axis::Y] {
-            let Some((lo, hi)) = feasible_boundaries(self.energy, r, axis) else {
+            let Some((lo, hi)) = feasible_boundaries(&self.energy, r, axis) else {
                 continue;
             };
+            // The table at every boundary s on the region's two edges across the axis
+            // (rows y0 and y1 for a split in x, columns x0 and x1 for one in y), and at
+            // the region's corners: each part's sums from four of them.
+            let (near, far, start, end) = match axis {
+                Axis::X => (r.y0, r.y1, r.x0, r.x1),
+                Axis::Y => (r.x0, r.x1, r.y0, r.y1),
+            };
+            let (near, far, lo_, hi_) = (near as usize, far as usize, lo as usize, hi as usize);
+            self.energy.line(axis, near, lo_, hi_, &mut e0);
+            self.energy.line(axis, far, lo_, hi_, &mut e1);
+            self.moments.line(axis, near, lo_, hi_, &mut m0);
+            self.moments.line(axis, far, lo_, hi_, &mut m1);
+            let corner = |s: u32, across: usize| match axis {
+                Axis::X => (s as usize, across),
+                Axis::Y => (across, s as usize),
+            };
+            let e_at = |s: u32, across: usize| {
+                let (x, y) = corner(s, across);
+                self.energy.prefix(x, y)
+            };
+            let m_at = |s: u32, across: usize| {
+                let (x, y) = corner(s, across);
+                self.moments.corner(x, y)
+            };
+            let (es, ee) = (
+                (e_at(start, near), e_at(start, far)),
+                (e_at(end, near), e_at(end, far)),
+            );
+            let (ms, me) = (
+                (m_at(start, near), m_at(start, far)),
+                (m_at(end, near), m_at(end, far)),
+            );
             for s in lo..=hi {
+                let k = (s - lo) as usize;
                 let (a, b) = halves(r, axis, s);
-                let cost = self.spread(a).max(self.spread(b));
+                // Corners (c00, c10, c01, c11) of each part, c_ij at (x_i, y_j), so that
+                // its sum is (c11 − c01) − (c10 − c00), as a region's sum is.
+                let (ea, eb, ma, mb) = match axis {
+                    Axis::X => (
+                        part(es.0, e0[k], es.1, e1[k]),
+                        part(e0[k], ee.0, e1[k], ee.1),
+                        part(ms.0, m0[k], ms.1, m1[k]),
+                        part(m0[k], me.0, m1[k], me.1),
+                    ),
+                    Axis::Y => (
+                        part(es.0, es.1, e0[k], e1[k]),
+                        part(e0[k], e1[k], ee.0, ee.1),
+                        part(ms.0, ms.1, m0[k], m1[k]),
+                        part(m0[k], m1[k], me.0, me.1),
+                    ),
+                };
+                let count = |p: Region| {
+                    if dense {
+                        p.pixels()
+                    } else {
+                        self.energy.count(p)
+                    }
+                };
+                let spread = |e: f64, m: [f64; 4], p: Region| e * variance_of(e, count(p), m, p, h);
+                let cost = spread(ea, ma, a).max(spread(eb, mb, b));
                 if best.as_ref().map_or(true, |(c, _, _)| cost < *c) {
                     best = Some((cost, a, b));
                 }
@@ -168,6 +268,31 @@ impl VarianceTables<'_> {
                 halves(r, axis, s)
             }
         }
+    }
+}
+
+/// A region's sum from the table at its corners c_ij = S(x_i, y_j): (c11 − c01) − (c10 − c00).
+#[inline]
+fn part<T: Tabled>(c00: T, c10: T, c01: T, c11: T) -> T {
+    (c11.minus(c01)).minus(c10.minus(c00))
+}
+
+/// V of a region (see [`VarianceTables::variance`]) from its energy e, its count of pixels
+/// with energy and its moments, in a frame `height` rows high.
+fn variance_of(e: f64, count: u64, m: [f64; 4], r: Region, height: usize) -> f64 {
+    if e <= 0.0 || count < 2 {
+        return 0.0;
+    }
+    let [mx, my, mxx, myy] = m;
+    let theta = PI * (r.y0 as f64 + r.y1 as f64) * 0.5 / height as f64;
+    let s = theta.sin();
+    let var_x = (mxx / e - (mx / e) * (mx / e)).max(0.0);
+    let var_y = (myy / e - (my / e) * (my / e)).max(0.0);
+    let v = s * s * var_x + var_y;
+    if v.is_finite() {
+        v
+    } else {
+        0.0
     }
 }
 
@@ -206,20 +331,23 @@ pub fn variance_cut(tables: &VarianceTables, n: usize) -> Vec<Region> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::cut::sat::EnergyTable;
 
     #[test]
     fn moments_match_direct_sums() {
-        let mut p = Probe::constant(16, 8, [0.1; 3]);
+        // Across blocks of the coarse tables, with a region edge inside a block.
+        let mut p = Probe::constant(40, 24, [0.1; 3]);
         *p.at_mut(3, 2) = [5.0; 3];
-        *p.at_mut(12, 6) = [2.0, 1.0, 0.5];
+        *p.at_mut(30, 19) = [2.0, 1.0, 0.5];
         let (e, m) = (EnergyTable::new(&p), MomentTable::new(&p));
-        let r = Region::new(2, 1, 14, 7);
-        let d = sphere::row_solid_angles(16, 8);
+        let (e, m) = (e.over(&p), m.over(&p));
+        let r = Region::new(2, 1, 35, 21);
+        let d = sphere::row_solid_angles(40, 24);
         let mut direct = [0.0f64; 4];
-        for y in 1..7 {
-            for x in 2..14 {
+        for y in 1..21 {
+            for x in 2..35 {
                 let w = p.y(p.at(x, y)) * d[y];
-                let (xc, yc) = (x as f64 + 0.5 - 8.0, y as f64 + 0.5 - 4.0);
+                let (xc, yc) = (x as f64 + 0.5 - 20.0, y as f64 + 0.5 - 12.0);
                 direct[0] += w * xc;
                 direct[1] += w * yc;
                 direct[2] += w * xc * xc;
@@ -234,8 +362,8 @@ mod tests {
             );
         }
         let t = VarianceTables {
-            energy: &e,
-            moments: &m,
+            energy: e,
+            moments: m,
         };
         assert!(t.variance(r) > 0.0);
     }
@@ -248,9 +376,10 @@ mod tests {
         *p.at_mut(5, 8) = [1.0; 3];
         *p.at_mut(25, 8) = [1.0; 3];
         let (e, m) = (EnergyTable::new(&p), MomentTable::new(&p));
+        let (e, m) = (e.over(&p), m.over(&p));
         let t = VarianceTables {
-            energy: &e,
-            moments: &m,
+            energy: e,
+            moments: m,
         };
         let regions = variance_cut(&t, 2);
         assert_eq!(regions.len(), 2);

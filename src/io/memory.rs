@@ -6,10 +6,13 @@
 //! frames already in flight leave room, so the budget holds for any thread count and the
 //! output does not depend on it.
 
+use crate::cut::sat::BLOCK;
 use std::sync::Mutex;
 
-/// Bytes per pixel of the cut's tables: f64 energy and u32 count of the summed-area table.
-pub const TABLE_BYTES_PER_PIXEL: u64 = 12;
+/// Bytes per pixel of the cut's tables: the coarse summed-area tables ([`crate::cut::sat`])
+/// of f64 energy, u32 count and the variance split's four f64 moments, each two entries per
+/// [`BLOCK`] pixels.
+pub const TABLE_BYTES_PER_PIXEL: u64 = (2 * (8 + 4 + 32) as u64).div_ceil(BLOCK as u64);
 /// Bytes per pixel of a decoded RGB f32 frame.
 pub const FRAME_BYTES_PER_PIXEL: u64 = 12;
 

@@ -25,7 +25,7 @@ pub(super) fn bilinear(a: f64, b: f64, c: f64, d: f64, tx: f64, ty: f64) -> f64 
 /// S(x, y) at fractional (x, y): the bilinear interpolation of the table, exact for a
 /// piecewise-constant energy image. x may run on past W into the frame's second turn
 /// round the sphere (a cut whose seam is not at x = 0): S(x + W, y) = S(x, y) + S(W, y).
-pub(super) fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
+pub(super) fn sat_at(t: &Energy, x: f64, y: f64) -> f64 {
     let (w, h) = (t.width(), t.height());
     if x > w as f64 && w > 0 {
         return sat_at(t, x - w as f64, y) + sat_at(t, w as f64, y);
@@ -45,7 +45,7 @@ pub(super) fn sat_at(t: &EnergyTable, x: f64, y: f64) -> f64 {
 /// The moment table M(x, y) = (Σe·x, Σe·y, Σe·x², Σe·y²) over [0, x) × [0, y) at fractional
 /// (x, y), bilinear like [`sat_at`]; past x = W the second turn's pixels are counted at
 /// x + W, so a region across the seam has continuous coordinates.
-pub(super) fn moment_at(m: &MomentTable, t: &EnergyTable, x: f64, y: f64) -> [f64; 4] {
+pub(super) fn moment_at(m: &Moments, t: &Energy, x: f64, y: f64) -> [f64; 4] {
     let (w, h) = (t.width(), t.height());
     if x > w as f64 && w > 0 {
         let wf = w as f64;
@@ -73,7 +73,7 @@ pub(super) fn moment_at(m: &MomentTable, t: &EnergyTable, x: f64, y: f64) -> [f6
 
 /// The spread Σ e·|p − p̄|² of a fractional region (pixel units, x × sin θ at its centre,
 /// as [`crate::cut::variance`]), 0 when it holds no energy.
-pub(crate) fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f64 {
+pub(crate) fn frac_spread(m: &Moments, t: &Energy, r: FracRegion) -> f64 {
     let e = frac_energy(t, r);
     if e.is_nan() || e <= 0.0 {
         return 0.0;
@@ -99,7 +99,7 @@ pub(crate) fn frac_spread(m: &MomentTable, t: &EnergyTable, r: FracRegion) -> f6
 
 /// Energy of a fractional region.
 #[must_use]
-pub fn frac_energy(t: &EnergyTable, r: FracRegion) -> f64 {
+pub fn frac_energy(t: &Energy, r: FracRegion) -> f64 {
     (sat_at(t, r.x1, r.y1) - sat_at(t, r.x0, r.y1))
         - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))
 }
@@ -128,7 +128,7 @@ pub(crate) fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) 
 /// The position s along `axis` where the first part holds `fraction` of the region's
 /// energy: binary search over whole-pixel boundaries, then the exact linear solution
 /// within the pixel (energy is linear in s there).
-pub(crate) fn split_position(t: &EnergyTable, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
+pub(crate) fn split_position(t: &Energy, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
     let total = frac_energy(t, r);
     let target = fraction * total;
     let (start, end) = match axis {

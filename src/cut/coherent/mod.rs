@@ -46,8 +46,8 @@ pub use sources::*;
 pub use tree::*;
 
 use super::median::Axis;
-use super::sat::EnergyTable;
-use super::variance::MomentTable;
+use super::sat::{Energy, EnergyTable};
+use super::variance::Moments;
 use super::Light;
 use super::{variance, FrameCut, Split, Workspace};
 use crate::probe::Probe;
@@ -229,7 +229,7 @@ impl CoherentCut {
         ws.table.get_or_insert_with(Default::default).rebuild(probe);
         ws.prepare(probe, Split::Variance);
         let moments = ws.moments_for(Split::Variance);
-        let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.count(t.full()));
+        let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.over(probe).count_all());
         let Some(table) = ws.table.as_ref().filter(|_| energetic_pixels > 0) else {
             return FrameCut {
                 lights: Vec::new(),
@@ -324,7 +324,7 @@ fn cut_tabled(
     split: Split,
     previous: Option<&CutTree>,
 ) -> (FrameCut, CutTree) {
-    let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.count(t.full()));
+    let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.over(probe).count_all());
     let frame_cut = |lights| FrameCut {
         lights,
         energetic_pixels,
@@ -335,7 +335,12 @@ fn cut_tabled(
         // The kept greedy variance tree isolates a compact sun by itself (a point has no
         // spread); cutting sources out of it measured worse on every study sequence.
         Some(_) if split == Split::Variance => Sources::default(),
-        Some(table) => sources(probe, table, lights, previous.map(|p| p.sources)),
+        Some(table) => sources(
+            probe,
+            &table.over(probe),
+            lights,
+            previous.map(|p| p.sources),
+        ),
     };
     if sources.slots == 0 {
         ws.prepare(probe, split);
@@ -424,6 +429,8 @@ fn coherent_lights(
     lights: usize,
     previous: Option<&CutTree>,
 ) -> (Vec<Light>, CutTree) {
+    let moments = moments.map(|m| m.over(probe));
+    let (table, moments) = (&table.over(probe), moments.as_ref());
     if moments.is_some() {
         let (regions, greedy) = super::greedy::greedy_regions(
             table,

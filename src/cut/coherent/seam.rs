@@ -10,7 +10,7 @@ pub const BANDS: usize = 4;
 
 /// Per band of rows, the k = 1..=HARMONICS coefficients of the band's column energies E_x:
 /// Σ_x E_x e^(−2πik(x+½)/W).
-pub(crate) fn harmonics(t: &EnergyTable) -> Vec<Vec<(f64, f64)>> {
+pub(crate) fn harmonics(t: &Energy) -> Vec<Vec<(f64, f64)>> {
     let (w, h) = (t.width(), t.height());
     let trig: Vec<Vec<(f64, f64)>> = (1..=HARMONICS)
         .map(|k| {
@@ -149,7 +149,7 @@ pub(super) fn content_seam(harmonics: &[Harmonics], width: usize) -> f64 {
 /// a fixed seam. A first frame's is 0, or with `from_content` comes from its content
 /// ([`content_seam`]).
 pub(crate) fn turned_root(
-    t: &EnergyTable,
+    t: &Energy,
     previous: Option<(f64, &[Harmonics])>,
     harmonics: &[Harmonics],
     from_content: bool,

@@ -35,7 +35,7 @@ pub struct Sources {
 /// pixel give no light. At most n − 1 slots are held, so the rest of the frame keeps a
 /// light.
 #[must_use]
-pub fn sources(probe: &Probe, t: &EnergyTable, n: usize, previous: Option<usize>) -> Sources {
+pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: Option<usize>) -> Sources {
     let (w, h) = (probe.width, probe.height);
     let total = t.energy(t.full());
     if n < 2 || w == 0 || h == 0 || !(total > 0.0 && total.is_finite()) {

@@ -21,8 +21,8 @@ pub const DEAD_BAND: f64 = 0.005;
 /// as the sun moves (docs/stability.md).
 #[must_use]
 pub fn coherent_regions(
-    t: &EnergyTable,
-    moments: Option<&MomentTable>,
+    t: &Energy,
+    moments: Option<&Moments>,
     n: usize,
     previous: Option<&CutTree>,
 ) -> (Vec<FracRegion>, CutTree) {
@@ -58,10 +58,10 @@ pub fn coherent_regions(
 }
 
 pub(super) struct Coherent<'a> {
-    table: &'a EnergyTable,
+    table: &'a Energy<'a>,
     /// With moment tables, splits balance the parts' spread per light (see
     /// [`Coherent::balanced`]) instead of their energy.
-    moments: Option<&'a MomentTable>,
+    moments: Option<&'a Moments<'a>>,
     previous: Option<&'a CutTree>,
     tree: CutTree,
     leaves: Vec<FracRegion>,
@@ -75,7 +75,7 @@ impl Coherent<'_> {
     /// 2·[`DEAD_BAND`].
     fn balanced(
         &self,
-        m: &MomentTable,
+        m: &Moments,
         r: FracRegion,
         axis: Axis,
         ka: usize,
