@@ -7,7 +7,8 @@ OpenEXR C++ library), then times, on one thread each:
 
 - OpenEXR: OpenImageIO reading every frame's RGB as float (decode only);
 - probecut: `probecut extract --threads 1` on the same frames (the whole job: decode,
-  sanitise, tables, cut, lights file).
+  sanitise, tables, cut, lights file), once per frame (`--independent`, the median
+  split) and once as a sequence (the default: the coherent variance cut).
 
 and prints the median of REPEATS runs and the ratio probecut / OpenEXR per codec.
 
@@ -66,11 +67,11 @@ def time_openexr(paths):
     return time.perf_counter() - start
 
 
-def time_probecut(directory, codec, out):
+def time_probecut(directory, codec, out, mode):
     pattern = os.path.join(directory, f"{codec}.####.exr")
     start = time.perf_counter()
     subprocess.run(
-        [PROBECUT, "extract", pattern, "--threads", "1", "-q", "-o", out],
+        [PROBECUT, "extract", pattern, "--threads", "1", "-q", "-o", out] + mode,
         check=True,
     )
     return time.perf_counter() - start
@@ -87,17 +88,22 @@ def main():
     pixels = source_pixels()
     print(f"{frames} frames of 2048x1024 half RGB, one thread each, median of {repeats}")
     print()
-    print("| codec | OpenEXR decode (ms/frame) | probecut extract (ms/frame) | probecut / OpenEXR |")
-    print("|---|---:|---:|---:|")
+    print("| codec | OpenEXR decode (ms/frame) | probecut `--independent` (ms/frame) "
+          "| / OpenEXR | probecut, default (ms/frame) | / OpenEXR |")
+    print("|---|---:|---:|---:|---:|---:|")
     with tempfile.TemporaryDirectory() as d:
         for codec in CODECS:
             paths = write_frames(d, codec, pixels, frames)
             out = os.path.join(d, f"{codec}.json")
-            exr = statistics.median(time_openexr(paths) for _ in range(repeats))
-            cut = statistics.median(time_probecut(d, codec, out) for _ in range(repeats))
+            # Interleaved, so that the machine's load falls on all three alike.
+            runs = [(time_openexr(paths), time_probecut(d, codec, out, ["--independent"]),
+                     time_probecut(d, codec, out, [])) for _ in range(repeats)]
+            exr, per_frame, default = (statistics.median(r[k] for r in runs) for k in range(3))
+            ms = lambda t: f"{t / frames * 1000:.1f}"
             print(
-                f"| {codec.upper()} | {exr / frames * 1000:.1f} | {cut / frames * 1000:.1f} "
-                f"| {cut / exr:.2f}× |"
+                f"| {codec.upper()} | {ms(exr)} | {ms(per_frame)} | {per_frame / exr:.2f}× "
+                f"| {ms(default)} | {default / exr:.2f}× |",
+                flush=True,
             )
 
 

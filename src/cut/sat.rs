@@ -89,6 +89,23 @@ impl Tabled for u32 {
     }
 }
 
+/// Σ of a block's values in a row, in four interleaved lanes (independent addition chains)
+/// added in a fixed order.
+#[inline]
+fn block_sum<T: Tabled>(values: &[T]) -> T {
+    let mut lanes = [T::default(); 4];
+    let mut quads = values.chunks_exact(4);
+    for q in &mut quads {
+        for (l, &v) in lanes.iter_mut().zip(q) {
+            *l = l.plus(v);
+        }
+    }
+    for (l, &v) in lanes.iter_mut().zip(quads.remainder()) {
+        *l = l.plus(v);
+    }
+    (lanes[0].plus(lanes[1])).plus(lanes[2].plus(lanes[3]))
+}
+
 /// The partial sums of recently read blocks: slot `id mod slots` (a power of two) holds
 /// block `id`'s
 /// local table L(a, b) = Σ over its [0, a) × [0, b), for 1 ≤ a, b ≤ B.
@@ -155,9 +172,7 @@ impl<T: Tabled> CoarseTable<T> {
         let mut run = T::default();
         for (line, block) in self.at_lines.iter_mut().zip(values.chunks(BLOCK)) {
             *line = run;
-            for &v in block {
-                run = run.plus(v);
-            }
+            run = run.plus(block_sum(block));
         }
         if w % BLOCK == 0 {
             self.at_lines[w / BLOCK] = run;

@@ -63,17 +63,15 @@ impl MomentTable {
         self.d_omega = sphere::row_solid_angles(w, h);
         self.table.begin(w, h);
         self.row.resize(w, [0.0; 4]);
-        for y in 0..h {
-            for x in 0..w {
-                self.row[x] = moment_of(
-                    &self.weights,
-                    &self.d_omega,
-                    w,
-                    h,
-                    probe.rgb[y * w + x],
-                    x,
-                    y,
-                );
+        // x about the centre, per column (the same value `moment_of` computes).
+        let xc: Vec<f64> = (0..w).map(|x| x as f64 + 0.5 - w as f64 * 0.5).collect();
+        for (y, pixels) in probe.rgb.chunks_exact(w.max(1)).take(h).enumerate() {
+            let dw = self.d_omega[y];
+            let yc = y as f64 + 0.5 - h as f64 * 0.5;
+            for ((m, &p), &xc) in self.row.iter_mut().zip(pixels).zip(&xc) {
+                let e = luminance_with(&self.weights, p) * dw;
+                let (ex, ey) = (e * xc, e * yc);
+                *m = [ex, ey, ex * xc, ey * yc];
             }
             self.table.push_row(&self.row);
         }
