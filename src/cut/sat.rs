@@ -279,7 +279,8 @@ impl<T: Tabled> CoarseTable<T> {
 
     /// S(x, y) along one line of corners: for `Axis::X`, S(x, `at`) for x in `from..=to`;
     /// for `Axis::Y`, S(`at`, y) for y in `from..=to`; into `out`. The same values as
-    /// [`prefix`](Self::prefix) one corner at a time, each block looked up once.
+    /// [`prefix`](Self::prefix) one corner at a time, reading only the pixels between the
+    /// line and its blocks' edges (and not the cache).
     pub fn line(
         &self,
         along: Axis,
@@ -316,18 +317,41 @@ impl<T: Tabled> CoarseTable<T> {
                 }
             }
             if fixed > 0 {
-                self.with_block(bx, by, value, |block| {
-                    for (k, s) in out[first..first + n].iter_mut().enumerate() {
-                        let moving = start + k;
-                        if moving > 0 {
-                            let (a, b) = match along {
-                                Axis::X => (moving, fixed),
-                                Axis::Y => (fixed, moving),
-                            };
-                            *s = s.plus(block[(b - 1) * BLOCK + (a - 1)]);
+                // P from the frame's pixels between the line and the block's edge, summed
+                // in the order the block cache sums them (each row's run from the block's
+                // left edge, rows added top-down), so that the values are `prefix`'s.
+                let (x0, y0) = (bx * BLOCK, by * BLOCK);
+                let mut p = [T::default(); BLOCK];
+                match along {
+                    Axis::X => {
+                        // p[a − 1] = P(a, b) for b = `fixed`.
+                        for j in 0..fixed {
+                            let mut run = T::default();
+                            for (i, q) in p[..end - x0].iter_mut().enumerate() {
+                                run = run.plus(value(x0 + i, y0 + j));
+                                *q = q.plus(run);
+                            }
                         }
                     }
-                });
+                    Axis::Y => {
+                        // p[b − 1] = P(a, b) for a = `fixed`.
+                        let mut down = T::default();
+                        for (j, q) in p[..end - y0].iter_mut().enumerate() {
+                            let mut run = T::default();
+                            for i in 0..fixed {
+                                run = run.plus(value(x0 + i, y0 + j));
+                            }
+                            down = down.plus(run);
+                            *q = down;
+                        }
+                    }
+                }
+                for (k, s) in out[first..first + n].iter_mut().enumerate() {
+                    let moving = start + k;
+                    if moving > 0 {
+                        *s = s.plus(p[moving - 1]);
+                    }
+                }
             }
             i = end + 1;
         }
