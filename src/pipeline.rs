@@ -3,8 +3,8 @@
 
 use crate::cut::adaptive::Budget;
 use crate::cut::coherent::CoherentCut;
-use crate::cut::sat::SanitizingSink;
-use crate::cut::{self, CutSettings, FrameCut, Workspace};
+use crate::cut::sat::{EnergyTable, SanitizingSink};
+use crate::cut::{self, CutSettings, FrameCut, FrameTables, Split, Workspace};
 use crate::error::{Error, Result};
 use crate::io::frame::{read_frame, read_frame_with_header, read_header, Header, ReadOptions};
 use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
@@ -119,6 +119,28 @@ fn load_with_header(
             count,
         })?;
     Ok(LoadedFrame { probe, counts })
+}
+
+/// Reads and sanitises a frame with a known header, tabling its rows as they are decoded,
+/// and builds the rest of the tables a cut with `split` reads.
+fn load_tabled(
+    source: &FrameSource,
+    header: Header,
+    read: &ReadOptions,
+    nonfinite: NonFinite,
+    split: Split,
+) -> Result<(LoadedFrame, FrameTables)> {
+    let mut energy = EnergyTable::default();
+    let mut sink = SanitizingSink::new(&mut energy);
+    let probe = read_frame_with_header(&source.path, header, read, &mut sink)?;
+    let counts = sink
+        .finish(nonfinite)
+        .map_err(|NonFinitePixels(count)| Error::NonFinite {
+            path: source.path.clone(),
+            count,
+        })?;
+    let tables = FrameTables::with_energy(energy, &probe, split);
+    Ok((LoadedFrame { probe, counts }, tables))
 }
 
 /// Reads and sanitises a frame, then decodes it `repeats` times more for the median decode
@@ -452,12 +474,16 @@ fn extract_coherent(
         }
         Some((group, bytes))
     };
-    // A group decoded in parallel, its first frame being all[start]; its bytes go along.
+    // A group decoded and tabled in parallel, its first frame being all[start]; its bytes
+    // go along.
+    let split = coherent.split();
     let decode = |start: usize, (group, bytes): (Vec<Result<Header>>, u64)| {
-        let loaded: Vec<Result<LoadedFrame>> = group
+        let loaded: Vec<Result<(LoadedFrame, FrameTables)>> = group
             .into_par_iter()
             .zip(&all[start..])
-            .map(|(h, f)| h.and_then(|h| load_with_header(f, h, &options.read, options.nonfinite)))
+            .map(|(h, f)| {
+                h.and_then(|h| load_tabled(f, h, &options.read, options.nonfinite, split))
+            })
             .collect();
         (loaded, bytes)
     };
@@ -472,8 +498,8 @@ fn extract_coherent(
                 .zip(loaded)
                 .map(|(source, l)| match l {
                     Err(e) => Err(FailedFrame::new(source, &e)),
-                    Ok(loaded) => {
-                        let cut = coherent.cut(&loaded.probe);
+                    Ok((loaded, tables)) => {
+                        let cut = coherent.cut_prepared(&loaded.probe, tables);
                         Ok(frame_record(source, &loaded, &cut))
                     }
                 })

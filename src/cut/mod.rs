@@ -99,6 +99,31 @@ pub fn cut_probe(probe: &Probe, settings: &CutSettings) -> FrameCut {
     Workspace::default().cut(probe, settings)
 }
 
+/// The tables a frame's cut reads, built apart from the cut: a sequence's coming frames
+/// are tabled in parallel while the coherent cut, which must take frames in order, cuts
+/// the frame before ([`coherent::CoherentCut::cut_prepared`]).
+#[derive(Debug, Clone, Default)]
+pub struct FrameTables {
+    energy: sat::EnergyTable,
+    moments: Option<variance::MomentTable>,
+}
+
+impl FrameTables {
+    /// The tables of a sanitised probe for a cut with `split`.
+    #[must_use]
+    pub fn new(probe: &Probe, split: Split) -> Self {
+        FrameTables::with_energy(sat::EnergyTable::new(probe), probe, split)
+    }
+
+    /// The tables of a sanitised probe whose energy table was built as it was decoded
+    /// (through [`sat::SanitizingSink`]), for a cut with `split`.
+    #[must_use]
+    pub fn with_energy(energy: sat::EnergyTable, probe: &Probe, split: Split) -> Self {
+        let moments = (split == Split::Variance).then(|| variance::MomentTable::new(probe));
+        FrameTables { energy, moments }
+    }
+}
+
 /// The memory a cut needs (the summed-area tables), kept between frames so that a
 /// sequence allocates it once per thread rather than once per frame.
 #[derive(Debug, Clone, Default)]
@@ -106,6 +131,9 @@ pub struct Workspace {
     pub(crate) table: Option<sat::EnergyTable>,
     /// Moment tables, built only for [`Split::Variance`].
     moments: Option<variance::MomentTable>,
+    /// The tables were installed for the frame being cut ([`FrameTables`]), so
+    /// [`prepare`](Self::prepare) has nothing to build.
+    installed: bool,
     /// The coherent cut's energy table of a frame without its sources, so that the
     /// frame's own table stays as it was built.
     pub(crate) rest: Option<sat::EnergyTable>,
@@ -124,8 +152,7 @@ impl Workspace {
         policy: NonFinite,
         settings: &CutSettings,
     ) -> Result<(PixelCounts, FrameCut), crate::probe::NonFinitePixels> {
-        let table = self.table.get_or_insert_with(Default::default);
-        let counts = table.rebuild_sanitizing(probe, policy)?;
+        let counts = self.table_mut().rebuild_sanitizing(probe, policy)?;
         Ok((counts, self.cut_tabled(probe, settings)))
     }
 
@@ -142,23 +169,30 @@ impl Workspace {
         settings: &CutSettings,
         budget: &adaptive::Budget,
     ) -> Result<(PixelCounts, FrameCut), crate::probe::NonFinitePixels> {
-        let table = self.table.get_or_insert_with(Default::default);
-        let counts = table.rebuild_sanitizing(probe, policy)?;
+        let counts = self.table_mut().rebuild_sanitizing(probe, policy)?;
         Ok((counts, self.cut_budgeted(probe, settings, budget)))
     }
 
     /// Cuts a sanitised probe into lights, reusing this workspace's tables.
     pub fn cut(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
-        self.table
-            .get_or_insert_with(Default::default)
-            .rebuild(probe);
+        self.table_mut().rebuild(probe);
         self.cut_tabled(probe, settings)
     }
 
     /// The tables, for a reader to fill while it decodes (through
     /// [`sat::SanitizingSink`]); then [`cut_tabled`](Self::cut_tabled).
     pub fn table_mut(&mut self) -> &mut sat::EnergyTable {
+        self.installed = false;
         self.table.get_or_insert_with(Default::default)
+    }
+
+    /// Takes a frame's tables, built elsewhere, for the next cut of that frame.
+    pub(crate) fn install(&mut self, tables: FrameTables) {
+        self.table = Some(tables.energy);
+        if tables.moments.is_some() {
+            self.moments = tables.moments;
+        }
+        self.installed = true;
     }
 
     /// The moment tables a coherent cut with `split` balances spread by, if any.
@@ -176,9 +210,10 @@ impl Workspace {
         self.cut_prepared(probe, settings)
     }
 
-    /// Builds the tables beyond the energy table that `split` needs.
+    /// Builds the tables beyond the energy table that `split` needs (unless they were
+    /// installed with the frame's energy table).
     pub(crate) fn prepare(&mut self, probe: &Probe, split: Split) {
-        if split == Split::Variance {
+        if split == Split::Variance && !(self.installed && self.moments.is_some()) {
             self.moments
                 .get_or_insert_with(Default::default)
                 .rebuild(probe);

@@ -46,7 +46,6 @@ pub struct MomentTable {
 
 impl MomentTable {
     /// The moment tables of a sanitised probe.
-    #[cfg(test)]
     #[must_use]
     pub fn new(probe: &Probe) -> Self {
         let mut t = MomentTable::default();

@@ -49,7 +49,7 @@ use super::median::Axis;
 use super::sat::{Energy, EnergyTable};
 use super::variance::Moments;
 use super::Light;
-use super::{variance, FrameCut, Split, Workspace};
+use super::{variance, FrameCut, FrameTables, Split, Workspace};
 use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
@@ -201,11 +201,29 @@ impl CoherentCut {
     /// keeps this frame's tree for the next. A frame without energy gives no lights and
     /// leaves the history as it was.
     pub fn cut(&mut self, probe: &Probe) -> FrameCut {
+        self.workspace.table_mut().rebuild(probe);
+        self.cut_installed(probe)
+    }
+
+    /// [`cut`](Self::cut) of a frame whose tables were built ahead, for the split this cut
+    /// was made with (so that they can be built in parallel for the frames to come). The
+    /// result is the same as `cut`'s.
+    pub fn cut_prepared(&mut self, probe: &Probe, tables: FrameTables) -> FrameCut {
+        self.workspace.install(tables);
+        self.cut_installed(probe)
+    }
+
+    /// The split this cut balances its regions by.
+    #[must_use]
+    pub fn split(&self) -> Split {
+        self.split
+    }
+
+    /// The cut of a frame whose energy table the workspace holds.
+    fn cut_installed(&mut self, probe: &Probe) -> FrameCut {
         if let Some((budget, count)) = self.budget {
             return self.cut_adaptive(probe, budget, count);
         }
-        let table = self.workspace.table.get_or_insert_with(Default::default);
-        table.rebuild(probe);
         let (cut, tree) = cut_tabled(
             &mut self.workspace,
             probe,
@@ -226,7 +244,6 @@ impl CoherentCut {
     fn cut_adaptive(&mut self, probe: &Probe, budget: CountBudget, count: usize) -> FrameCut {
         let min_share = self.min_share;
         let ws = &mut self.workspace;
-        ws.table.get_or_insert_with(Default::default).rebuild(probe);
         ws.prepare(probe, Split::Variance);
         let moments = ws.moments_for(Split::Variance);
         let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.over(probe).count_all());
