@@ -112,13 +112,16 @@ fn load_with_header(
     nonfinite: NonFinite,
 ) -> Result<LoadedFrame> {
     let mut probe = read_frame_with_header(&source.path, header, read, &mut NoSink)?;
-    let counts = probe
-        .sanitize(nonfinite)
-        .map_err(|NonFinitePixels(count)| Error::NonFinite {
-            path: source.path.clone(),
-            count,
-        })?;
+    let counts = probe.sanitize(nonfinite).map_err(nonfinite_error(source))?;
     Ok(LoadedFrame { probe, counts })
+}
+
+/// The error of a frame refused for its non-finite pixels.
+fn nonfinite_error(source: &FrameSource) -> impl Fn(NonFinitePixels) -> Error + '_ {
+    |NonFinitePixels(count)| Error::NonFinite {
+        path: source.path.clone(),
+        count,
+    }
 }
 
 /// Reads and sanitises a frame with a known header, tabling its rows as they are decoded,
@@ -133,12 +136,7 @@ fn load_tabled(
     let mut energy = EnergyTable::default();
     let mut sink = SanitizingSink::new(&mut energy);
     let probe = read_frame_with_header(&source.path, header, read, &mut sink)?;
-    let counts = sink
-        .finish(nonfinite)
-        .map_err(|NonFinitePixels(count)| Error::NonFinite {
-            path: source.path.clone(),
-            count,
-        })?;
+    let counts = sink.finish(nonfinite).map_err(nonfinite_error(source))?;
     let tables = FrameTables::with_energy(energy, &probe, split);
     Ok((LoadedFrame { probe, counts }, tables))
 }
