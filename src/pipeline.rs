@@ -3,7 +3,6 @@
 
 use crate::cut::adaptive::Budget;
 use crate::cut::coherent::CoherentCut;
-use crate::cut::sat::{EnergyTable, SanitizingSink};
 use crate::cut::{self, CutSettings, FrameCut, FrameTables, Split, Workspace};
 use crate::error::{Error, Result};
 use crate::io::frame::{read_frame, read_frame_with_header, read_header, Header, ReadOptions};
@@ -133,11 +132,10 @@ fn load_tabled(
     nonfinite: NonFinite,
     split: Split,
 ) -> Result<(LoadedFrame, FrameTables)> {
-    let mut energy = EnergyTable::default();
-    let mut sink = SanitizingSink::new(&mut energy);
+    let mut tables = FrameTables::default();
+    let mut sink = tables.sink(split);
     let probe = read_frame_with_header(&source.path, header, read, &mut sink)?;
     let counts = sink.finish(nonfinite).map_err(nonfinite_error(source))?;
-    let tables = FrameTables::with_energy(energy, &probe, split);
     Ok((LoadedFrame { probe, counts }, tables))
 }
 
@@ -218,7 +216,7 @@ pub fn extract_frame_with(
         workspace
     };
     // Rows are sanitised and tabled as the reader decodes them.
-    let mut sink = SanitizingSink::new(workspace.table_mut());
+    let mut sink = workspace.sink(options.cut.split);
     let probe =
         read_frame_with_header(&source.path, header, &options.read, &mut sink).map_err(fail)?;
     let counts = sink

@@ -112,15 +112,21 @@ impl FrameTables {
     /// The tables of a sanitised probe for a cut with `split`.
     #[must_use]
     pub fn new(probe: &Probe, split: Split) -> Self {
-        FrameTables::with_energy(sat::EnergyTable::new(probe), probe, split)
+        FrameTables {
+            energy: sat::EnergyTable::new(probe),
+            moments: (split == Split::Variance).then(|| variance::MomentTable::new(probe)),
+        }
     }
 
-    /// The tables of a sanitised probe whose energy table was built as it was decoded
-    /// (through [`sat::SanitizingSink`]), for a cut with `split`.
-    #[must_use]
-    pub fn with_energy(energy: sat::EnergyTable, probe: &Probe, split: Split) -> Self {
-        let moments = (split == Split::Variance).then(|| variance::MomentTable::new(probe));
-        FrameTables { energy, moments }
+    /// A sink that sanitises a frame's rows as a reader decodes them and fills these tables
+    /// for a cut with `split`.
+    pub fn sink(&mut self, split: Split) -> sat::SanitizingSink<'_> {
+        if split == Split::Variance {
+            self.moments.get_or_insert_with(Default::default);
+        } else {
+            self.moments = None;
+        }
+        sat::SanitizingSink::with_moments(&mut self.energy, self.moments.as_mut())
     }
 }
 
@@ -177,6 +183,17 @@ impl Workspace {
     pub fn cut(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
         self.table_mut().rebuild(probe);
         self.cut_tabled(probe, settings)
+    }
+
+    /// A sink that sanitises a frame's rows as a reader decodes them and fills this
+    /// workspace's tables for a cut with `split`; then [`cut_tabled`](Self::cut_tabled) or
+    /// [`cut_budgeted`](Self::cut_budgeted).
+    pub fn sink(&mut self, split: Split) -> sat::SanitizingSink<'_> {
+        let variance = split == Split::Variance;
+        self.installed = variance;
+        let table = self.table.get_or_insert_with(Default::default);
+        let moments = variance.then(|| self.moments.get_or_insert_with(Default::default));
+        sat::SanitizingSink::with_moments(table, moments)
     }
 
     /// The tables, for a reader to fill while it decodes (through

@@ -23,6 +23,7 @@
 //! by comparing a float sum with zero.
 
 use super::median::Axis;
+use super::variance::MomentTable;
 use super::Region;
 use crate::probe::{
     feed_rows, luminance_with, sanitize_pixels, NonFinite, NonFinitePixels, PixelCounts, Probe,
@@ -599,10 +600,12 @@ impl Energy<'_> {
     }
 }
 
-/// Sanitises rows as they arrive and feeds them to an [`EnergyTable`]: the one place
-/// where a decoded frame is cleaned and tabled in a single touch of each row.
+/// Sanitises rows as they arrive and feeds them to an [`EnergyTable`] (and, for the
+/// variance split, to its [`MomentTable`]): the one place where a decoded frame is cleaned
+/// and tabled in a single touch of each row.
 pub struct SanitizingSink<'t> {
     table: &'t mut EnergyTable,
+    moments: Option<&'t mut MomentTable>,
     counts: PixelCounts,
 }
 
@@ -610,21 +613,36 @@ impl RowSink for SanitizingSink<'_> {
     fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]) {
         self.counts = PixelCounts::default();
         self.table.begin(width, height, luminance);
+        if let Some(m) = self.moments.as_mut() {
+            m.begin(width, height, luminance);
+        }
     }
 
-    /// Cleans the next row in place and adds it to the table.
+    /// Cleans the next row in place and adds it to the tables.
     fn row(&mut self, row: &mut [[f32; 3]]) {
         let c = sanitize_pixels(row);
         self.counts.negative += c.negative;
         self.counts.nonfinite += c.nonfinite;
+        let before = self.table.rows_in;
         self.table.push_row(row);
+        if let Some(m) = self.moments.as_mut() {
+            if self.table.rows_in > before {
+                m.push_energies(&self.table.scratch);
+            }
+        }
     }
 }
 
 impl<'t> SanitizingSink<'t> {
     pub fn new(table: &'t mut EnergyTable) -> Self {
+        SanitizingSink::with_moments(table, None)
+    }
+
+    /// A sink that also fills `moments` from each row's energies.
+    pub fn with_moments(table: &'t mut EnergyTable, moments: Option<&'t mut MomentTable>) -> Self {
         SanitizingSink {
             table,
+            moments,
             counts: PixelCounts::default(),
         }
     }

@@ -41,7 +41,11 @@ pub struct MomentTable {
     weights: [f64; 3],
     width: usize,
     height: usize,
+    /// x about the centre, per column (the value `moment_of` computes).
+    xc: Vec<f64>,
     row: Vec<[f64; 4]>,
+    energies: Vec<f64>,
+    rows_in: usize,
 }
 
 impl MomentTable {
@@ -56,24 +60,47 @@ impl MomentTable {
     /// Rebuilds the tables for another sanitised probe, reusing their memory.
     pub fn rebuild(&mut self, probe: &Probe) {
         let (w, h) = (probe.width, probe.height);
-        self.width = w;
-        self.height = h;
-        self.weights = probe.luminance;
-        self.d_omega = sphere::row_solid_angles(w, h);
-        self.table.begin(w, h);
-        self.row.resize(w, [0.0; 4]);
-        // x about the centre, per column (the same value `moment_of` computes).
-        let xc: Vec<f64> = (0..w).map(|x| x as f64 + 0.5 - w as f64 * 0.5).collect();
+        self.begin(w, h, probe.luminance);
+        let mut energies = std::mem::take(&mut self.energies);
+        energies.resize(w, 0.0);
         for (y, pixels) in probe.rgb.chunks_exact(w.max(1)).take(h).enumerate() {
             let dw = self.d_omega[y];
-            let yc = y as f64 + 0.5 - h as f64 * 0.5;
-            for ((m, &p), &xc) in self.row.iter_mut().zip(pixels).zip(&xc) {
-                let e = luminance_with(&self.weights, p) * dw;
-                let (ex, ey) = (e * xc, e * yc);
-                *m = [ex, ey, ex * xc, ey * yc];
+            for (e, &p) in energies.iter_mut().zip(pixels) {
+                *e = luminance_with(&self.weights, p) * dw;
             }
-            self.table.push_row(&self.row);
+            self.push_energies(&energies);
         }
+        self.energies = energies;
+    }
+
+    /// Starts tables for a `width × height` frame whose rows' energies follow, top to
+    /// bottom (e = Y·dΩ with Y = `luminance` · rgb, as [`super::sat::EnergyTable`] has them).
+    pub fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]) {
+        self.width = width;
+        self.height = height;
+        self.weights = luminance;
+        self.d_omega = sphere::row_solid_angles(width, height);
+        self.table.begin(width, height);
+        self.row.resize(width, [0.0; 4]);
+        self.xc = (0..width)
+            .map(|x| x as f64 + 0.5 - width as f64 * 0.5)
+            .collect();
+        self.rows_in = 0;
+    }
+
+    /// Takes the next row's energies e(x, y). Rows beyond the height are ignored.
+    pub fn push_energies(&mut self, energies: &[f64]) {
+        let (w, h, y) = (self.width, self.height, self.rows_in);
+        if y >= h || energies.len() != w {
+            return;
+        }
+        let yc = y as f64 + 0.5 - h as f64 * 0.5;
+        for ((m, &e), &xc) in self.row.iter_mut().zip(energies).zip(&self.xc) {
+            let (ex, ey) = (e * xc, e * yc);
+            *m = [ex, ey, ex * xc, ey * yc];
+        }
+        self.table.push_row(&self.row);
+        self.rows_in += 1;
     }
 
     /// The tables with the frame they were built from, to be queried.
@@ -363,6 +390,32 @@ mod tests {
             moments: m,
         };
         assert!(t.variance(r) > 0.0);
+    }
+
+    #[test]
+    fn moments_streamed_with_the_rows_match_moments_of_the_frame() {
+        // Rows sanitised and tabled by the sink (a negative sample among them) give the
+        // same moment tables, bit for bit, as the sanitised frame tabled afterwards.
+        let mut p = Probe::constant(37, 21, [0.2; 3]);
+        for (i, px) in p.rgb.iter_mut().enumerate() {
+            *px = [(i % 7) as f32 * 0.3, (i % 5) as f32, 0.25];
+        }
+        *p.at_mut(5, 9) = [-1.0, 2.0, 0.5];
+        let mut streamed = p.clone();
+        let (mut e, mut m) = (EnergyTable::default(), MomentTable::default());
+        let mut sink = crate::cut::sat::SanitizingSink::with_moments(&mut e, Some(&mut m));
+        crate::probe::RowSink::begin(&mut sink, 37, 21, streamed.luminance);
+        crate::probe::feed_rows(&mut streamed, 0, &mut sink);
+        sink.finish(crate::probe::NonFinite::Error).unwrap();
+        p.sanitize(crate::probe::NonFinite::Error).unwrap();
+        assert_eq!(streamed, p);
+        let reference = MomentTable::new(&p);
+        let (a, b) = (m.over(&p), reference.over(&p));
+        for y in 0..=21 {
+            for x in 0..=37 {
+                assert_eq!(a.corner(x, y), b.corner(x, y), "({x}, {y})");
+            }
+        }
     }
 
     #[test]
