@@ -196,8 +196,10 @@ impl Workspace {
         sat::SanitizingSink::with_moments(table, moments)
     }
 
-    /// The tables, for a reader to fill while it decodes (through
-    /// [`sat::SanitizingSink`]); then [`cut_tabled`](Self::cut_tabled).
+    /// The energy table alone, to rebuild from a probe or to fill through a
+    /// [`sat::SanitizingSink`] (see [`sink`](Self::sink) for both tables); then
+    /// [`cut_tabled`](Self::cut_tabled), which builds the moment tables if its split needs
+    /// them.
     pub fn table_mut(&mut self) -> &mut sat::EnergyTable {
         self.installed = false;
         self.table.get_or_insert_with(Default::default)

@@ -13,12 +13,15 @@
 //! - δR(x, Y) = Σ over [XB, x) × [0, YB): the row line, at every column of block row Y;
 //! - P, the block's own pixels [XB, x) × [YB, y), taken from the frame (a block's partial
 //!   sums are kept in a small direct-mapped cache, so that a cut probing along a region's
-//!   edge reads each block once).
+//!   edge reads each block once; a whole line of corners reads only the pixels between it
+//!   and its blocks' edges, [`CoarseTable::line`]).
 //!
 //! So the tables take 2/B entries per pixel (one byte per pixel for an f64 quantity at
 //! B = 16), filled while the rows stream in, and any prefix is exact to f64 rounding: four
 //! sums, each of non-negative terms for a non-negative v, where a full table would have
-//! one. A region of energy E in a frame of total T is good to ≈ 4ε·T/E relative.
+//! one. A region of energy E in a frame of total T is good to ≈ 4ε·T/E relative. Every
+//! value is summed in one fixed order, whatever the cache holds, so results do not depend
+//! on the order of queries or the thread count.
 //! Whether a region holds any energy at all is decided exactly, by counting pixels, never
 //! by comparing a float sum with zero.
 
@@ -108,8 +111,7 @@ fn block_sum<T: Tabled>(values: &[T]) -> T {
 }
 
 /// The partial sums of recently read blocks: slot `id mod slots` (a power of two) holds
-/// block `id`'s
-/// local table L(a, b) = Σ over its [0, a) × [0, b), for 1 ≤ a, b ≤ B.
+/// block `id`'s local table L(a, b) = Σ over its [0, a) × [0, b), for 1 ≤ a, b ≤ B.
 #[derive(Debug, Clone, Default)]
 struct BlockCache<T> {
     tags: Vec<usize>,
@@ -385,8 +387,8 @@ impl<T: Tabled> CoarseTable<T> {
 /// without leaving a side with no light in it. Most real frames have energy in every pixel
 /// ("dense"): their count is the region's area, and no count table is kept.
 ///
-/// Built row by row ([`begin`](Self::begin), [`push_row`](Self::push_row),
-/// [`finish`](Self::finish)) so that a reader can hand each row over while it is still
+/// Built row by row ([`begin`](Self::begin), then [`push_row`](Self::push_row) for each
+/// row) so that a reader can hand each row over while it is still
 /// in cache; [`rebuild`](Self::rebuild) does it for a whole probe. Queried through
 /// [`over`](Self::over), with the frame it was built from.
 #[derive(Debug, Clone, Default)]
@@ -428,7 +430,6 @@ impl EnergyTable {
         {
             self.push_row(row);
         }
-        self.finish();
     }
 
     /// Starts tables for a `width × height` frame whose rows follow, top to bottom; energy
@@ -462,9 +463,6 @@ impl EnergyTable {
         }
         self.rows_in += 1;
     }
-
-    /// Completes the tables once every row has been pushed.
-    pub fn finish(&mut self) {}
 
     /// Adds row y (whose energies are in `scratch`) to the count table, starting the table
     /// at the first row with a dark pixel: every row above it has a count of 1 per pixel.
@@ -647,13 +645,13 @@ impl<'t> SanitizingSink<'t> {
         }
     }
 
-    /// Completes the table; Err for non-finite pixels under [`NonFinite::Error`].
+    /// The sanitised pixels' counts once every row is in; Err for non-finite pixels under
+    /// [`NonFinite::Error`].
     ///
     /// # Errors
     ///
     /// [`NonFinitePixels`] (their count) under [`NonFinite::Error`].
     pub fn finish(self, policy: NonFinite) -> Result<PixelCounts, NonFinitePixels> {
-        self.table.finish();
         if self.counts.nonfinite > 0 && policy == NonFinite::Error {
             return Err(NonFinitePixels(self.counts.nonfinite));
         }
