@@ -599,7 +599,7 @@ impl Energy<'_> {
 }
 
 /// Sanitises rows as they arrive and feeds them to an [`EnergyTable`] (and, for the
-/// variance split, to its [`MomentTable`]): the one place where a decoded frame is cleaned
+/// variance split, to its moment tables): the one place where a decoded frame is cleaned
 /// and tabled in a single touch of each row.
 pub struct SanitizingSink<'t> {
     table: &'t mut EnergyTable,
