@@ -137,9 +137,10 @@ pub struct Workspace {
     pub(crate) table: Option<sat::EnergyTable>,
     /// Moment tables, built only for [`Split::Variance`].
     moments: Option<variance::MomentTable>,
-    /// The tables were installed for the frame being cut ([`FrameTables`]), so
-    /// [`prepare`](Self::prepare) has nothing to build.
-    installed: bool,
+    /// The moment tables are those of the frame whose energy table this workspace holds
+    /// (built by [`prepare`](Self::prepare), filled by a [`sink`](Self::sink), or
+    /// installed with [`FrameTables`]), so `prepare` has nothing to build.
+    moments_current: bool,
     /// The coherent cut's energy table of a frame without its sources, so that the
     /// frame's own table stays as it was built.
     pub(crate) rest: Option<sat::EnergyTable>,
@@ -190,7 +191,7 @@ impl Workspace {
     /// [`cut_budgeted`](Self::cut_budgeted).
     pub fn sink(&mut self, split: Split) -> sat::SanitizingSink<'_> {
         let variance = split == Split::Variance;
-        self.installed = variance;
+        self.moments_current = variance;
         let table = self.table.get_or_insert_with(Default::default);
         let moments = variance.then(|| self.moments.get_or_insert_with(Default::default));
         sat::SanitizingSink::with_moments(table, moments)
@@ -201,17 +202,17 @@ impl Workspace {
     /// [`cut_tabled`](Self::cut_tabled), which builds the moment tables if its split needs
     /// them.
     pub fn table_mut(&mut self) -> &mut sat::EnergyTable {
-        self.installed = false;
+        self.moments_current = false;
         self.table.get_or_insert_with(Default::default)
     }
 
     /// Takes a frame's tables, built elsewhere, for the next cut of that frame.
     pub(crate) fn install(&mut self, tables: FrameTables) {
         self.table = Some(tables.energy);
+        self.moments_current = tables.moments.is_some();
         if tables.moments.is_some() {
             self.moments = tables.moments;
         }
-        self.installed = true;
     }
 
     /// The moment tables a coherent cut with `split` balances spread by, if any.
@@ -229,13 +230,13 @@ impl Workspace {
         self.cut_prepared(probe, settings)
     }
 
-    /// Builds the tables beyond the energy table that `split` needs (unless they were
-    /// installed with the frame's energy table).
+    /// Builds the tables beyond the energy table that `split` needs, once per frame.
     pub(crate) fn prepare(&mut self, probe: &Probe, split: Split) {
-        if split == Split::Variance && !(self.installed && self.moments.is_some()) {
+        if split == Split::Variance && !self.moments_current {
             self.moments
                 .get_or_insert_with(Default::default)
                 .rebuild(probe);
+            self.moments_current = true;
         }
     }
 

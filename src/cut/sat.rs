@@ -134,8 +134,9 @@ pub struct CoarseTable<T> {
     rows: Vec<T>,
     /// While building: Σ of each column over the rows so far.
     column: Vec<T>,
-    /// While building: δC(X, y) of the next row y, and the row's prefixes at XB.
+    /// While building: δC(X, y) of the next row y, per block column.
     band: Vec<T>,
+    /// While building: the row's prefix Σ_{x < XB} at each column line.
     at_lines: Vec<T>,
     rows_in: usize,
     cache: RefCell<BlockCache<T>>,
@@ -229,7 +230,9 @@ impl<T: Tabled> CoarseTable<T> {
         s.plus(self.partial(bx, by, a, b, value))
     }
 
-    /// P: Σ over [XB, XB + a) × [YB, YB + b), from the block's cached local table.
+    /// P: Σ over [XB, XB + a) × [YB, YB + b), from the block's local table L(a, b) (entry
+    /// (b − 1)·B + (a − 1)), its cache slot filled from the frame first if it holds another
+    /// block.
     fn partial(
         &self,
         bx: usize,
@@ -238,18 +241,6 @@ impl<T: Tabled> CoarseTable<T> {
         b: usize,
         value: impl Fn(usize, usize) -> T,
     ) -> T {
-        self.with_block(bx, by, value, |block| block[(b - 1) * BLOCK + (a - 1)])
-    }
-
-    /// Calls `read` with block (X, Y)'s local table L, entry (b − 1)·B + (a − 1) holding
-    /// L(a, b), filling its cache slot from the frame first if it holds another block.
-    fn with_block<R>(
-        &self,
-        bx: usize,
-        by: usize,
-        value: impl Fn(usize, usize) -> T,
-        read: impl FnOnce(&[T]) -> R,
-    ) -> R {
         let id = by * self.bw + bx;
         let mut cache = self.cache.borrow_mut();
         let cache = &mut *cache;
@@ -277,7 +268,7 @@ impl<T: Tabled> CoarseTable<T> {
             }
             cache.tags[slot] = id;
         }
-        read(block)
+        block[(b - 1) * BLOCK + (a - 1)]
     }
 
     /// S(x, y) along one line of corners: for `Axis::X`, S(x, `at`) for x in `from..=to`;

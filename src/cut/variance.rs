@@ -207,7 +207,8 @@ impl VarianceTables<'_> {
     #[must_use]
     pub fn split(&self, r: Region) -> (Region, Region) {
         let h = self.energy.height();
-        let dense = self.energy.is_dense();
+        let spread =
+            |e: f64, m: [f64; 4], p: Region| e * variance_of(e, self.energy.count(p), m, p, h);
         let mut best: Option<(f64, Region, Region)> = None;
         let (mut e0, mut e1, mut m0, mut m1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for axis in [Axis::X, Axis::Y] {
@@ -265,14 +266,6 @@ impl VarianceTables<'_> {
                         part(m0[k], m1[k], me.0, me.1),
                     ),
                 };
-                let count = |p: Region| {
-                    if dense {
-                        p.pixels()
-                    } else {
-                        self.energy.count(p)
-                    }
-                };
-                let spread = |e: f64, m: [f64; 4], p: Region| e * variance_of(e, count(p), m, p, h);
                 let cost = spread(ea, ma, a).max(spread(eb, mb, b));
                 if best.as_ref().map_or(true, |(c, _, _)| cost < *c) {
                     best = Some((cost, a, b));
