@@ -166,38 +166,7 @@ fn phong_run(
     let [r, g, bl] = [0, 1, 2].map(|ch| &row.rgb[ch][x0..x1]);
     let mut acc = [0.0f64; 3];
     if lobe == Lobe::Phong(32) {
-        // (n·d)³², by squaring; summed in four interleaved lanes (pixel i in lane i mod 4,
-        // the lanes added in order), so that consecutive pixels' sums do not wait on each
-        // other and the lanes can share vector registers; 33/2π is applied once.
-        const LANES: usize = 4;
-        let weight = |s: f64, co: f64| {
-            let d = (a * s + b * co + c).max(0.0);
-            let d2 = d * d;
-            let d4 = d2 * d2;
-            let d8 = d4 * d4;
-            let d16 = d8 * d8;
-            d16 * d16
-        };
-        let mut lanes = [[0.0f64; LANES]; 3];
-        let n = sin.len();
-        let whole = n - n % LANES;
-        for i in (0..whole).step_by(LANES) {
-            let mut wt = [0.0f64; LANES];
-            for j in 0..LANES {
-                wt[j] = weight(sin[i + j], cos[i + j]);
-            }
-            for j in 0..LANES {
-                lanes[0][j] += wt[j] * r[i + j];
-                lanes[1][j] += wt[j] * g[i + j];
-                lanes[2][j] += wt[j] * bl[i + j];
-            }
-        }
-        for (j, i) in (whole..n).enumerate() {
-            let wt = weight(sin[i], cos[i]);
-            lanes[0][j] += wt * r[i];
-            lanes[1][j] += wt * g[i];
-            lanes[2][j] += wt * bl[i];
-        }
+        let lanes = phong32_lanes((a, b, c), sin, cos, [r, g, bl]);
         let k = 33.0 / (2.0 * std::f64::consts::PI);
         for ch in 0..3 {
             let l = &lanes[ch];
@@ -214,6 +183,86 @@ fn phong_run(
     for ch in 0..3 {
         sum[ch] += acc[ch];
     }
+}
+
+/// Interleaved lanes of the Phong-32 sum over a run: lane j holds Σ (n·d)³² L over the
+/// run's pixels i ≡ j (mod 4), per channel.
+type Lanes = [[f64; LANES]; 3];
+const LANES: usize = 4;
+
+/// Σ (n·d)³² · L over a run, in [`LANES`] interleaved lanes (pixel i in lane i mod 4), with
+/// n·d = a sin λ + b cos λ + c clamped at 0 and raised to 32 by five squarings. Consecutive
+/// pixels' sums do not wait on each other, so the lanes share vector registers.
+///
+/// On x86-64 with AVX2 the same code runs compiled for AVX2 (four lanes to a register).
+/// Rust never fuses a multiply and an add on its own, so both builds do the same
+/// operations in the same order and give the same bits.
+fn phong32_lanes(abc: (f64, f64, f64), sin: &[f64], cos: &[f64], rgb: [&[f64]; 3]) -> Lanes {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has just been found to support AVX2, the only feature the
+        // function is compiled for.
+        return unsafe { phong32_lanes_avx2(abc, sin, cos, rgb) };
+    }
+    phong32_lanes_body(abc, sin, cos, rgb)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn phong32_lanes_avx2(abc: (f64, f64, f64), sin: &[f64], cos: &[f64], rgb: [&[f64]; 3]) -> Lanes {
+    phong32_lanes_body(abc, sin, cos, rgb)
+}
+
+#[inline(always)]
+fn phong32_lanes_body(
+    (a, b, c): (f64, f64, f64),
+    sin: &[f64],
+    cos: &[f64],
+    [r, g, bl]: [&[f64]; 3],
+) -> Lanes {
+    let weight = |s: f64, co: f64| {
+        let d = (a * s + b * co + c).max(0.0);
+        let d2 = d * d;
+        let d4 = d2 * d2;
+        let d8 = d4 * d4;
+        let d16 = d8 * d8;
+        d16 * d16
+    };
+    let mut lanes = [[0.0f64; LANES]; 3];
+    let n = sin
+        .len()
+        .min(cos.len())
+        .min(r.len())
+        .min(g.len())
+        .min(bl.len());
+    let whole = n - n % LANES;
+    let (s4, c4) = (
+        sin[..whole].chunks_exact(LANES),
+        cos[..whole].chunks_exact(LANES),
+    );
+    let (r4, g4, b4) = (
+        r[..whole].chunks_exact(LANES),
+        g[..whole].chunks_exact(LANES),
+        bl[..whole].chunks_exact(LANES),
+    );
+    for ((((s, co), r), g), bl) in s4.zip(c4).zip(r4).zip(g4).zip(b4) {
+        let mut wt = [0.0f64; LANES];
+        for j in 0..LANES {
+            wt[j] = weight(s[j], co[j]);
+        }
+        for j in 0..LANES {
+            lanes[0][j] += wt[j] * r[j];
+            lanes[1][j] += wt[j] * g[j];
+            lanes[2][j] += wt[j] * bl[j];
+        }
+    }
+    for (j, i) in (whole..n).enumerate() {
+        let wt = weight(sin[i], cos[i]);
+        lanes[0][j] += wt * r[i];
+        lanes[1][j] += wt * g[i];
+        lanes[2][j] += wt * bl[i];
+    }
+    lanes
 }
 
 /// Exact lobe integral at each axis: Σ over every pixel of L dΩ · lobe(n·d), in f64.
@@ -356,6 +405,38 @@ mod tests {
                 e
             })
             .collect()
+    }
+
+    /// The Phong-32 kernel gives the same bits whichever build of it the CPU runs (AVX2 or
+    /// the portable one), for runs shorter than, equal to and longer than its lanes, so a
+    /// report does not depend on the machine it ran on.
+    #[test]
+    fn phong_kernel_builds_agree_to_the_bit() {
+        let n = 1031;
+        let mut state = 99u64;
+        let mut next = || {
+            state = state
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let lon: Vec<f64> = (0..n).map(|_| std::f64::consts::TAU * next()).collect();
+        let (sin, cos): (Vec<f64>, Vec<f64>) = lon.iter().map(|l| l.sin_cos()).unzip();
+        let rgb: [Vec<f64>; 3] = [(); 3].map(|_| (0..n).map(|_| 1e4 * next()).collect());
+        let abc = (0.6, -0.3, 0.2);
+        for len in [0, 1, 3, 4, 5, 8, 63, 1031] {
+            let planes = [&rgb[0][..len], &rgb[1][..len], &rgb[2][..len]];
+            let dispatched = phong32_lanes(abc, &sin[..len], &cos[..len], planes);
+            let portable = phong32_lanes_body(abc, &sin[..len], &cos[..len], planes);
+            assert_eq!(
+                dispatched.map(|l| l.map(f64::to_bits)),
+                portable.map(|l| l.map(f64::to_bits)),
+                "run of {len}"
+            );
+            if len >= 63 {
+                assert!(dispatched[0].iter().all(|v| *v > 0.0), "run of {len}");
+            }
+        }
     }
 
     /// The row-wise integration equals the pixel-by-pixel sum to rounding, for axes in
