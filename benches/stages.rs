@@ -44,7 +44,12 @@ fn stages(c: &mut Criterion) {
             g.bench_with_input(BenchmarkId::new(&size, n), &n, |b, &n| {
                 b.iter(|| {
                     let regions = cut::median::median_cut(black_box(&table), n);
-                    cut::place::place_lights(&probe, &regions, Placement::Centroid)
+                    cut::place::place_lights(
+                        &probe,
+                        &regions,
+                        Placement::Centroid,
+                        Some(table.placement()),
+                    )
                 })
             });
         }

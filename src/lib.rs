@@ -56,6 +56,8 @@ pub mod probe;
 pub mod report;
 pub mod sphere;
 pub mod temporal;
+#[cfg(test)]
+mod testing;
 
 pub use cut::adaptive::Budget;
 pub use cut::coherent::CoherentCut;

@@ -93,7 +93,7 @@ pub fn downsample(probe: &Probe, f: usize) -> Vec<Light> {
         }
     }
     // Blocks with no energy add nothing to any irradiance: dropped.
-    place_lights(probe, &blocks, Placement::Centroid)
+    place_lights(probe, &blocks, Placement::Centroid, None)
         .into_iter()
         .filter(|l| l.rgb != [0.0; 3])
         .collect()

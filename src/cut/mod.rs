@@ -261,7 +261,12 @@ impl Workspace {
             _ => median::median_cut(&table, settings.lights),
         };
         FrameCut {
-            lights: place::place_lights(probe, &regions, settings.placement),
+            lights: place::place_lights(
+                probe,
+                &regions,
+                settings.placement,
+                Some(table.placement()),
+            ),
             energetic_pixels: table.count_all(),
             error_estimate: None,
         }

@@ -1,6 +1,7 @@
 //! One light per region: its colour is the region's Σ L·dΩ per channel, its direction the
 //! region's energy centroid on the sphere (or the region's centre).
 
+use super::sat::BLOCK;
 use super::{Light, Placement, Region};
 use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
@@ -15,6 +16,192 @@ struct RegionSums {
     weighted_direction: DVec3,
     /// Σ e.
     energy: f64,
+}
+
+impl RegionSums {
+    /// Adds one row's kernel sums ([`accumulate_row`] with weight 1) at polar angle θ and
+    /// pixel solid angle dΩ.
+    #[inline]
+    fn add_row(&mut self, [r, g, b, y, y_sin, y_cos]: [f64; 6], st: f64, ct: f64, d_omega: f64) {
+        self.rgb[0] += r * d_omega;
+        self.rgb[1] += g * d_omega;
+        self.rgb[2] += b * d_omega;
+        self.energy += y * d_omega;
+        self.weighted_direction +=
+            sphere::row_weighted_direction(st, ct, y, y_sin, y_cos) * d_omega;
+    }
+
+    #[inline]
+    fn add(&mut self, o: &RegionSums) {
+        for ch in 0..3 {
+            self.rgb[ch] += o.rgb[ch];
+        }
+        self.energy += o.energy;
+        self.weighted_direction += o.weighted_direction;
+    }
+}
+
+/// The placement's sums over every [`BLOCK`]×[`BLOCK`] block of a frame (the last block
+/// column and row may be narrower), filled while the rows stream in. A region's light then
+/// needs the frame's pixels only along its edges, where it cuts through blocks.
+#[derive(Debug, Clone, Default)]
+pub struct PlacementBlocks {
+    width: usize,
+    height: usize,
+    /// Blocks per row of blocks.
+    bw: usize,
+    /// The sums of every block, row-major, complete for the block rows above `rows_in`.
+    blocks: Vec<RegionSums>,
+    /// The current row of blocks, as it fills.
+    band: Vec<RegionSums>,
+    /// The frame's pixel angles (kept while the size stays).
+    angles: Option<PixelAngles>,
+    rows_in: usize,
+}
+
+impl PlacementBlocks {
+    /// Starts the sums of a `width × height` frame, reusing memory.
+    pub fn begin(&mut self, width: usize, height: usize) {
+        let fits = |a: &PixelAngles| a.sin_lon.len() == width && a.sin_theta.len() == height;
+        if !self.angles.as_ref().is_some_and(fits) {
+            self.angles = Some(PixelAngles::new(width, height));
+        }
+        self.width = width;
+        self.height = height;
+        self.bw = width.div_ceil(BLOCK);
+        self.blocks.clear();
+        self.blocks
+            .resize(self.bw * height.div_ceil(BLOCK), RegionSums::default());
+        self.band.clear();
+        self.band.resize(self.bw, RegionSums::default());
+        self.rows_in = 0;
+    }
+
+    /// Adds the next row (sanitised) with its pixels' energies e = Y·dΩ (as the energy
+    /// table has them), dΩ the row's pixel solid angle. Rows beyond the height given to
+    /// `begin` are ignored.
+    pub fn push_row(&mut self, row: &[[f32; 3]], energies: &[f64], d_omega: f64) {
+        let y = self.rows_in;
+        let Some(angles) = self.angles.as_ref() else {
+            return;
+        };
+        if y >= self.height || row.len() != self.width || energies.len() != self.width {
+            return;
+        }
+        let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
+        for ((((band, px), e), sin), cos) in self
+            .band
+            .iter_mut()
+            .zip(row.chunks(BLOCK))
+            .zip(energies.chunks(BLOCK))
+            .zip(angles.sin_lon.chunks(BLOCK))
+            .zip(angles.cos_lon.chunks(BLOCK))
+        {
+            let [r, g, b] = channel_sums(px);
+            let [e, e_sin, e_cos] = energy_sums(e, sin, cos);
+            band.rgb[0] += r * d_omega;
+            band.rgb[1] += g * d_omega;
+            band.rgb[2] += b * d_omega;
+            band.energy += e;
+            band.weighted_direction += sphere::row_weighted_direction(st, ct, e, e_sin, e_cos);
+        }
+        let y1 = y + 1;
+        if y1 % BLOCK == 0 || y1 == self.height {
+            let by = y / BLOCK;
+            for (block, band) in self.blocks[by * self.bw..(by + 1) * self.bw]
+                .iter_mut()
+                .zip(&mut self.band)
+            {
+                *block = std::mem::take(band);
+            }
+        }
+        self.rows_in = y1;
+    }
+
+    /// The bytes the sums hold.
+    #[must_use]
+    pub fn bytes(&self) -> usize {
+        (self.blocks.capacity() + self.band.capacity()) * std::mem::size_of::<RegionSums>()
+            + self.angles.as_ref().map_or(0, |a| {
+                (a.sin_lon.capacity()
+                    + a.cos_lon.capacity()
+                    + a.sin_theta.capacity()
+                    + a.cos_theta.capacity())
+                    * 8
+            })
+    }
+
+    /// Whether these are the complete sums of a `width × height` frame.
+    fn complete_for(&self, width: usize, height: usize) -> bool {
+        self.width == width && self.height == height && self.rows_in == height && height > 0
+    }
+
+    /// The whole blocks inside `r`, as pixel ranges [x0, x1) × [y0, y1) on block edges
+    /// (or the frame's edge); empty ranges where none fit.
+    fn interior(&self, r: Region) -> ((usize, usize), (usize, usize)) {
+        let span = |lo: usize, hi: usize, size: usize| {
+            let a = lo.next_multiple_of(BLOCK);
+            let b = if hi == size { hi } else { hi / BLOCK * BLOCK };
+            if a < b {
+                (a, b)
+            } else {
+                (hi, hi)
+            }
+        };
+        (
+            span(r.x0 as usize, r.x1 as usize, self.width),
+            span(r.y0 as usize, r.y1 as usize, self.height),
+        )
+    }
+}
+
+/// Σ R, Σ G, Σ B over pixels, in f64: the samples in twelve lanes (four pixels' worth,
+/// lane k holding every sample ≡ k mod 12), which the compiler vectorises; the lanes of a
+/// channel are added in a fixed order.
+#[inline]
+fn channel_sums(px: &[[f32; 3]]) -> [f64; 3] {
+    const LANES: usize = 12;
+    let whole = px.len() / 4 * 4;
+    let mut l = [0.0f64; LANES];
+    for q in px[..whole].as_flattened().chunks_exact(LANES) {
+        for k in 0..LANES {
+            l[k] += q[k] as f64;
+        }
+    }
+    let mut rest = [0.0f64; 3];
+    for p in &px[whole..] {
+        for c in 0..3 {
+            rest[c] += p[c] as f64;
+        }
+    }
+    [0, 1, 2].map(|c| ((l[c] + l[c + 3]) + (l[c + 6] + l[c + 9])) + rest[c])
+}
+
+/// Σ e, Σ e sin λ and Σ e cos λ over pixels, in four lanes (pixel i in lane i mod 4)
+/// added in a fixed order.
+#[inline]
+fn energy_sums(e: &[f64], sin: &[f64], cos: &[f64]) -> [f64; 3] {
+    const LANES: usize = 4;
+    let n = e.len().min(sin.len()).min(cos.len());
+    let whole = n / LANES * LANES;
+    let mut l = [[0.0f64; LANES]; 3];
+    for ((e, s), c) in e[..whole]
+        .chunks_exact(LANES)
+        .zip(sin[..whole].chunks_exact(LANES))
+        .zip(cos[..whole].chunks_exact(LANES))
+    {
+        for j in 0..LANES {
+            l[0][j] += e[j];
+            l[1][j] += e[j] * s[j];
+            l[2][j] += e[j] * c[j];
+        }
+    }
+    for (j, i) in (whole..n).enumerate() {
+        l[0][j] += e[i];
+        l[1][j] += e[i] * sin[i];
+        l[2][j] += e[i] * cos[i];
+    }
+    l.map(|l| (l[0] + l[1]) + (l[2] + l[3]))
 }
 
 /// Adds weight × Σ over the pixels of `row` of (R, G, B, Y, Y sin λ, Y cos λ) to `acc`,
@@ -65,29 +252,56 @@ pub(crate) fn accumulate_row(
     }
 }
 
-/// Sums radiance, energy and energy-weighted direction over a region, row by row in f64.
-fn region_sums(probe: &Probe, angles: &PixelAngles, d_omega: &[f64], r: Region) -> RegionSums {
+/// Sums radiance, energy and energy-weighted direction over a region, in f64: from the
+/// whole blocks inside it, when `blocks` holds this frame's, and the frame's pixels
+/// elsewhere (row by row).
+fn region_sums(
+    probe: &Probe,
+    angles: &PixelAngles,
+    d_omega: &[f64],
+    blocks: Option<&PlacementBlocks>,
+    r: Region,
+) -> RegionSums {
+    let w = probe.width;
+    let blocks = blocks.filter(|b| b.complete_for(w, probe.height));
+    let ((ix0, ix1), (iy0, iy1)) = match blocks {
+        Some(b) => b.interior(r),
+        None => (
+            (r.x1 as usize, r.x1 as usize),
+            (r.y1 as usize, r.y1 as usize),
+        ),
+    };
     let mut sums = RegionSums::default();
     let (x0, x1) = (r.x0 as usize, r.x1 as usize);
+    // Pixels: whole rows above and below the interior, its left and right strips beside it.
+    let pixel_runs = |y: usize| -> [(usize, usize); 2] {
+        if (iy0..iy1).contains(&y) && ix0 < ix1 {
+            [(x0, ix0), (ix1, x1)]
+        } else {
+            [(x0, x1), (x1, x1)]
+        }
+    };
     for y in r.y0 as usize..r.y1 as usize {
-        let row = &probe.rgb[y * probe.width + x0..y * probe.width + x1];
         let mut acc = [0.0f64; 6];
-        accumulate_row(
-            row,
-            &angles.sin_lon[x0..x1],
-            &angles.cos_lon[x0..x1],
-            &probe.luminance,
-            1.0,
-            &mut acc,
-        );
-        let [rr, gg, bb, ys, ysin, ycos] = acc;
-        let w = d_omega[y];
-        let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
-        sums.rgb[0] += rr * w;
-        sums.rgb[1] += gg * w;
-        sums.rgb[2] += bb * w;
-        sums.energy += ys * w;
-        sums.weighted_direction += sphere::row_weighted_direction(st, ct, ys, ysin, ycos) * w;
+        for (a, b) in pixel_runs(y).into_iter().filter(|(a, b)| a < b) {
+            accumulate_row(
+                &probe.rgb[y * w + a..y * w + b],
+                &angles.sin_lon[a..b],
+                &angles.cos_lon[a..b],
+                &probe.luminance,
+                1.0,
+                &mut acc,
+            );
+        }
+        sums.add_row(acc, angles.sin_theta[y], angles.cos_theta[y], d_omega[y]);
+    }
+    if let Some(b) = blocks.filter(|_| ix0 < ix1 && iy0 < iy1) {
+        let (bx0, bx1) = (ix0 / BLOCK, ix1.div_ceil(BLOCK));
+        for by in iy0 / BLOCK..iy1.div_ceil(BLOCK) {
+            for block in &b.blocks[by * b.bw + bx0..by * b.bw + bx1] {
+                sums.add(block);
+            }
+        }
     }
     sums
 }
@@ -106,14 +320,22 @@ pub fn region_center(r: Region, width: usize, height: usize) -> DVec3 {
 /// The centroid is the normalised Σ e·d; where the region's energy is spread so evenly
 /// around the sphere that |Σ e·d| < 1e-9 Σ e (one light for a whole constant sphere),
 /// no direction is preferred and the region's centre is used.
+///
+/// `blocks`, when they are this frame's, give the sums over the whole blocks inside each
+/// region; the result is the same to rounding either way.
 #[must_use]
-pub fn place_lights(probe: &Probe, regions: &[Region], placement: Placement) -> Vec<Light> {
+pub fn place_lights(
+    probe: &Probe,
+    regions: &[Region],
+    placement: Placement,
+    blocks: Option<&PlacementBlocks>,
+) -> Vec<Light> {
     let angles = PixelAngles::new(probe.width, probe.height);
     let d_omega = sphere::row_solid_angles(probe.width, probe.height);
     regions
         .iter()
         .map(|&region| {
-            let sums = region_sums(probe, &angles, &d_omega, region);
+            let sums = region_sums(probe, &angles, &d_omega, blocks, region);
             let center = || region_center(region, probe.width, probe.height);
             let direction = match placement {
                 Placement::Center => center(),
@@ -133,4 +355,88 @@ pub fn place_lights(probe: &Probe, regions: &[Region], placement: Placement) -> 
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cut::sat::EnergyTable;
+
+    /// A frame of noise with a bright spot, `w × h`.
+    fn noise(w: usize, h: usize) -> Probe {
+        let mut lcg = crate::testing::Lcg(7);
+        let mut rgb = Vec::with_capacity(w * h);
+        for _ in 0..w * h {
+            let v = lcg.next_f32();
+            rgb.push([v, 0.3 * v + 0.2, (1.0 - v) * 0.5]);
+        }
+        rgb[(h / 2) * w + w / 3] = [3e4, 2e4, 1e4];
+        Probe::new(w, h, rgb).unwrap()
+    }
+
+    /// Regions across, along and inside block edges, at the frame's edges, and too small
+    /// to hold a whole block.
+    fn regions(w: u32, h: u32) -> Vec<Region> {
+        let mut out = vec![
+            Region::new(0, 0, w, h),
+            Region::new(0, 0, w, 1),
+            Region::new(1, 1, w - 1, h - 1),
+            Region::new(w / 3, h / 4, w, h),
+            Region::new(0, h / 2, (w / 2).max(1), h),
+        ];
+        for (x0, y0, x1, y1) in [
+            (16, 16, 32, 32),
+            (15, 17, 49, 33),
+            (3, 2, 14, 15),
+            (16, 0, 17, 40),
+        ] {
+            if x1 <= w && y1 <= h {
+                out.push(Region::new(x0, y0, x1, y1));
+            }
+        }
+        out
+    }
+
+    /// A light placed from the block sums equals the one placed from the pixels, to
+    /// rounding: colour to 1e-12 relative, direction to 1e-12.
+    #[test]
+    fn block_sums_give_the_pixels_lights() {
+        for (w, h) in [(64usize, 32usize), (50, 25), (7, 3), (100, 47), (256, 128)] {
+            let p = noise(w, h);
+            let table = EnergyTable::new(&p);
+            let blocks = table.over(&p).placement();
+            for r in regions(w as u32, h as u32) {
+                let fast = place_lights(&p, &[r], Placement::Centroid, Some(blocks));
+                let slow = place_lights(&p, &[r], Placement::Centroid, None);
+                let (f, s) = (&fast[0], &slow[0]);
+                for ch in 0..3 {
+                    let rel = (f.rgb[ch] - s.rgb[ch]).abs() / s.rgb[ch].abs();
+                    assert!(rel <= 1e-12, "{w}×{h} {r:?} channel {ch}: {rel:e}");
+                }
+                let d = (f.direction - s.direction).length();
+                assert!(d <= 1e-12, "{w}×{h} {r:?}: direction off by {d:e}");
+            }
+        }
+    }
+
+    /// Block sums of another frame size, or of a frame whose rows have not all come in,
+    /// are not used: the lights are the pixel path's, bit for bit.
+    #[test]
+    fn block_sums_of_another_frame_are_ignored() {
+        let p = noise(64, 32);
+        let other = noise(48, 32);
+        let table = EnergyTable::new(&other);
+        let mut partial = EnergyTable::default();
+        partial.begin(64, 32, p.luminance);
+        for row in p.rgb.chunks_exact(64).take(20) {
+            partial.push_row(row);
+        }
+        let r = Region::new(0, 0, 64, 32);
+        let slow = place_lights(&p, &[r], Placement::Centroid, None);
+        for blocks in [table.over(&other).placement(), partial.over(&p).placement()] {
+            let got = place_lights(&p, &[r], Placement::Centroid, Some(blocks));
+            assert_eq!(got[0].rgb.map(f64::to_bits), slow[0].rgb.map(f64::to_bits));
+            assert_eq!(got[0].direction, slow[0].direction);
+        }
+    }
 }

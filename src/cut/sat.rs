@@ -26,6 +26,7 @@
 //! by comparing a float sum with zero.
 
 use super::median::Axis;
+use super::place::PlacementBlocks;
 use super::variance::MomentTable;
 use super::Region;
 use crate::probe::{
@@ -394,6 +395,8 @@ pub struct EnergyTable {
     d_omega: Vec<f64>,
     /// Luminance weights of the frame's RGB.
     weights: [f64; 3],
+    /// The light placement's block sums.
+    placement: PlacementBlocks,
     /// The energies of the row being pushed, and its positive-energy flags.
     scratch: Vec<f64>,
     flags: Vec<u32>,
@@ -433,6 +436,7 @@ impl EnergyTable {
         self.dense = true;
         self.d_omega = sphere::row_solid_angles(width, height);
         self.energy.begin(width, height);
+        self.placement.begin(width, height);
         self.scratch.resize(width, 0.0);
     }
 
@@ -448,6 +452,7 @@ impl EnergyTable {
             *e = luminance_with(&self.weights, p) * dw;
         }
         self.energy.push_row(&self.scratch);
+        self.placement.push_row(row, &self.scratch, dw);
         let dark = self.scratch.iter().fold(false, |d, &v| d | (v == 0.0));
         if dark || !self.dense {
             self.count_row(y);
@@ -505,6 +510,7 @@ impl EnergyTable {
     pub fn bytes(&self) -> usize {
         self.energy.bytes()
             + if self.dense { 0 } else { self.count.bytes() }
+            + self.placement.bytes()
             + (self.d_omega.capacity() + self.scratch.capacity()) * 8
             + self.flags.capacity() * 4
     }
@@ -517,7 +523,13 @@ pub struct Energy<'a> {
     rgb: &'a [[f32; 3]],
 }
 
-impl Energy<'_> {
+impl<'a> Energy<'a> {
+    /// The light placement's block sums of the frame.
+    #[must_use]
+    pub fn placement(&self) -> &'a PlacementBlocks {
+        &self.table.placement
+    }
+
     /// e(x, y), exactly as it was tabled.
     #[inline]
     fn e(&self, x: usize, y: usize) -> f64 {

@@ -11,8 +11,10 @@ use std::sync::Mutex;
 
 /// Bytes per pixel of the cut's tables: the coarse summed-area tables ([`crate::cut::sat`])
 /// of f64 energy, u32 count and the variance split's four f64 moments, each two entries per
-/// [`BLOCK`] pixels.
-pub const TABLE_BYTES_PER_PIXEL: u64 = (2 * (8 + 4 + 32) as u64).div_ceil(BLOCK as u64);
+/// [`BLOCK`] pixels, and the light placement's seven f64 sums per block
+/// ([`crate::cut::place::PlacementBlocks`]).
+pub const TABLE_BYTES_PER_PIXEL: u64 =
+    (2 * (8 + 4 + 32) * BLOCK as u64 + 7 * 8).div_ceil((BLOCK * BLOCK) as u64);
 /// Bytes per pixel of a decoded RGB f32 frame.
 pub const FRAME_BYTES_PER_PIXEL: u64 = 12;
 

@@ -413,13 +413,8 @@ mod tests {
     #[test]
     fn phong_kernel_builds_agree_to_the_bit() {
         let n = 1031;
-        let mut state = 99u64;
-        let mut next = || {
-            state = state
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut lcg = crate::testing::Lcg(99);
+        let mut next = || lcg.next_f64();
         let lon: Vec<f64> = (0..n).map(|_| std::f64::consts::TAU * next()).collect();
         let (sin, cos): (Vec<f64>, Vec<f64>) = lon.iter().map(|l| l.sin_cos()).unzip();
         let rgb: [Vec<f64>; 3] = [(); 3].map(|_| (0..n).map(|_| 1e4 * next()).collect());
@@ -457,13 +452,10 @@ mod tests {
         axes.push(crate::sphere::direction_from_uv(0.0, 0.5));
         axes.push(crate::sphere::direction_from_uv(0.999, 0.01));
         for (w, h) in [(64usize, 32usize), (50, 25), (7, 3), (512, 256)] {
-            let mut state = 12345u64;
+            let mut lcg = crate::testing::Lcg(12345);
             let mut rgb = Vec::with_capacity(w * h);
             for _ in 0..w * h {
-                state = state
-                    .wrapping_mul(6364136223846793005)
-                    .wrapping_add(1442695040888963407);
-                let v = (state >> 40) as f32 / (1u64 << 24) as f32;
+                let v = lcg.next_f32();
                 rgb.push([v, 0.5 * v + 0.1, 1.0 - v]);
             }
             rgb[(h / 3) * w + w / 5] = [5e4, 4e4, 3e4];
