@@ -620,6 +620,24 @@ impl Pixels<'_> {
     }
 }
 
+/// `n` black pixels, or None if the memory cannot be had. The allocator's zeroed memory
+/// (fresh pages are zero already, so a large frame is not written twice: once with zeros,
+/// once by the decoder).
+fn zeroed_pixels(n: usize) -> Option<Vec<[f32; 3]>> {
+    if n == 0 {
+        return Some(Vec::new());
+    }
+    let layout = std::alloc::Layout::array::<[f32; 3]>(n).ok()?;
+    // SAFETY: the layout's size is not zero (n > 0 and the element is 12 bytes).
+    let ptr = unsafe { std::alloc::alloc_zeroed(layout) }.cast::<[f32; 3]>();
+    if ptr.is_null() {
+        return None;
+    }
+    // SAFETY: `ptr` comes from the global allocator with the layout of exactly n elements
+    // of this type (so capacity n), and all n are initialised: all-zero bits are 0.0f32.
+    Some(unsafe { Vec::from_raw_parts(ptr, n, n) })
+}
+
 /// Decodes an EXR whose header `meta` [`exr_declared`] has checked.
 fn read_exr(
     input: Input<'_>,
@@ -651,12 +669,9 @@ fn read_exr(
                     s.begin(size.width(), size.height(), luminance);
                 }
                 // An allocation that fails is an error of this frame, not an abort.
-                let n = size.width() * size.height();
-                let mut rgb = Vec::new();
-                let out_of_memory = rgb.try_reserve_exact(n).is_err();
-                if !out_of_memory {
-                    rgb.resize(n, [0.0; 3]);
-                }
+                let rgb = zeroed_pixels(size.width() * size.height());
+                let out_of_memory = rgb.is_none();
+                let rgb = rgb.unwrap_or_default();
                 Pixels {
                     width: size.width(),
                     rgb,
