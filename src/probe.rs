@@ -95,18 +95,28 @@ pub fn feed_rows(probe: &mut Probe, first: usize, sink: &mut dyn RowSink) {
     }
 }
 
+/// Whether every sample is in [+0, ∞): its sign bit clear and its exponent not all ones
+/// (which NaN and ∞ have, and which adding 1 to the exponent carries into the sign bit).
+/// Integer operations only, which vectorise without SSE4 (the float comparisons do not:
+/// the compiler rewrites them as class tests). −0.0 is reported, though it needs no fix.
+#[inline]
+fn all_in_zero_to_infinity(samples: &[f32]) -> bool {
+    let flags = samples.iter().fold(0u32, |acc, &c| {
+        let b = c.to_bits();
+        acc | b | ((b & 0x7F80_0000) + 0x0080_0000)
+    });
+    flags & 0x8000_0000 == 0
+}
+
 /// Sets negative samples to zero and non-finite pixels to black, and counts both.
+#[inline(always)]
 pub fn sanitize_pixels(pixels: &mut [[f32; 3]]) -> PixelCounts {
     // Most blocks of a real frame are clean: test each block with one vectorisable pass
-    // (every sample in [0, ∞); NaN fails `c >= 0`), and fix only the blocks that fail.
+    // over the samples' bits, and fix only the blocks that fail.
     const BLOCK: usize = 256;
     let mut counts = PixelCounts::default();
     for block in pixels.chunks_mut(BLOCK) {
-        let clean = block
-            .as_flattened()
-            .iter()
-            .fold(true, |ok, &c| ok & (0.0..f32::INFINITY).contains(&c));
-        if clean {
+        if all_in_zero_to_infinity(block.as_flattened()) {
             continue;
         }
         for p in block {
@@ -312,6 +322,41 @@ impl Probe {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The bit test accepts exactly [+0, ∞): every class of sample at both signs, NaNs of
+    /// any payload, and each at every position of a block.
+    #[test]
+    fn the_clean_test_accepts_exactly_zero_to_infinity() {
+        let clean = [
+            0.0,
+            f32::MIN_POSITIVE / 4.0,
+            f32::MIN_POSITIVE,
+            1.0,
+            35000.0,
+            f32::MAX,
+        ];
+        let dirty = [
+            -0.0,
+            -f32::MIN_POSITIVE / 4.0,
+            -1.0,
+            f32::MIN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NAN,
+            f32::from_bits(0x7F80_0001),
+            f32::from_bits(0xFFC0_0000),
+            f32::from_bits(0xFFFF_FFFF),
+        ];
+        assert!(all_in_zero_to_infinity(&clean));
+        assert!(all_in_zero_to_infinity(&[]));
+        for d in dirty {
+            for at in 0..clean.len() {
+                let mut v = clean.to_vec();
+                v[at] = d;
+                assert!(!all_in_zero_to_infinity(&v), "{:#x} at {at}", d.to_bits());
+            }
+        }
+    }
 
     #[test]
     fn sanitize_counts_and_clamps() {
