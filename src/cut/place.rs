@@ -80,6 +80,7 @@ impl PlacementBlocks {
     /// Adds the next row (sanitised) with its pixels' energies e = Y·dΩ (as the energy
     /// table has them), dΩ the row's pixel solid angle. Rows beyond the height given to
     /// `begin` are ignored.
+    #[inline(always)]
     pub fn push_row(&mut self, row: &[[f32; 3]], energies: &[f64], d_omega: f64) {
         let y = self.rows_in;
         let Some(angles) = self.angles.as_ref() else {
@@ -158,7 +159,7 @@ impl PlacementBlocks {
 /// Σ R, Σ G, Σ B over pixels, in f64: the samples in twelve lanes (four pixels' worth,
 /// lane k holding every sample ≡ k mod 12), which the compiler vectorises; the lanes of a
 /// channel are added in a fixed order.
-#[inline]
+#[inline(always)]
 fn channel_sums(px: &[[f32; 3]]) -> [f64; 3] {
     const LANES: usize = 12;
     let whole = px.len() / 4 * 4;
@@ -179,7 +180,7 @@ fn channel_sums(px: &[[f32; 3]]) -> [f64; 3] {
 
 /// Σ e, Σ e sin λ and Σ e cos λ over pixels, in four lanes (pixel i in lane i mod 4)
 /// added in a fixed order.
-#[inline]
+#[inline(always)]
 fn energy_sums(e: &[f64], sin: &[f64], cos: &[f64]) -> [f64; 3] {
     const LANES: usize = 4;
     let n = e.len().min(sin.len()).min(cos.len());

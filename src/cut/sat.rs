@@ -96,7 +96,7 @@ impl Tabled for u32 {
 
 /// Σ of a block's values in a row, in four interleaved lanes (independent addition chains)
 /// added in a fixed order.
-#[inline]
+#[inline(always)]
 fn block_sum<T: Tabled>(values: &[T]) -> T {
     let mut lanes = [T::default(); 4];
     let mut quads = values.chunks_exact(4);
@@ -169,6 +169,7 @@ impl<T: Tabled> CoarseTable<T> {
     }
 
     /// Takes the next row's values v(x, y), x = 0…W−1. Rows beyond the height are ignored.
+    #[inline(always)]
     pub fn push_row(&mut self, values: &[T]) {
         let (w, y) = (self.width, self.rows_in);
         if y >= self.height || values.len() != w {
@@ -442,6 +443,7 @@ impl EnergyTable {
 
     /// Takes the next row (sanitised: no negative or non-finite samples). Rows beyond the
     /// height given to `begin` are ignored.
+    #[inline(always)]
     pub fn push_row(&mut self, row: &[[f32; 3]]) {
         let (w, y) = (self.width, self.rows_in);
         if y >= self.height || row.len() != w {
@@ -620,7 +622,30 @@ impl RowSink for SanitizingSink<'_> {
     }
 
     /// Cleans the next row in place and adds it to the tables.
+    ///
+    /// On x86-64 with AVX2 the same code runs compiled for AVX2, as the exact Phong lobe
+    /// does ([`crate::measure::irradiance`]): the same operations in the same order, so
+    /// the same bits.
     fn row(&mut self, row: &mut [[f32; 3]]) {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has just been found to support AVX2, the only feature the
+            // function is compiled for.
+            return unsafe { self.row_avx2(row) };
+        }
+        self.row_body(row);
+    }
+}
+
+impl SanitizingSink<'_> {
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn row_avx2(&mut self, row: &mut [[f32; 3]]) {
+        self.row_body(row);
+    }
+
+    #[inline(always)]
+    fn row_body(&mut self, row: &mut [[f32; 3]]) {
         let c = sanitize_pixels(row);
         self.counts.negative += c.negative;
         self.counts.nonfinite += c.nonfinite;
@@ -666,6 +691,43 @@ impl<'t> SanitizingSink<'t> {
 mod tests {
     use super::*;
     use crate::probe::luminance;
+
+    /// The row sink gives the same bits whichever build of it the CPU runs (AVX2 or the
+    /// portable one): sanitised pixels, counts, and every table, on a frame with noise, a
+    /// sun, dark, negative and non-finite pixels and a width that is not a multiple of 16.
+    #[test]
+    fn row_sink_builds_agree_to_the_bit() {
+        let (w, h) = (83usize, 41usize);
+        let mut lcg = crate::testing::Lcg(5);
+        let mut rgb: Vec<[f32; 3]> = (0..w * h)
+            .map(|_| {
+                let v = lcg.next_f32();
+                [v, v * v, 1.0 - v]
+            })
+            .collect();
+        rgb[10 * w + 7] = [4e4, 3e4, 2e4];
+        rgb[3] = [0.0; 3];
+        rgb[w + 1] = [-0.25, 0.5, -0.0];
+        rgb[20 * w + 30] = [f32::NAN, 1.0, 1.0];
+        let tabled = |portable: bool| {
+            let (mut table, mut moments) = (EnergyTable::default(), MomentTable::default());
+            let mut pixels = rgb.clone();
+            let mut sink = SanitizingSink::with_moments(&mut table, Some(&mut moments));
+            sink.begin(w, h, crate::probe::LUMINANCE);
+            for row in pixels.chunks_exact_mut(w) {
+                if portable {
+                    sink.row_body(row);
+                } else {
+                    sink.row(row);
+                }
+            }
+            let counts = sink
+                .finish(NonFinite::Zero)
+                .map(|c| (c.negative, c.nonfinite));
+            format!("{pixels:?} {counts:?} {table:?} {moments:?}")
+        };
+        assert_eq!(tabled(false), tabled(true));
+    }
 
     /// S(x, y) summed pixel by pixel, the reference the coarse tables must reproduce.
     fn brute(v: &impl Fn(usize, usize) -> f64, x: usize, y: usize) -> f64 {

@@ -89,6 +89,7 @@ impl MomentTable {
     }
 
     /// Takes the next row's energies e(x, y). Rows beyond the height are ignored.
+    #[inline(always)]
     pub fn push_energies(&mut self, energies: &[f64]) {
         let (w, h, y) = (self.width, self.height, self.rows_in);
         if y >= h || energies.len() != w {
