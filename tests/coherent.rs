@@ -106,8 +106,41 @@ fn fractional_energy_is_exact_for_piecewise_constant_images() {
         x1: 40.25,
         y1: 30.5,
     };
-    let l = place_frac(&p, &[r]);
-    assert!((l[0].energy() / a - 1.0).abs() < 1e-9);
+    for blocks in [None, Some(t.placement())] {
+        let l = place_frac(&p, &[r], blocks);
+        assert!((l[0].energy() / a - 1.0).abs() < 1e-9);
+    }
+    // The table's block sums give the pixels' lights to rounding, also across the seam
+    // (columns past W in the cut's unrolled coordinates) and for regions within a block.
+    let w = p.width() as f64;
+    for r in [
+        r,
+        FracRegion {
+            x0: w - 20.5,
+            y0: 0.0,
+            x1: w + 30.25,
+            y1: 31.75,
+        },
+        FracRegion {
+            x0: 17.5,
+            y0: 17.25,
+            x1: 30.5,
+            y1: 30.0,
+        },
+    ] {
+        let (fast, slow) = (
+            place_frac(&p, &[r], Some(t.placement())),
+            place_frac(&p, &[r], None),
+        );
+        for ch in 0..3 {
+            let rel = (fast[0].rgb[ch] - slow[0].rgb[ch]).abs() / slow[0].rgb[ch];
+            assert!(rel < 1e-12, "{r:?} channel {ch}: {rel:e}");
+        }
+        assert!(
+            (fast[0].direction - slow[0].direction).length() < 1e-12,
+            "{r:?}"
+        );
+    }
 }
 
 #[test]

@@ -9,13 +9,13 @@ use glam::DVec3;
 
 /// The sums over a region that define its light.
 #[derive(Debug, Clone, Copy, Default)]
-struct RegionSums {
+pub(crate) struct RegionSums {
     /// Σ L·dΩ per channel.
-    rgb: [f64; 3],
+    pub(crate) rgb: [f64; 3],
     /// Σ e·d with e = Y·dΩ and d the pixel direction.
-    weighted_direction: DVec3,
+    pub(crate) weighted_direction: DVec3,
     /// Σ e.
-    energy: f64,
+    pub(crate) energy: f64,
 }
 
 impl RegionSums {
@@ -137,9 +137,13 @@ impl PlacementBlocks {
         self.width == width && self.height == height && self.rows_in == height && height > 0
     }
 
-    /// The whole blocks inside `r`, as pixel ranges [x0, x1) × [y0, y1) on block edges
-    /// (or the frame's edge); empty ranges where none fit.
-    fn interior(&self, r: Region) -> ((usize, usize), (usize, usize)) {
+    /// The whole blocks inside [x0, x1) × [y0, y1), as pixel ranges on block edges (or the
+    /// frame's edge); empty ranges where none fit.
+    fn interior(
+        &self,
+        (x0, x1): (usize, usize),
+        (y0, y1): (usize, usize),
+    ) -> ((usize, usize), (usize, usize)) {
         let span = |lo: usize, hi: usize, size: usize| {
             let a = lo.next_multiple_of(BLOCK);
             let b = if hi == size { hi } else { hi / BLOCK * BLOCK };
@@ -149,10 +153,7 @@ impl PlacementBlocks {
                 (hi, hi)
             }
         };
-        (
-            span(r.x0 as usize, r.x1 as usize, self.width),
-            span(r.y0 as usize, r.y1 as usize, self.height),
-        )
+        (span(x0, x1, self.width), span(y0, y1, self.height))
     }
 }
 
@@ -253,27 +254,25 @@ pub(crate) fn accumulate_row(
     }
 }
 
-/// Sums radiance, energy and energy-weighted direction over a region, in f64: from the
-/// whole blocks inside it, when `blocks` holds this frame's, and the frame's pixels
-/// elsewhere (row by row).
-fn region_sums(
+/// Sums radiance, energy and energy-weighted direction over the pixels [x0, x1) × [y0, y1)
+/// of a frame, in f64: from the whole blocks inside it, when `blocks` holds this frame's,
+/// and the frame's pixels elsewhere (row by row).
+pub(crate) fn rect_sums(
     probe: &Probe,
     angles: &PixelAngles,
     d_omega: &[f64],
     blocks: Option<&PlacementBlocks>,
-    r: Region,
+    (x0, x1): (usize, usize),
+    (y0, y1): (usize, usize),
 ) -> RegionSums {
     let w = probe.width;
     let blocks = blocks.filter(|b| b.complete_for(w, probe.height));
     let ((ix0, ix1), (iy0, iy1)) = match blocks {
-        Some(b) => b.interior(r),
-        None => (
-            (r.x1 as usize, r.x1 as usize),
-            (r.y1 as usize, r.y1 as usize),
-        ),
+        Some(b) => b.interior((x0, x1), (y0, y1)),
+        None => ((x1, x1), (y1, y1)),
     };
     let mut sums = RegionSums::default();
-    let (x0, x1) = (r.x0 as usize, r.x1 as usize);
+
     // Pixels: whole rows above and below the interior, its left and right strips beside it.
     let pixel_runs = |y: usize| -> [(usize, usize); 2] {
         if (iy0..iy1).contains(&y) && ix0 < ix1 {
@@ -282,7 +281,7 @@ fn region_sums(
             [(x0, x1), (x1, x1)]
         }
     };
-    for y in r.y0 as usize..r.y1 as usize {
+    for y in y0..y1 {
         let mut acc = [0.0f64; 6];
         for (a, b) in pixel_runs(y).into_iter().filter(|(a, b)| a < b) {
             accumulate_row(
@@ -305,6 +304,25 @@ fn region_sums(
         }
     }
     sums
+}
+
+/// [`rect_sums`] over a region.
+fn region_sums(
+    probe: &Probe,
+    angles: &PixelAngles,
+    d_omega: &[f64],
+    blocks: Option<&PlacementBlocks>,
+    r: Region,
+) -> RegionSums {
+    let span = |a: u32, b: u32| (a as usize, b as usize);
+    rect_sums(
+        probe,
+        angles,
+        d_omega,
+        blocks,
+        span(r.x0, r.x1),
+        span(r.y0, r.y1),
+    )
 }
 
 /// Direction through the centre of a region.

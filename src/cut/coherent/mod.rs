@@ -409,7 +409,7 @@ fn cut_tabled(
         .unzip();
     // Each pixel holds energy (it is above the source threshold), so place_frac keeps
     // every one, in order: its direction and region, with the part as its rgb.
-    let placed = place_frac(probe, &pixels);
+    let placed = place_frac(probe, &pixels, None);
     out.extend(
         placed
             .into_iter()
@@ -462,8 +462,8 @@ fn coherent_lights(
             greedy: Some(greedy),
             ..Default::default()
         };
-        return (place_frac(probe, &regions), tree);
+        return (place_frac(probe, &regions, Some(table.placement())), tree);
     }
     let (regions, tree) = coherent_regions(table, moments, lights, previous);
-    (place_frac(probe, &regions), tree)
+    (place_frac(probe, &regions, Some(table.placement())), tree)
 }

@@ -30,8 +30,16 @@ pub(super) fn accumulate(
 /// One light per fractional region: Σ coverage · L · dΩ per channel, and the energy
 /// centroid on the sphere (the region's centre where the energy has no direction). Lights
 /// without energy are left out.
+///
+/// The region's whole pixels (whole rows, whole columns) are summed by
+/// [`rect_sums`](crate::cut::place::rect_sums), from `blocks` where they are this frame's;
+/// the partly covered rows and columns around them pixel by pixel, weighted.
 #[must_use]
-pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
+pub fn place_frac(
+    probe: &Probe,
+    regions: &[FracRegion],
+    blocks: Option<&crate::cut::place::PlacementBlocks>,
+) -> Vec<Light> {
     let (w, h) = (probe.width, probe.height);
     let angles = PixelAngles::new(w, h);
     let d_omega = sphere::row_solid_angles(w, h);
@@ -47,6 +55,28 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
         let full_start = (r.x0.ceil() as usize).clamp(start, end);
         let full_end = (r.x1.floor() as usize).clamp(full_start, end);
         let partial = (start..full_start).chain(full_end..end);
+        // Whole columns, as at most two runs of frame columns (before and after W).
+        let whole_columns = [(full_start, full_end.min(w)), (full_start.max(w), full_end)]
+            .into_iter()
+            .filter(|(lo, hi)| lo < hi)
+            .map(move |(lo, hi)| if lo < w { (lo, hi) } else { (lo - w, hi - w) });
+        // Whole rows: coverage 1 exactly.
+        let whole_rows = (r.y0.ceil() as usize).min(h)..(r.y1.floor() as usize).min(h);
+        for (lo, hi) in whole_columns.clone().filter(|_| !whole_rows.is_empty()) {
+            let core = crate::cut::place::rect_sums(
+                probe,
+                &angles,
+                &d_omega,
+                blocks,
+                (lo, hi),
+                (whole_rows.start, whole_rows.end),
+            );
+            for ch in 0..3 {
+                rgb[ch] += core.rgb[ch];
+            }
+            energy += core.energy;
+            dir += core.weighted_direction;
+        }
         for y in ys {
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
             if wy == 0.0 {
@@ -54,19 +84,9 @@ pub fn place_frac(probe: &Probe, regions: &[FracRegion]) -> Vec<Light> {
             }
             let row = &probe.rgb[y * w..(y + 1) * w];
             let mut acc = [0.0f64; 6];
-            // Whole columns, as at most two runs of frame columns (before and after W).
-            for (lo, hi) in [(full_start, full_end.min(w)), (full_start.max(w), full_end)] {
-                if lo < hi {
-                    let px = if lo < w { lo } else { lo - w };
-                    accumulate(
-                        &row[px..px + (hi - lo)],
-                        px,
-                        &angles,
-                        &probe.luminance,
-                        1.0,
-                        &mut acc,
-                    );
-                }
+            let in_core = whole_rows.contains(&y);
+            for (px, hi) in whole_columns.clone().filter(|_| !in_core) {
+                accumulate(&row[px..hi], px, &angles, &probe.luminance, 1.0, &mut acc);
             }
             for x in partial.clone() {
                 let wx = coverage(x, r.x0, r.x1);
