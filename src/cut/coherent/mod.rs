@@ -370,13 +370,16 @@ fn cut_tabled(
     // The sources, each a light of (its weight of) its own pixel; the rest of the
     // frame, without them, cut coherently for the lights left.
     let w = probe.width;
-    let mut rest = probe.clone();
-    for &(i, weight) in &sources.pixels {
-        let keep = (1.0 - weight) as f32;
-        rest.rgb[i] = rest.rgb[i].map(|c| c * keep);
-    }
-    let mut rest_table = ws.rest.take().unwrap_or_default();
-    rest_table.rebuild(&rest);
+    let (mut rest, mut rest_table) = ws.rest.take().unwrap_or_else(|| {
+        let empty = Probe {
+            width: 0,
+            height: 0,
+            rgb: Vec::new(),
+            luminance: probe.luminance,
+        };
+        (empty, EnergyTable::default())
+    });
+    rest_of(probe, &sources.pixels, &mut rest, &mut rest_table);
     ws.prepare(&rest, split);
     let (mut out, mut tree) = coherent_lights(
         &rest,
@@ -385,7 +388,6 @@ fn cut_tabled(
         lights - sources.slots,
         previous,
     );
-    ws.rest = Some(rest_table);
     tree.sources = sources.slots;
     // What the rest lost of each source pixel, radiance × solid angle: rest and
     // sources sum to the frame. (A weight too small to change the f32 pixel leaves
@@ -407,6 +409,7 @@ fn cut_tabled(
             part.iter().any(|&c| c > 0.0).then_some((pixel, part))
         })
         .unzip();
+    ws.rest = Some((rest, rest_table));
     // Each pixel holds energy (it is above the source threshold), so place_frac keeps
     // every one, in order: its direction and region, with the part as its rgb.
     let placed = place_frac(probe, &pixels, None);
@@ -417,6 +420,34 @@ fn cut_tabled(
             .map(|(l, rgb)| Light { rgb, ..l }),
     );
     (frame_cut(out), tree)
+}
+
+/// The frame without its sources, into `rest` (its memory reused), with its energy table:
+/// each source pixel i keeps (1 − its weight) of itself. One pass: each row is copied,
+/// dimmed and tabled while it is in cache.
+fn rest_of(probe: &Probe, sources: &[(usize, f64)], rest: &mut Probe, table: &mut EnergyTable) {
+    let (w, h) = (probe.width, probe.height);
+    // In pixel order; a pixel listed twice is dimmed twice, in the order listed.
+    let mut dimmed: Vec<(usize, f32)> = sources
+        .iter()
+        .map(|&(i, weight)| (i, (1.0 - weight) as f32))
+        .collect();
+    dimmed.sort_by_key(|&(i, _)| i);
+    let mut dimmed = dimmed.into_iter().peekable();
+    rest.width = w;
+    rest.height = h;
+    rest.luminance = probe.luminance;
+    rest.rgb.clear();
+    rest.rgb.reserve(probe.rgb.len());
+    table.begin(w, h, probe.luminance);
+    for (y, row) in probe.rgb.chunks_exact(w.max(1)).take(h).enumerate() {
+        let start = rest.rgb.len();
+        rest.rgb.extend_from_slice(row);
+        while let Some((i, keep)) = dimmed.next_if(|&(i, _)| i < (y + 1) * w) {
+            rest.rgb[i] = rest.rgb[i].map(|c| c * keep);
+        }
+        table.push_row(&rest.rgb[start..]);
+    }
 }
 
 /// `lights` with those under the minimum share `share` merged away, each light's share
