@@ -12,7 +12,9 @@ OpenEXR C++ library), then times, on one thread each:
 
 and prints the median of REPEATS runs and the ratio probecut / OpenEXR per codec.
 
-    cargo build --release && python3 benches/against_openexr.py [FRAMES] [REPEATS]
+    cargo build --release && python3 benches/against_openexr.py [FRAMES] [REPEATS] [PROBECUT]
+
+PROBECUT defaults to target/release/probecut (another build can be timed against it).
 
 Needs `pip install openimageio numpy`. The frames go to a temporary directory.
 """
@@ -71,22 +73,27 @@ def time_probecut(directory, codec, out, mode):
     pattern = os.path.join(directory, f"{codec}.####.exr")
     start = time.perf_counter()
     subprocess.run(
-        [PROBECUT, "extract", pattern, "--threads", "1", "-q", "-o", out] + mode,
+        [probecut_binary(), "extract", pattern, "--threads", "1", "-q", "-o", out] + mode,
         check=True,
     )
     return time.perf_counter() - start
 
 
+def probecut_binary():
+    return sys.argv[3] if len(sys.argv) > 3 else PROBECUT
+
+
 def main():
     frames = int(sys.argv[1]) if len(sys.argv) > 1 else 8
     repeats = int(sys.argv[2]) if len(sys.argv) > 2 else 3
-    if not os.path.exists(PROBECUT):
+    if not os.path.exists(probecut_binary()):
         sys.exit("build probecut first: cargo build --release")
     # One thread for OpenEXR too: its own pool and OpenImageIO's.
     oiio.attribute("threads", 1)
     oiio.attribute("exr_threads", 1)
     pixels = source_pixels()
-    print(f"{frames} frames of 2048x1024 half RGB, one thread each, median of {repeats}")
+    print(f"{frames} frames of 2048x1024 half RGB, one thread each, median of {repeats}, "
+          f"{probecut_binary()}")
     print()
     print("| codec | OpenEXR decode (ms/frame) | probecut `--independent` (ms/frame) "
           "| / OpenEXR | probecut, default (ms/frame) | / OpenEXR |")
