@@ -54,6 +54,7 @@ pub mod picture;
 pub mod pipeline;
 pub mod probe;
 pub mod report;
+mod simd;
 pub mod sphere;
 pub mod temporal;
 #[cfg(test)]

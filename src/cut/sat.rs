@@ -443,8 +443,17 @@ impl EnergyTable {
 
     /// Takes the next row (sanitised: no negative or non-finite samples). Rows beyond the
     /// height given to `begin` are ignored.
-    #[inline(always)]
+    ///
+    /// Compiled for AVX2 where the CPU has it ([`crate::simd::wide`], the same bits).
     pub fn push_row(&mut self, row: &[[f32; 3]]) {
+        crate::simd::wide(
+            #[inline(always)]
+            || self.push_row_body(row),
+        );
+    }
+
+    #[inline(always)]
+    pub(crate) fn push_row_body(&mut self, row: &[[f32; 3]]) {
         let (w, y) = (self.width, self.rows_in);
         if y >= self.height || row.len() != w {
             return;
@@ -623,34 +632,23 @@ impl RowSink for SanitizingSink<'_> {
 
     /// Cleans the next row in place and adds it to the tables.
     ///
-    /// On x86-64 with AVX2 the same code runs compiled for AVX2, as the exact Phong lobe
-    /// does ([`crate::measure::irradiance`]): the same operations in the same order, so
-    /// the same bits.
+    /// Compiled for AVX2 where the CPU has it ([`crate::simd::wide`], the same bits).
     fn row(&mut self, row: &mut [[f32; 3]]) {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx2") {
-            // SAFETY: the CPU has just been found to support AVX2, the only feature the
-            // function is compiled for.
-            return unsafe { self.row_avx2(row) };
-        }
-        self.row_body(row);
+        crate::simd::wide(
+            #[inline(always)]
+            || self.row_body(row),
+        );
     }
 }
 
 impl SanitizingSink<'_> {
-    #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
-    fn row_avx2(&mut self, row: &mut [[f32; 3]]) {
-        self.row_body(row);
-    }
-
     #[inline(always)]
     fn row_body(&mut self, row: &mut [[f32; 3]]) {
         let c = sanitize_pixels(row);
         self.counts.negative += c.negative;
         self.counts.nonfinite += c.nonfinite;
         let before = self.table.rows_in;
-        self.table.push_row(row);
+        self.table.push_row_body(row);
         if let Some(m) = self.moments.as_mut() {
             if self.table.rows_in > before {
                 m.push_energies(&self.table.scratch);

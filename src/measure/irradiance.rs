@@ -192,25 +192,13 @@ const LANES: usize = 4;
 
 /// Σ (n·d)³² · L over a run, in [`LANES`] interleaved lanes (pixel i in lane i mod 4), with
 /// n·d = a sin λ + b cos λ + c clamped at 0 and raised to 32 by five squarings. Consecutive
-/// pixels' sums do not wait on each other, so the lanes share vector registers.
-///
-/// On x86-64 with AVX2 the same code runs compiled for AVX2 (four lanes to a register).
-/// Rust never fuses a multiply and an add on its own, so both builds do the same
-/// operations in the same order and give the same bits.
+/// pixels' sums do not wait on each other, so the lanes share vector registers
+/// ([`simd::wide`](crate::simd::wide): four lanes to a register with AVX2, the same bits).
 fn phong32_lanes(abc: (f64, f64, f64), sin: &[f64], cos: &[f64], rgb: [&[f64]; 3]) -> Lanes {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU has just been found to support AVX2, the only feature the
-        // function is compiled for.
-        return unsafe { phong32_lanes_avx2(abc, sin, cos, rgb) };
-    }
-    phong32_lanes_body(abc, sin, cos, rgb)
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn phong32_lanes_avx2(abc: (f64, f64, f64), sin: &[f64], cos: &[f64], rgb: [&[f64]; 3]) -> Lanes {
-    phong32_lanes_body(abc, sin, cos, rgb)
+    crate::simd::wide(
+        #[inline(always)]
+        || phong32_lanes_body(abc, sin, cos, rgb),
+    )
 }
 
 #[inline(always)]
