@@ -839,3 +839,81 @@ fn read_hdr(path: &Path, mut decoder: image::codecs::hdr::HdrDecoder<Reader<'_>>
     let rgb = img.pixels().map(|p| p.0).collect();
     frame_of(path, w as usize, h as usize, rgb)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Rows handed over while the pixels come in order, as a sink sees them.
+    #[derive(Default)]
+    struct Rows(Vec<Vec<[f32; 3]>>);
+
+    impl RowSink for Rows {
+        fn begin(&mut self, _: usize, _: usize, _: [f64; 3]) {}
+        fn row(&mut self, row: &mut [[f32; 3]]) {
+            self.0.push(row.to_vec());
+        }
+    }
+
+    /// The frame the decoder leaves for pixel writes in any order, in the allocator's
+    /// zeroed memory: every written pixel holds its last value, every other one is black,
+    /// and writes below the frame are dropped; the rows handed over while in order are
+    /// the finished rows.
+    #[test]
+    fn pixels_in_any_order_fill_a_black_frame() {
+        let (w, h) = (5usize, 4usize);
+        let value = |x: usize, y: usize, pass: usize| [x as f32, y as f32, pass as f32 + 1.0];
+        let in_order: Vec<(usize, usize)> =
+            (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).collect();
+        let tiles: Vec<(usize, usize)> = [(0, 3), (3, 5)]
+            .into_iter()
+            .flat_map(|(a, b)| (0..h).flat_map(move |y| (a..b).map(move |x| (x, y))))
+            .collect();
+        let bottom_up: Vec<(usize, usize)> = (0..h)
+            .rev()
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .collect();
+        let holes: Vec<(usize, usize)> = in_order
+            .iter()
+            .copied()
+            .filter(|&(x, y)| (x + 2 * y) % 3 != 0)
+            .collect();
+        let twice: Vec<(usize, usize)> = in_order.iter().chain(&in_order[3..9]).copied().collect();
+        let outside = vec![(0, 0), (0, h), (2, h + 1), (1, 0)];
+        for (name, order) in [
+            ("in order", in_order),
+            ("tiles", tiles),
+            ("bottom up", bottom_up),
+            ("holes", holes),
+            ("twice", twice),
+            ("outside", outside),
+        ] {
+            let mut expected = vec![[0.0f32; 3]; w * h];
+            let mut sink = Rows::default();
+            let mut px = Pixels {
+                width: w,
+                rgb: zeroed_pixels(w * h).unwrap(),
+                sink: Some(&mut sink),
+                rows_out: 0,
+                in_order: true,
+                out_of_memory: false,
+            };
+            let mut seen = std::collections::HashMap::new();
+            for (x, y) in order {
+                let pass = seen.entry((x, y)).and_modify(|p| *p += 1).or_insert(0);
+                px.set(x, y, value(x, y, *pass));
+                if x < w && y < h {
+                    expected[y * w + x] = value(x, y, *pass);
+                }
+            }
+            let rows_out = px.rows_out;
+            assert_eq!(px.rgb, expected, "{name}");
+            for (y, row) in sink.0.iter().enumerate().take(rows_out) {
+                let done: Vec<[f32; 3]> = (0..w).map(|x| expected[y * w + x]).collect();
+                if name == "in order" || name == "tiles" {
+                    assert_eq!(*row, done, "{name}: row {y}");
+                }
+            }
+        }
+    }
+}
