@@ -22,7 +22,13 @@ impl RegionSums {
     /// Adds one row's kernel sums ([`accumulate_row`] with weight 1) at polar angle θ and
     /// pixel solid angle dΩ.
     #[inline]
-    fn add_row(&mut self, [r, g, b, y, y_sin, y_cos]: [f64; 6], st: f64, ct: f64, d_omega: f64) {
+    pub(crate) fn add_row(
+        &mut self,
+        [r, g, b, y, y_sin, y_cos]: [f64; 6],
+        st: f64,
+        ct: f64,
+        d_omega: f64,
+    ) {
         self.rgb[0] += r * d_omega;
         self.rgb[1] += g * d_omega;
         self.rgb[2] += b * d_omega;
@@ -31,8 +37,9 @@ impl RegionSums {
             sphere::row_weighted_direction(st, ct, y, y_sin, y_cos) * d_omega;
     }
 
+    /// Adds another part's sums.
     #[inline]
-    fn add(&mut self, o: &RegionSums) {
+    pub(crate) fn add(&mut self, o: &RegionSums) {
         for ch in 0..3 {
             self.rgb[ch] += o.rgb[ch];
         }

@@ -1,6 +1,7 @@
 //! Placement: one light per fractional region, its pixels weighted by coverage.
 
 use super::*;
+use crate::cut::place::{rect_sums, RegionSums};
 
 /// Coverage of pixel i by [lo, hi): the length of [i, i + 1) ∩ [lo, hi).
 pub(super) fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
@@ -45,7 +46,7 @@ pub fn place_frac(
     let d_omega = sphere::row_solid_angles(w, h);
     let mut out = Vec::with_capacity(regions.len());
     for r in regions {
-        let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0f64);
+        let mut sums = RegionSums::default();
         let ys = r.y0.floor() as usize..(r.y1.ceil() as usize).min(h);
         // Columns in the cut's unrolled coordinates (past W after a moved seam): whole
         // columns [full_start, full_end), and at most one partly covered column at either
@@ -63,7 +64,7 @@ pub fn place_frac(
         // Whole rows: coverage 1 exactly.
         let whole_rows = (r.y0.ceil() as usize).min(h)..(r.y1.floor() as usize).min(h);
         for (lo, hi) in whole_columns.clone().filter(|_| !whole_rows.is_empty()) {
-            let core = crate::cut::place::rect_sums(
+            let core = rect_sums(
                 probe,
                 &angles,
                 &d_omega,
@@ -71,11 +72,7 @@ pub fn place_frac(
                 (lo, hi),
                 (whole_rows.start, whole_rows.end),
             );
-            for ch in 0..3 {
-                rgb[ch] += core.rgb[ch];
-            }
-            energy += core.energy;
-            dir += core.weighted_direction;
+            sums.add(&core);
         }
         for y in ys {
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
@@ -102,14 +99,13 @@ pub fn place_frac(
                     );
                 }
             }
-            let [sr, sg, sb, sy, ssin, scos] = acc;
-            rgb[0] += sr * wy;
-            rgb[1] += sg * wy;
-            rgb[2] += sb * wy;
-            energy += sy * wy;
-            let (st, ct) = (angles.sin_theta[y], angles.cos_theta[y]);
-            dir += sphere::row_weighted_direction(st, ct, sy, ssin, scos) * wy;
+            sums.add_row(acc, angles.sin_theta[y], angles.cos_theta[y], wy);
         }
+        let RegionSums {
+            rgb,
+            weighted_direction: dir,
+            energy,
+        } = sums;
         if energy.is_nan() || energy <= 0.0 {
             continue;
         }
