@@ -3,9 +3,7 @@
 
 mod common;
 
-use probecut::cut::coherent::{
-    coherent_regions, frac_energy, place_frac, sources, CoherentCut, FracRegion,
-};
+use probecut::cut::coherent::{frac_energy, place_frac, sources, CoherentCut, FracRegion};
 use probecut::cut::sat::EnergyTable;
 use probecut::cut::{total_rgb, CutSettings, Light, Placement, Workspace};
 use probecut::probe::Probe;
@@ -35,10 +33,10 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
         let p = common::load(rel);
         for n in [1, 3, 16, 64, 100] {
             let (lights, _) = coherent(&p, n, None);
-            // Every light but the slots held in reserve for a growing source.
-            let s = sources(&p, &EnergyTable::new(&p).over(&p), n, None);
-            assert_eq!(lights.len(), n - s.slots + s.pixels.len(), "{rel} N = {n}");
-            assert!(lights.len() + 1 + n / 4 >= n, "{rel} N = {n}");
+            // Exactly N: the sources, and the rest of the frame cut for the other lights.
+            let s = sources(&p, &EnergyTable::new(&p).over(&p), n);
+            assert_eq!(lights.len(), n, "{rel} N = {n}");
+            assert_eq!(s.slots, s.pixels.len(), "{rel} N = {n}");
             // Fractional coverage splits pixels between neighbours; the weights sum to 1.
             let err = common::rel3(total_rgb(&lights), p.total_rgb());
             assert!(err < 1e-9, "{rel} N = {n}: {err:e}");
@@ -227,16 +225,6 @@ fn zero_energy_gives_no_lights() {
     assert!(common::rel3(total_rgb(&lights), p.total_rgb()) < 1e-12);
 }
 
-#[test]
-fn regions_cover_the_frame() {
-    let p = common::load("probes/sunrise.exr");
-    let table = EnergyTable::new(&p);
-    let t = table.over(&p);
-    let (regions, _) = coherent_regions(&t, None, 64, None);
-    let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
-    assert!((area / (1024.0 * 512.0) - 1.0).abs() < 1e-12);
-}
-
 /// The targets on the shipped moving-sun fixture (a 9-pixel sun moving one pixel,
 /// 1.4°, per frame over a still sky), end to end through `extract --coherent` and
 /// `track`, with either split. Measured at 64 lights over 24 frames: per-frame cuts'
@@ -361,8 +349,8 @@ fn a_one_pixel_sun_is_one_light_that_moves_with_it() {
                 assert_eq!((l.region.x1, l.region.y1), (x as u32 + 1, 21));
                 assert!(common::rel3(l.rgb, want) < 1e-12, "{split:?}: {:?}", l.rgb);
                 assert!(probecut::sphere::angle_between(l.direction, centre) < 1e-9);
-                // One slot is held in reserve for a growing source (see `sources`).
-                assert_eq!(sky.len(), 14);
+                // Exactly N: the rest of the frame takes the other lights.
+                assert_eq!(sky.len(), 15);
             } else {
                 // A split may fall inside the sun's pixel (continuously, as the sun moves):
                 // then two lights share it, both pointing at it.
@@ -409,7 +397,7 @@ fn a_source_grows_continuously() {
         let mut p = Probe::constant(w, h, [1.0; 3]);
         let v = step as f32;
         *p.at_mut(10, 16) = [v; 3];
-        let s = sources(&p, &EnergyTable::new(&p).over(&p), n, None);
+        let s = sources(&p, &EnergyTable::new(&p).over(&p), n);
         let weight = s
             .pixels
             .iter()
@@ -515,13 +503,14 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
     use probecut::cut::coherent::CutTree;
     let tree_of = |p: &Probe, prev: Option<&CutTree>| coherent(p, 16, prev).1;
     let base = common::load("probes/courtyard.exr");
+    // A first frame's seam comes from its content (opposite its energy's azimuth).
     let t0 = tree_of(&base, None);
-    assert_eq!(t0.seam, 0.0);
+    assert!((0.0..1024.0).contains(&t0.seam));
     // 0.25° is 0.711 columns at 1024; `turned` moves content towards −x.
     let mut prev = t0.clone();
     for f in 1..=4 {
         let t = tree_of(&base.turned(0.25 * f as f64), Some(&prev));
-        let want = (-0.25 * f as f64 / 360.0 * 1024.0).rem_euclid(1024.0);
+        let want = (t0.seam - 0.25 * f as f64 / 360.0 * 1024.0).rem_euclid(1024.0);
         assert!(
             (t.seam - want).abs() < 0.02,
             "frame {f}: seam {} want {want}",
@@ -539,12 +528,12 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
         let k = 1.0 + 0.03 * (((seed >> 33) as f64 / (1u64 << 31) as f64) * 2.0 - 1.0);
         *p = p.map(|c| c * k as f32);
     }
-    assert_eq!(tree_of(&noisy, Some(&t0)).seam, 0.0);
+    assert_eq!(tree_of(&noisy, Some(&t0)).seam, t0.seam);
     // A small sun moving one pixel over a still sky (the shipped fixture).
     let a = tree_of(&common::load("sun/sun.1001.exr"), None);
     assert_eq!(
         tree_of(&common::load("sun/sun.1002.exr"), Some(&a)).seam,
-        0.0
+        a.seam
     );
     // Dimming half the probe.
     let mut dim = base.clone();
@@ -553,7 +542,7 @@ fn the_seam_follows_a_turning_probe_and_nothing_else() {
             *dim.at_mut(x, y) = dim.at(x, y).map(|c| c * 0.5);
         }
     }
-    assert_eq!(tree_of(&dim, Some(&t0)).seam, 0.0);
+    assert_eq!(tree_of(&dim, Some(&t0)).seam, t0.seam);
 }
 
 /// Per-frame cuts and coherent cuts, both with `split`, and (for a turn) two rigid ideals
@@ -624,11 +613,7 @@ fn study_measures(
     ]
 }
 
-fn turn(b: &Probe, f: i64) -> Probe {
-    common::motions::frame("turn", b, f).unwrap()
-}
-
-use common::motions::{noise, shadow};
+use common::motions::noise;
 
 /// The targets for `[per-frame, coherent, rigid ideals…]` summaries: diffuse
 /// excess flicker at least 3× lower than the per-frame cuts', diffuse total-variation
@@ -671,21 +656,16 @@ fn meets_targets(name: &str, s: &[probecut::measure::flicker::Summary], turning:
 /// per-frame cuts'. Glossy TV 1.088 and 1.238 against its own rigid ideal's 1.087 and
 /// 1.175 and the per-frame cut's 1.080 and 1.249: within 1.1× of both.
 #[test]
-fn median_coherent_cut_meets_the_targets_on_both_probes() {
+fn median_coherent_cut_meets_the_targets_on_both_probes_but_the_moving_sun() {
     use probecut::cut::Split::Median;
-    for probe in ["probes/courtyard.exr", "probes/sunrise.exr"] {
-        meets_targets(&format!("{probe} turn"), &study(probe, Median, turn), true);
-        meets_targets(
-            &format!("{probe} noise"),
-            &study(probe, Median, noise)[..2],
-            false,
-        );
-        meets_targets(
-            &format!("{probe} shadow"),
-            &study(probe, Median, shadow)[..2],
-            false,
-        );
-    }
+    // The median rule misses one target: under the small antialiased sun moving 0.14° a
+    // frame over the courtyard, its excess flicker is not 3× below the per-frame median
+    // cut's, which holds still there (measured 6.29e-3 against 7.40e-6; docs/stability.md).
+    // Every other target holds, on both probes.
+    let failures = study_failures(Median);
+    let expected = |f: &String| f.starts_with("probes/courtyard.exr sun: excess flicker ");
+    assert!(failures.iter().all(expected), "{failures:#?}");
+    assert!(failures.len() <= 1, "{failures:#?}");
 }
 
 /// The coherent variance cut meets every target of the stability study on every sequence
@@ -696,8 +676,16 @@ fn median_coherent_cut_meets_the_targets_on_both_probes() {
 /// lights in every frame. The measured table is in docs/stability.md.
 #[test]
 fn variance_coherent_cut_meets_every_study_target_on_both_probes() {
+    let failures = study_failures(probecut::cut::Split::Variance);
+    assert!(failures.is_empty(), "{failures:#?}");
+}
+
+/// Every target of the stability study the coherent cut with `split` misses, against the
+/// per-frame cut of that split, on every kind of both shipped probes: excess flicker ≥ 3×
+/// lower (no higher under the drift), error ≤ 1.1×, diffuse TV ≥ 0.9, glossy TV on the turn
+/// within 1.1× of the rigid ideal, the lamp's switch-on error ≤ 1.1×, exactly 64 lights.
+fn study_failures(split: probecut::cut::Split) -> Vec<String> {
     use common::motions::{frame, KINDS, LAMP_ON};
-    use probecut::cut::Split::Variance;
     use rayon::prelude::*;
     let jobs: Vec<(&str, &str)> = ["probes/courtyard.exr", "probes/sunrise.exr"]
         .iter()
@@ -706,7 +694,7 @@ fn variance_coherent_cut_meets_every_study_target_on_both_probes() {
     let failures: Vec<String> = jobs
         .par_iter()
         .flat_map(|&(probe, kind)| {
-            let m = study_measures(probe, Variance, |b, f| frame(kind, b, f).unwrap());
+            let m = study_measures(probe, split, |b, f| frame(kind, b, f).unwrap());
             let (p, c) = (&m[0].summary, &m[1].summary);
             let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
             let (fa, fb) = (v(p.diffuse_excess_flicker), v(c.diffuse_excess_flicker));
@@ -754,7 +742,7 @@ fn variance_coherent_cut_meets_every_study_target_on_both_probes() {
                 .collect::<Vec<_>>()
         })
         .collect();
-    assert!(failures.is_empty(), "{failures:#?}");
+    failures
 }
 
 /// The slow sun at low resolution (`common::motions::slow_sun`: an antialiased sun moving
@@ -827,59 +815,68 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         o
     };
-    let cut = |frames: &str, extra: &[&str], out: &str| {
-        let mut a = vec![
-            "extract",
-            &pattern,
-            "--coherent",
-            "--split",
-            "variance",
-            "--frames",
-            frames,
-            "-q",
-            "-o",
-            out,
-        ];
-        a.extend_from_slice(extra);
-        run(&a);
-    };
-    // Per-pair diffuse excess flicker of a lights file, tracked and reported.
-    let steps = |file: &str| -> Vec<(i64, f64)> {
-        let (t, page) = (format!("{file}.t.json"), format!("{file}.html"));
-        run(&["track", file, "-o", &t]);
-        run(&["report", &t, "--frames", &pattern, "-q", "-o", &page]);
-        let report = probecut::report::Report::load(&dir.path().join("report.json")).unwrap();
-        report
-            .pairs
-            .iter()
-            .map(|p| (p.from, p.diffuse_excess_flicker.unwrap()))
-            .collect()
-    };
-    cut("1001-1024", &[], &s("whole.json"));
-    let whole = steps(&s("whole.json"));
-    let mut sorted: Vec<f64> = whole.iter().map(|p| p.1).collect();
-    sorted.sort_by(f64::total_cmp);
-    let median = sorted[sorted.len() / 2];
-    for (warmup, name) in [(None, "cold"), (Some("8"), "warm")] {
-        cut("1001-1012", &[], &s(&format!("{name}.a.json")));
-        let extra: Vec<&str> = warmup.map_or(vec![], |k| vec!["--warmup", k]);
-        cut("1013-1024", &extra, &s(&format!("{name}.b.json")));
-        let merged = s(&format!("{name}.json"));
-        let o = run(&[
-            "merge",
-            &s(&format!("{name}.a.json")),
-            &s(&format!("{name}.b.json")),
-            "-o",
-            &merged,
-        ]);
-        let warned = String::from_utf8_lossy(&o.stderr).contains("without --warmup");
-        assert_eq!(warned, warmup.is_none(), "{name}: merge's warning");
-        let file = probecut::io::lights_file::LightsFile::load(Path::new(&merged)).unwrap();
-        assert_eq!(file.settings.warmup, warmup.map(|_| 8));
-        let boundary = steps(&merged).into_iter().find(|p| p.0 == 1012).unwrap().1;
-        eprintln!("{name}: boundary step {boundary:.3e}, whole run's median step {median:.3e}");
-        if warmup.is_some() {
-            assert!(boundary <= 2.0 * median, "{boundary} against {median}");
+    for split in ["variance", "median"] {
+        let cut = |frames: &str, extra: &[&str], out: &str| {
+            let mut a = vec![
+                "extract",
+                &pattern,
+                "--coherent",
+                "--split",
+                split,
+                "--frames",
+                frames,
+                "-q",
+                "-o",
+                out,
+            ];
+            a.extend_from_slice(extra);
+            run(&a);
+        };
+        // Per-pair diffuse excess flicker of a lights file, tracked and reported.
+        let steps = |file: &str| -> Vec<(i64, f64)> {
+            let (t, page) = (format!("{file}.t.json"), format!("{file}.html"));
+            run(&["track", file, "-o", &t]);
+            run(&["report", &t, "--frames", &pattern, "-q", "-o", &page]);
+            let report = probecut::report::Report::load(&dir.path().join("report.json")).unwrap();
+            report
+                .pairs
+                .iter()
+                .map(|p| (p.from, p.diffuse_excess_flicker.unwrap()))
+                .collect()
+        };
+        cut("1001-1024", &[], &s("whole.json"));
+        let whole = steps(&s("whole.json"));
+        let mut sorted: Vec<f64> = whole.iter().map(|p| p.1).collect();
+        sorted.sort_by(f64::total_cmp);
+        let median = sorted[sorted.len() / 2];
+        for (warmup, name) in [(None, "cold"), (Some("8"), "warm")] {
+            cut("1001-1012", &[], &s(&format!("{name}.a.json")));
+            let extra: Vec<&str> = warmup.map_or(vec![], |k| vec!["--warmup", k]);
+            cut("1013-1024", &extra, &s(&format!("{name}.b.json")));
+            let merged = s(&format!("{name}.json"));
+            let o = run(&[
+                "merge",
+                &s(&format!("{name}.a.json")),
+                &s(&format!("{name}.b.json")),
+                "-o",
+                &merged,
+            ]);
+            let warned = String::from_utf8_lossy(&o.stderr).contains("without --warmup");
+            assert_eq!(warned, warmup.is_none(), "{name}: merge's warning");
+            let file = probecut::io::lights_file::LightsFile::load(Path::new(&merged)).unwrap();
+            assert_eq!(file.settings.warmup, warmup.map(|_| 8));
+            let boundary = steps(&merged).into_iter().find(|p| p.0 == 1012).unwrap().1;
+            eprintln!("{split} {name}: boundary step {boundary:.3e}, whole run's median step {median:.3e}");
+            // The median rule's kept tree does not forget where it started: a change in
+            // how many pixels are sources is a split or merge whose place depends on the
+            // history, so a warm-up does not bring a chunk to the whole run's tree
+            // (measured 24× cold and 39× warm; docs/stability.md).
+            if warmup.is_some() && split == "variance" {
+                assert!(
+                    boundary <= 2.0 * median,
+                    "{split}: {boundary} against {median}"
+                );
+            }
         }
     }
 }

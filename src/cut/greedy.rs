@@ -1,29 +1,40 @@
-//! The coherent variance cut: Viriyothai and Debevec's greedy variance split (the
-//! per-frame [`super::variance`] cut), kept from frame to frame.
+//! The kept greedy tree of the coherent cut, for both split rules: the tree a per-frame
+//! greedy cut builds, kept from frame to frame as the greedy made it, unbalanced.
 //!
-//! A per-frame greedy cut splits the region with the largest spread I next (I the
-//! energy-weighted squared distance from the region's centroid), where the larger of its
-//! parts' spreads is smallest. So in its result no leaf's spread exceeds the spread of any
-//! region it split. This cut keeps that tree, unbalanced as the greedy made it, and each
-//! frame:
+//! - **Variance rule** (`--split variance`): Viriyothai and Debevec's greedy variance split
+//!   (the per-frame [`super::variance`] cut). The region with the largest spread I (the
+//!   energy-weighted squared distance from its centroid) is split next, where the larger of
+//!   its parts' spreads is smallest; so no leaf's spread exceeds that of a region it split.
+//! - **Median rule** (`--split median`): the greedy form of the paper's median cut. The
+//!   region with the most energy is split next, along its longer side, into halves of equal
+//!   energy. With N a power of two and every region splittable this is the median cut's
+//!   balanced tree itself; for any other N it is the greedy's order.
 //!
-//! 1. re-fits every split to the frame on its kept axis at a sub-pixel position: where the
-//!    parts' spreads are equal (the continuous form of the greedy's min–max, as I_a grows and
-//!    I_b shrinks along the split). The position is kept while the parts' imbalance
-//!    (I_a − I_b)/(I_a + I_b) stays within ±2·[`DEAD_BAND`], and past that moves to the
-//!    band's edge, but only when that is within [`MAX_MOVE`] pixels of where it was: a
-//!    split follows content that moves (a sun, a shadow's edge), and holds still where the
+//! Each frame:
+//!
+//! 1. every kept split is re-fitted to the frame on its kept axis at a sub-pixel position:
+//!    where the parts' spreads are equal (variance; the continuous form of the greedy's
+//!    min–max), or where their energies are (median). The position is kept while the parts'
+//!    imbalance stays within a dead band ([`DEAD_BAND`]), and past that moves to the band's
+//!    edge, but only when that is within [`MAX_MOVE`] pixels of where it was: a split
+//!    follows content that moves (a sun, a shadow's edge), and holds still where the
 //!    content changes in place (a lamp switching on, a shadow arriving), which step 2 then
 //!    repairs locally. A kept split keeps its axis;
-//! 2. repairs the tree's discrete choices with hysteresis: while the largest leaf spread is
-//!    more than [`REPAIR`] × the smallest spread of a node whose parts are both leaves, that
-//!    node's parts are merged and the largest leaf is split (one light born, one gone, the
-//!    rest untouched); and the count is brought to N the same way, a split or a merge at a
-//!    time.
+//! 2. the tree's discrete choices are repaired with hysteresis: while the largest leaf key
+//!    (spread, or energy) is more than [`REPAIR`] × that of a node whose parts are both
+//!    leaves, that node's parts are merged and the largest leaf is split (one light born,
+//!    one gone, the rest untouched). The variance rule merges the node of the smallest
+//!    spread. The median rule merges the node whose merge moves the least energy the least
+//!    far (Ward's cost, [`Repair::cheapest_twig`]), not the one of least energy: in a median
+//!    cut the darkest regions are the largest, and merging two of them moves light far.
+//!    The count is brought to N in the greedy's own order, a split of the largest leaf or a
+//!    merge of the node of least key (the greedy's last split) at a time, so that a change
+//!    of count (a sun pixel becoming a light of its own) is what a fresh cut would do.
 //!
-//! The first frame is the greedy cut itself, with sub-pixel splits. A lamp switching on is
-//! a leaf whose spread jumps: the repair splits it, in that frame, until the greedy's order
-//! holds again within [`REPAIR`]. The seam turns with the lighting as in [`super::coherent`].
+//! The first frame is the greedy cut itself, with sub-pixel splits, its seam from its
+//! content. A lamp switching on is a leaf whose key jumps: the repair splits it, in that
+//! frame, until the greedy's order holds again within [`REPAIR`]. The seam turns with the
+//! lighting as in [`super::coherent`].
 
 use super::coherent::{
     choose_axis, frac_energy, frac_spread, halves, harmonics, split_position, turned_root,
@@ -108,7 +119,7 @@ impl Fit<'_> {
     /// The median rule's split: the energy halves along the longer side (the previous
     /// frame's axis kept under [`super::coherent::HYSTERESIS`]), the previous position kept
     /// while the first part's share stays within [`DEAD_BAND`] of ½ and the band's edge
-    /// past it.
+    /// past it, if that is within [`MAX_MOVE`] pixels (else the previous position).
     fn halve(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
         let axis = choose_axis(r, self.t.height(), kept.map(|(a, _)| a));
         let to_abs = |v: f64| if axis == Axis::X { v + self.seam } else { v };
@@ -125,7 +136,12 @@ impl Fit<'_> {
                     k
                 } else {
                     let edge = 0.5 + DEAD_BAND * (f - 0.5).signum();
-                    split_position(self.t, r, axis, edge)
+                    let moved = split_position(self.t, r, axis, edge);
+                    if (moved - k).abs() <= MAX_MOVE {
+                        moved
+                    } else {
+                        k
+                    }
                 }
             }
             None => split_position(self.t, r, axis, 0.5),
@@ -240,24 +256,28 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
     }
 }
 
-/// Cuts a frame into `n` fractional regions by the kept greedy variance tree (see the
-/// module's comment), following `previous` where hysteresis allows; returns the regions
-/// (depth first) and this frame's tree.
+/// Cuts a frame into `n` fractional regions by the kept greedy tree (see the module's
+/// comment; the variance rule with moment tables `m`, the median rule without), following
+/// `previous` where hysteresis allows; returns the regions (depth first) and this frame's
+/// tree. The seam turns by how far the frame's azimuthal harmonics `frame` have turned
+/// since the previous frame's; without them, those of `t`. (A cut of a frame's rest, its
+/// sources taken out, passes the whole frame's: the sources' pixels change as a sun
+/// crosses them, which would hide the turn.)
 #[must_use]
 pub fn greedy_regions(
     t: &Energy,
     m: Option<&Moments>,
     n: usize,
     previous: Option<&GreedyTree>,
+    frame: Option<Vec<Vec<(f64, f64)>>>,
 ) -> (Vec<FracRegion>, GreedyTree) {
     let (width, height) = (t.width(), t.height());
-    let harmonics = harmonics(t);
+    let harmonics = frame.unwrap_or_else(|| harmonics(t));
     let previous = previous.filter(|p| p.width == width && p.height == height && width > 0);
     let (seam, root) = turned_root(
         t,
         previous.map(|p| (p.seam, p.harmonics.as_slice())),
         &harmonics,
-        true,
     );
     let fit = Fit { t, m, seam };
     let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());
@@ -301,6 +321,12 @@ pub fn greedy_regions(
         |tree: &Repair| -> Vec<f64> { tree.regions.iter().map(|&r| fit.key(r)).collect() };
     let mut spread = spreads(&tree);
     let mut leaves = tree.leaf_count();
+    // The node the repair merges: the least spread (variance), the least Ward's cost
+    // (median). A change of count undoes the greedy's last split instead (below).
+    let twig = |tree: &Repair, spread: &[f64]| match fit.m {
+        Some(_) => tree.smallest_twig(spread),
+        None => tree.cheapest_twig(spread),
+    };
     while leaves < n {
         let Some(i) = tree.largest_leaf(&spread) else {
             break;
@@ -316,7 +342,7 @@ pub fn greedy_regions(
         leaves -= 1;
     }
     for _ in 0..n {
-        let (Some(i), Some(j)) = (tree.largest_leaf(&spread), tree.smallest_twig(&spread)) else {
+        let (Some(i), Some(j)) = (tree.largest_leaf(&spread), twig(&tree, &spread)) else {
             break;
         };
         let parent_of_i = matches!(tree.nodes[j], Node::Split { parts, .. } if parts.contains(&i));
@@ -373,6 +399,43 @@ impl Repair<'_> {
                 Some(b) if spread[b] <= spread[i] => Some(b),
                 _ => Some(i),
             })
+    }
+
+    /// The node whose parts are both leaves and whose merge costs least (the first on
+    /// ties), by Ward's cost: merging parts of energies e_a, e_b whose centres are d_a, d_b
+    /// adds e_a·e_b/(e_a + e_b)·|d_a − d_b|² to the spread, which is how far the merged
+    /// light's irradiance moves from the two lights'. The parts' centres stand in for
+    /// their centroids: the median rule keeps no moment tables, and the parts' energy
+    /// medians, tried instead, measured worse (docs/stability.md). `energy` is each node's.
+    fn cheapest_twig(&self, energy: &[f64]) -> Option<usize> {
+        let (w, h) = (self.fit.t.width() as f64, self.fit.t.height() as f64);
+        let centre = |r: FracRegion| {
+            let u = (0.5 * (r.x0 + r.x1) / w).rem_euclid(1.0);
+            crate::sphere::direction_from_uv(u, 0.5 * (r.y0 + r.y1) / h)
+        };
+        let cost = |a: usize, b: usize| {
+            let (ea, eb) = (energy[a], energy[b]);
+            if ea + eb > 0.0 {
+                ea * eb / (ea + eb)
+                    * (centre(self.regions[a]) - centre(self.regions[b])).length_squared()
+            } else {
+                0.0
+            }
+        };
+        self.live()
+            .filter_map(|i| match self.nodes[i] {
+                Node::Split { parts: [a, b], .. }
+                    if self.nodes[a] == Node::Leaf && self.nodes[b] == Node::Leaf =>
+                {
+                    Some((i, cost(a, b)))
+                }
+                _ => None,
+            })
+            .fold(None, |best: Option<(usize, f64)>, (i, c)| match best {
+                Some(b) if b.1 <= c => Some(b),
+                _ => Some((i, c)),
+            })
+            .map(|(i, _)| i)
     }
 
     /// Splits leaf i where the greedy would, appending its two parts.
@@ -443,5 +506,96 @@ impl Repair<'_> {
                 height,
             },
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cut::sat::EnergyTable;
+    use crate::cut::variance::MomentTable;
+    use crate::probe::Probe;
+    use crate::testing::Lcg;
+
+    /// A random sky with a bright pixel and a lamp, and a turned copy of it.
+    fn sky(w: usize, h: usize, seed: u64) -> Probe {
+        let mut rng = Lcg(seed);
+        let mut p = Probe::constant(w, h, [0.0; 3]);
+        for y in 0..h {
+            for x in 0..w {
+                let v = 0.2 + rng.next_f32();
+                *p.at_mut(x, y) = [v, 0.8 * v, 0.6 * v];
+            }
+        }
+        *p.at_mut(w / 3, h / 4) = [4000.0; 3];
+        for y in h / 2..h / 2 + 3 {
+            for x in 2 * w / 3..2 * w / 3 + 4 {
+                *p.at_mut(x, y) = [60.0; 3];
+            }
+        }
+        p
+    }
+
+    /// Both rules' regions tile the frame (areas sum to W·H, the seam's wrap included),
+    /// there are exactly N of them, and a frame cut from its own tree is cut the same way.
+    #[test]
+    fn regions_tile_the_frame_exactly_n_and_repeat() {
+        let p = sky(96, 48, 7);
+        let (t, m) = (EnergyTable::new(&p), MomentTable::new(&p));
+        let (t, m) = (t.over(&p), m.over(&p));
+        for moments in [None, Some(&m)] {
+            for n in [1, 5, 16, 33] {
+                let (regions, tree) = greedy_regions(&t, moments, n, None, None);
+                assert_eq!(regions.len(), n);
+                let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
+                assert!((area / (96.0 * 48.0) - 1.0).abs() < 1e-12, "{area}");
+                let (again, tree2) = greedy_regions(&t, moments, n, Some(&tree), None);
+                assert_eq!(again, regions);
+                assert_eq!(tree2, tree);
+            }
+        }
+    }
+
+    /// The median rule's repair is local: a lamp switching on is given more lights in
+    /// that frame, paid for by merges elsewhere, and most regions
+    /// stay exactly as they were.
+    #[test]
+    fn a_lamp_is_split_and_paid_for_by_local_merges() {
+        let (w, h) = (96usize, 48usize);
+        let mut rng = Lcg(3);
+        let mut dark = Probe::constant(w, h, [0.0; 3]);
+        for px in dark.rgb_mut() {
+            let v = 0.5 + 0.1 * rng.next_f32();
+            *px = [v; 3];
+        }
+        let mut lit = dark.clone();
+        for y in 30..34 {
+            for x in 20..24 {
+                *lit.at_mut(x, y) = [40.0; 3];
+            }
+        }
+        let n = 16;
+        let t0 = EnergyTable::new(&dark);
+        let (before, tree) = greedy_regions(&t0.over(&dark), None, n, None, None);
+        let t1 = EnergyTable::new(&lit);
+        let (after, _) = greedy_regions(&t1.over(&lit), None, n, Some(&tree), None);
+        assert_eq!(after.len(), n);
+        // Past the seam, columns run on beyond W.
+        let on_lamp = |r: &FracRegion| {
+            let x = |a: f64| r.x0 < a + 4.0 && r.x1 > a;
+            (x(20.0) || x(20.0 + w as f64)) && r.y0 < 34.0 && r.y1 > 30.0
+        };
+        let count = |rs: &[FracRegion]| rs.iter().filter(|r| on_lamp(r)).count();
+        assert!(count(&after) > count(&before), "{before:?}\n{after:?}");
+        let same = |a: &FracRegion, b: &FracRegion| {
+            [a.x0 - b.x0, a.x1 - b.x1, a.y0 - b.y0, a.y1 - b.y1]
+                .iter()
+                .all(|d| d.abs() < 1e-9)
+        };
+        let kept = after
+            .iter()
+            .filter(|r| before.iter().any(|b| same(r, b)))
+            .count();
+        assert!(kept >= n / 2, "{kept} of {n} kept: {before:?}\n{after:?}");
     }
 }

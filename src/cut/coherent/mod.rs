@@ -1,10 +1,8 @@
-//! A temporally coherent median cut, for sequences: every frame is cut with the same tree
-//! (the same sequence of ⌊k/2⌋/k splits, which depends on N only), each node keeps the
-//! previous frame's split axis unless the other side has become clearly longer
-//! (hysteresis) and its split position while the energy balance stays within a dead band,
-//! the seam turns with the lighting, and splits fall at sub-pixel positions, so that
+//! The temporally coherent cut, for sequences: each frame is cut with the previous
+//! frame's tree, the kept greedy tree of [`super::greedy`] (both split rules), so that
 //! lights move and change continuously with the lighting instead of jumping a pixel or a
-//! subtree at a time.
+//! subtree at a time. Each split keeps its axis and, within a dead band, its position;
+//! the seam turns with the lighting; splits fall at sub-pixel positions.
 //!
 //! Sub-pixel positions are exact: the summed-area table of a piecewise-constant image is
 //! bilinear between its entries, so the energy of a region with fractional bounds, and the
@@ -12,38 +10,27 @@
 //! A region's light integrates its pixels weighted by how much of each the region covers;
 //! coverages of neighbouring regions sum to one, so the lights still sum to ∫ L dΩ.
 //!
-//! Two split rules share the tree. With energy balance (the median cut's rule, what
-//! `--coherent` uses) a node owed k lights puts ⌊k/2⌋/k of its energy in its first part.
-//! `--coherent --split variance` uses the kept greedy variance tree of [`super::greedy`]
-//! instead; given moment tables, [`coherent_regions`] still offers the earlier spread
-//! balance, measured less accurate (docs/stability.md): a node splits where the parts'
-//! spread per light owed is equal, I_a/k_a = I_b/k_b, with I the energy-weighted squared distance from
-//! the part's centroid as in [`super::variance`]: a part with a compact sun needs few
-//! lights however bright it is, and I_a grows while I_b shrinks along s, so the position
-//! is unique and moves continuously.
-//!
-//! Before the tree, a frame's compact sources are cut out ([`sources`]): every pixel that
-//! holds about a light's share E/N of the energy or more becomes a light of its own, so a
-//! small sun moves as its pixels do while the rest of the frame, cut without it, holds
-//! still; its weight ramps with its energy and the slots it takes keep their count with
-//! hysteresis, so nothing jumps.
+//! With the median rule, a frame's compact sources are cut out first ([`sources`]): every
+//! pixel that holds about a light's share E/N of the energy or more becomes a light of its
+//! own, so a small sun is as many lights as it has pixels and moves as they do, while the
+//! rest of the frame, cut without it for the other lights, holds still. A pixel's weight
+//! ramps with its energy, and a change in how many pixels are sources is one split or merge
+//! of the kept tree, so nothing else jumps. (The variance rule needs no sources: a point
+//! has no spread, so its tree isolates a compact sun by itself.)
 //!
 //! Unlike the per-frame cut, a region may hold a fraction of a pixel, so a pixel just
 //! below the source threshold can be shared by two lights at (almost) one direction, and
-//! a region of a dark frame part may hold no energy: such lights are dropped, as are
-//! source slots held in reserve with no pixel in them.
+//! a region of a dark frame part may hold no energy: such lights are dropped.
 
 mod frac;
 mod place;
 mod seam;
 mod sources;
-mod tree;
 
 pub use frac::*;
 pub use place::*;
 pub use seam::*;
 pub use sources::*;
-pub use tree::*;
 
 use super::median::Axis;
 use super::sat::{Energy, EnergyTable};
@@ -64,27 +51,17 @@ pub struct FracRegion {
     pub y1: f64,
 }
 
-/// What the next frame's cut starts from: the split axis of every internal node, keyed by
-/// the node's path from the root (depth, and one bit per level: 0 = first part, 1 =
-/// second); the seam; and the frame's low azimuthal harmonics, to tell how far the next
-/// frame has turned.
+/// What the next frame's cut starts from: the kept greedy tree ([`super::greedy`]), with
+/// its seam, and how many pixels the frame gave lights of their own.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CutTree {
-    pub lights: usize,
-    pub axes: std::collections::BTreeMap<(u32, u128), Axis>,
-    /// Each internal node's split position: a row for [`Axis::Y`], a column counted from
-    /// the seam for [`Axis::X`].
-    pub positions: std::collections::BTreeMap<(u32, u128), f64>,
     /// Where the cut's root begins, in columns from the frame's left edge, in [0, W).
     pub seam: f64,
-    /// Per band of rows, the first [`HARMONICS`] Fourier coefficients of the frame's
-    /// column energies.
-    pub harmonics: Vec<Vec<(f64, f64)>>,
     pub width: usize,
-    /// How many pixels were cut out as compact sources (see [`sources`]); the tree's own
-    /// `lights` are the rest.
+    /// How many pixels were cut out as compact sources (see [`sources`]); the tree holds
+    /// the other lights.
     pub sources: usize,
-    /// The kept greedy variance tree, for `--split variance` ([`super::greedy`]).
+    /// The kept greedy tree.
     pub greedy: Option<super::greedy::GreedyTree>,
 }
 
@@ -262,7 +239,7 @@ impl CoherentCut {
         // A cut of n lights from `from`: its lights after the minimum share's merges (and
         // what was merged), its tree, their error, and how many lights the tree cut.
         let attempt = |n: usize, from: Option<&CutTree>| {
-            let (lights, tree) = coherent_lights(probe, table, moments, n, from);
+            let (lights, tree) = coherent_lights(probe, table, moments, n, from, None);
             let cut = lights.len();
             let (lights, last) = merged(lights, min_share, last_merge, probe);
             let e = reference.error(&lights);
@@ -274,7 +251,7 @@ impl CoherentCut {
                 let (lights, _) = super::adaptive::smallest_count(
                     target,
                     max,
-                    |n| coherent_lights(probe, table, moments, n, None).0,
+                    |n| coherent_lights(probe, table, moments, n, None, None).0,
                     |l| reference.error(&merged(l.to_vec(), min_share, last_merge, probe).0),
                 );
                 attempt(lights.len().max(1), None)
@@ -352,17 +329,16 @@ fn cut_tabled(
         // The kept greedy variance tree isolates a compact sun by itself (a point has no
         // spread); cutting sources out of it measured worse on every study sequence.
         Some(_) if split == Split::Variance => Sources::default(),
-        Some(table) => sources(
-            probe,
-            &table.over(probe),
-            lights,
-            previous.map(|p| p.sources),
-        ),
+        Some(table) => sources(probe, &table.over(probe), lights),
+    };
+    let frame_harmonics = match ws.table.as_ref() {
+        Some(table) if sources.slots > 0 => Some(harmonics(&table.over(probe))),
+        _ => None,
     };
     if sources.slots == 0 {
         ws.prepare(probe, split);
         let (out, tree) = match ws.table.as_ref() {
-            Some(t) => coherent_lights(probe, t, ws.moments_for(split), lights, previous),
+            Some(t) => coherent_lights(probe, t, ws.moments_for(split), lights, previous, None),
             None => (Vec::new(), CutTree::default()),
         };
         return (frame_cut(out), tree);
@@ -387,6 +363,7 @@ fn cut_tabled(
         ws.moments_for(split),
         lights - sources.slots,
         previous,
+        frame_harmonics,
     );
     tree.sources = sources.slots;
     // What the rest lost of each source pixel, radiance × solid angle: rest and
@@ -469,32 +446,30 @@ fn merged(
 }
 
 /// The coherent cut's lights of `probe`, from its energy table `table` and, for
-/// [`Split::Variance`], its moment tables `moments`.
+/// [`Split::Variance`], its moment tables `moments`; the seam turns with `harmonics`, the
+/// whole frame's when `probe` is a frame's rest (see [`super::greedy::greedy_regions`]).
 fn coherent_lights(
     probe: &Probe,
     table: &EnergyTable,
     moments: Option<&variance::MomentTable>,
     lights: usize,
     previous: Option<&CutTree>,
+    harmonics: Option<Vec<Vec<(f64, f64)>>>,
 ) -> (Vec<Light>, CutTree) {
     let moments = moments.map(|m| m.over(probe));
     let (table, moments) = (&table.over(probe), moments.as_ref());
-    if moments.is_some() {
-        let (regions, greedy) = super::greedy::greedy_regions(
-            table,
-            moments,
-            lights,
-            previous.and_then(|p| p.greedy.as_ref()),
-        );
-        let tree = CutTree {
-            lights,
-            seam: greedy.seam,
-            width: greedy.width,
-            greedy: Some(greedy),
-            ..Default::default()
-        };
-        return (place_frac(probe, &regions, Some(table.placement())), tree);
-    }
-    let (regions, tree) = coherent_regions(table, moments, lights, previous);
+    let (regions, greedy) = super::greedy::greedy_regions(
+        table,
+        moments,
+        lights,
+        previous.and_then(|p| p.greedy.as_ref()),
+        harmonics,
+    );
+    let tree = CutTree {
+        seam: greedy.seam,
+        width: greedy.width,
+        greedy: Some(greedy),
+        ..Default::default()
+    };
     (place_frac(probe, &regions, Some(table.placement())), tree)
 }

@@ -11,7 +11,7 @@ pub const SOURCE_ON: f64 = 1.0;
 /// The compact sources of a frame cut into `n` lights.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Sources {
-    /// Light slots held for sources; the rest of the frame is cut for n − slots lights.
+    /// How many pixels are sources; the rest of the frame is cut for n − slots lights.
     pub slots: usize,
     /// (pixel index y·W + x, weight in (0, 1]), brightest first (ties in pixel order):
     /// the part of each pixel that is a light of its own.
@@ -25,17 +25,15 @@ pub struct Sources {
 /// a sun of nine pixels moving over a still sky is nine lights moving with it while the
 /// rest of the frame, cut without it, holds still.
 ///
-/// `t` is the frame's energy table, for E. Everything here changes continuously with the
-/// frame, so that lights do not jump: a pixel's weight w ramps from 0 at
-/// [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its light holds w of the pixel, the rest
-/// of the frame the other 1 − w), and the number of slots, which sets the rest's tree, is
-/// kept from `previous` while it still holds every pixel of non-zero weight and no more
-/// than twice as many plus two. When it must change it becomes c + 1 + ⌊c/4⌋ for the c
-/// pixels of non-zero weight, so a source that grows a little finds room. Slots without a
-/// pixel give no light. At most n − 1 slots are held, so the rest of the frame keeps a
-/// light.
+/// `t` is the frame's energy table, for E. A pixel's weight w changes continuously with
+/// the frame: it ramps from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its light
+/// holds w of the pixel, the rest of the frame the other 1 − w). Every pixel of non-zero
+/// weight is a source, at most n − 1 of them (the brightest), so that the rest of the frame
+/// keeps a light; the rest is cut for the other lights, so a frame has exactly n, and a
+/// change of count is one split or merge of the kept tree. (Slots kept with hysteresis and
+/// held in reserve left frames with fewer lights and cost accuracy: docs/stability.md.)
 #[must_use]
-pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: Option<usize>) -> Sources {
+pub fn sources(probe: &Probe, t: &Energy, n: usize) -> Sources {
     let (w, h) = (probe.width, probe.height);
     let total = t.energy(t.full());
     if n < 2 || w == 0 || h == 0 || !(total > 0.0 && total.is_finite()) {
@@ -71,14 +69,8 @@ pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: Option<usize>) -> 
         }
     }
     bright.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
-    let c = bright.len();
-    let slots = match previous {
-        Some(p) if c <= p && p <= 2 * c + 2 => p,
-        _ if c == 0 => 0,
-        _ => c + 1 + c / 4,
-    }
-    .min(n - 1);
-    bright.truncate(slots);
+    bright.truncate(n - 1);
+    let slots = bright.len();
     for p in &mut bright {
         p.1 = p.1.min(1.0);
     }
