@@ -438,10 +438,8 @@ fn check_mode(options: &ExtractOptions) -> Result<()> {
 /// group while the one before it is cut, in frame order, each frame following the
 /// previous frame's tree (see [`crate::cut::coherent`]). A group holds up to two frames per
 /// thread; two groups are in flight at once, so each holds at most half the memory budget
-/// (a frame larger than that is a group of its own). The median split's cut also keeps a
-/// copy of the frame being cut without its sources, with its tables (no larger than a
-/// group's largest frame), so there each group holds at most a third. A failed frame is
-/// skipped; the next one follows the last frame that was cut.
+/// (a frame larger than that is a group of its own). A failed frame is skipped; the next
+/// one follows the last frame that was cut.
 fn extract_coherent(
     frames: &[FrameSource],
     options: &ExtractOptions,
@@ -449,12 +447,7 @@ fn extract_coherent(
     progress: Progress,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
     let chunk = 2 * rayon::current_num_threads().max(1);
-    let shares = if coherent.split() == Split::Median {
-        3
-    } else {
-        2
-    };
-    let budget = options.read.max_memory / shares;
+    let budget = options.read.max_memory / 2;
     let mut out = Vec::with_capacity(frames.len());
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();

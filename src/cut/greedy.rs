@@ -37,8 +37,8 @@
 //! lighting as in [`super::coherent`].
 
 use super::coherent::{
-    choose_axis, frac_energy, frac_spread, halves, harmonics, split_position, turned_root,
-    FracRegion, DEAD_BAND,
+    choose_axis, frac_energy, frac_spread, halves, harmonics, pixel_overlap, split_position,
+    split_position_by, turned_root, FracRegion, DEAD_BAND,
 };
 use super::median::Axis;
 use super::sat::Energy;
@@ -88,20 +88,73 @@ impl GreedyTree {
     }
 }
 
+/// A part of one pixel taken out of the frame before its cut (a source's, see
+/// [`super::coherent::sources`]): the cut sees the frame without it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Taken {
+    pub x: usize,
+    pub y: usize,
+    /// The energy taken, in the energy table's units.
+    pub energy: f64,
+    /// Whether nothing of the pixel is left.
+    pub emptied: bool,
+}
+
 struct Fit<'a> {
     t: &'a Energy<'a>,
     /// With moment tables, the variance rule (spread I); without, the median rule (energy).
     m: Option<&'a Moments<'a>>,
     seam: f64,
+    /// What the cut does not see of the frame `t` tables.
+    taken: &'a [Taken],
 }
 
 impl Fit<'_> {
+    /// The energy of a fractional region, without what was taken.
+    fn energy(&self, r: FracRegion) -> f64 {
+        let e = frac_energy(self.t, r);
+        if self.taken.is_empty() {
+            return e;
+        }
+        let w = self.t.width();
+        e - self
+            .taken
+            .iter()
+            .map(|p| p.energy * pixel_overlap(r, p.x, p.y, w))
+            .sum::<f64>()
+    }
+
+    /// The position along `axis` where the first part holds `fraction` of the region's
+    /// energy (without what was taken).
+    fn split_at(&self, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
+        if self.taken.is_empty() {
+            split_position(self.t, r, axis, fraction)
+        } else {
+            split_position_by(|q| self.energy(q), r, axis, fraction)
+        }
+    }
+
+    /// How many pixels with energy have their centres in `r`, without those emptied.
+    fn centres_with_energy(&self, r: FracRegion) -> u64 {
+        let w = self.t.width() as f64;
+        let inside = |x: f64, y: f64| {
+            let x = if x < r.x0 { x + w } else { x };
+            (r.x0..r.x1).contains(&x) && (r.y0..r.y1).contains(&y)
+        };
+        let emptied = self
+            .taken
+            .iter()
+            .filter(|p| p.emptied && inside(p.x as f64 + 0.5, p.y as f64 + 0.5))
+            .count() as u64;
+        centres_with_energy(self.t, r).saturating_sub(emptied)
+    }
+
     /// What the greedy order ranks regions by: spread I (variance rule) or energy (median
     /// rule).
     fn key(&self, r: FracRegion) -> f64 {
         match self.m {
             Some(m) => frac_spread(m, self.t, r),
-            None => frac_energy(self.t, r).max(0.0),
+            None => self.energy(r).max(0.0),
         }
     }
 
@@ -113,7 +166,7 @@ impl Fit<'_> {
     /// it (so no light is ever a sliver of a pixel another light holds), and it has spread
     /// (variance rule) or energy (median rule).
     fn splittable(&self, r: FracRegion) -> bool {
-        centres_with_energy(self.t, r) >= 2 && self.key(r) > 0.0
+        self.centres_with_energy(r) >= 2 && self.key(r) > 0.0
     }
 
     /// The median rule's split: the energy halves along the longer side (the previous
@@ -124,19 +177,19 @@ impl Fit<'_> {
         let axis = choose_axis(r, self.t.height(), kept.map(|(a, _)| a));
         let to_abs = |v: f64| if axis == Axis::X { v + self.seam } else { v };
         let (start, end) = span(r, axis);
-        let total = frac_energy(self.t, r);
+        let total = self.energy(r);
         let k = kept
             .filter(|(a, _)| *a == axis)
             .map(|(_, p)| to_abs(p))
             .filter(|&k| k > start && k < end && total > 0.0);
         let s = match k {
             Some(k) => {
-                let f = frac_energy(self.t, halves(r, axis, k).0) / total;
+                let f = self.energy(halves(r, axis, k).0) / total;
                 if (f - 0.5).abs() <= DEAD_BAND {
                     k
                 } else {
                     let edge = 0.5 + DEAD_BAND * (f - 0.5).signum();
-                    let moved = split_position(self.t, r, axis, edge);
+                    let moved = self.split_at(r, axis, edge);
                     if (moved - k).abs() <= MAX_MOVE {
                         moved
                     } else {
@@ -144,7 +197,7 @@ impl Fit<'_> {
                     }
                 }
             }
-            None => split_position(self.t, r, axis, 0.5),
+            None => self.split_at(r, axis, 0.5),
         };
         (axis, if axis == Axis::X { s - self.seam } else { s })
     }
@@ -259,27 +312,26 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
 /// Cuts a frame into `n` fractional regions by the kept greedy tree (see the module's
 /// comment; the variance rule with moment tables `m`, the median rule without), following
 /// `previous` where hysteresis allows; returns the regions (depth first) and this frame's
-/// tree. The seam turns by how far the frame's azimuthal harmonics `frame` have turned
-/// since the previous frame's; without them, those of `t`. (A cut of a frame's rest, its
-/// sources taken out, passes the whole frame's: the sources' pixels change as a sun
-/// crosses them, which would hide the turn.)
+/// tree. The cut sees the frame `t` tables without the parts `taken` (a frame's sources);
+/// its seam turns with the whole frame, sources included, whose pixels change as a sun
+/// crosses them and would hide the turn.
 #[must_use]
 pub fn greedy_regions(
     t: &Energy,
     m: Option<&Moments>,
     n: usize,
     previous: Option<&GreedyTree>,
-    frame: Option<Vec<Vec<(f64, f64)>>>,
+    taken: &[Taken],
 ) -> (Vec<FracRegion>, GreedyTree) {
     let (width, height) = (t.width(), t.height());
-    let harmonics = frame.unwrap_or_else(|| harmonics(t));
+    let harmonics = harmonics(t);
     let previous = previous.filter(|p| p.width == width && p.height == height && width > 0);
     let (seam, root) = turned_root(
         t,
         previous.map(|p| (p.seam, p.harmonics.as_slice())),
         &harmonics,
     );
-    let fit = Fit { t, m, seam };
+    let fit = Fit { t, m, seam, taken };
     let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());
     if nodes.is_empty() {
         nodes.push(Node::Leaf);
@@ -545,11 +597,11 @@ mod tests {
         let (t, m) = (t.over(&p), m.over(&p));
         for moments in [None, Some(&m)] {
             for n in [1, 5, 16, 33] {
-                let (regions, tree) = greedy_regions(&t, moments, n, None, None);
+                let (regions, tree) = greedy_regions(&t, moments, n, None, &[]);
                 assert_eq!(regions.len(), n);
                 let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
                 assert!((area / (96.0 * 48.0) - 1.0).abs() < 1e-12, "{area}");
-                let (again, tree2) = greedy_regions(&t, moments, n, Some(&tree), None);
+                let (again, tree2) = greedy_regions(&t, moments, n, Some(&tree), &[]);
                 assert_eq!(again, regions);
                 assert_eq!(tree2, tree);
             }
@@ -576,9 +628,9 @@ mod tests {
         }
         let n = 16;
         let t0 = EnergyTable::new(&dark);
-        let (before, tree) = greedy_regions(&t0.over(&dark), None, n, None, None);
+        let (before, tree) = greedy_regions(&t0.over(&dark), None, n, None, &[]);
         let t1 = EnergyTable::new(&lit);
-        let (after, _) = greedy_regions(&t1.over(&lit), None, n, Some(&tree), None);
+        let (after, _) = greedy_regions(&t1.over(&lit), None, n, Some(&tree), &[]);
         assert_eq!(after.len(), n);
         // Past the seam, columns run on beyond W.
         let on_lamp = |r: &FracRegion| {

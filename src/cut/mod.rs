@@ -141,9 +141,6 @@ pub struct Workspace {
     /// (built by [`prepare`](Self::prepare), filled by a [`sink`](Self::sink), or
     /// installed with [`FrameTables`]), so `prepare` has nothing to build.
     moments_current: bool,
-    /// The coherent cut's frame without its sources, and its energy table, so that the
-    /// frame's own table stays as it was built (kept to reuse their memory).
-    pub(crate) rest: Option<(Probe, sat::EnergyTable)>,
 }
 
 impl Workspace {

@@ -112,6 +112,18 @@ pub fn frac_energy(t: &Energy, r: FracRegion) -> f64 {
         - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))
 }
 
+/// How much of pixel (x, y) of a W-wide frame the fractional region `r` covers (its
+/// columns past W wrap round to 0), in [0, 1].
+pub(crate) fn pixel_overlap(r: FracRegion, x: usize, y: usize, width: usize) -> f64 {
+    let (x, y, w) = (x as f64, y as f64, width as f64);
+    let oy = (r.y1.min(y + 1.0) - r.y0.max(y)).max(0.0);
+    if oy == 0.0 {
+        return 0.0;
+    }
+    let ox = |x: f64| (r.x1.min(x + 1.0) - r.x0.max(x)).max(0.0);
+    (ox(x) + ox(x + w)) * oy
+}
+
 pub(crate) fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {
     match axis {
         Axis::X => (FracRegion { x1: s, ..r }, FracRegion { x0: s, ..r }),
@@ -137,13 +149,24 @@ pub(crate) fn choose_axis(r: FracRegion, height: usize, previous: Option<Axis>) 
 /// energy: binary search over whole-pixel boundaries, then the exact linear solution
 /// within the pixel (energy is linear in s there).
 pub(crate) fn split_position(t: &Energy, r: FracRegion, axis: Axis, fraction: f64) -> f64 {
-    let total = frac_energy(t, r);
+    split_position_by(|q| frac_energy(t, q), r, axis, fraction)
+}
+
+/// [`split_position`] for the energy of a piecewise-constant image given as the energy of
+/// a fractional region (linear in s within a pixel, as a table's is).
+pub(crate) fn split_position_by(
+    energy: impl Fn(FracRegion) -> f64,
+    r: FracRegion,
+    axis: Axis,
+    fraction: f64,
+) -> f64 {
+    let total = energy(r);
     let target = fraction * total;
     let (start, end) = match axis {
         Axis::X => (r.x0, r.x1),
         Axis::Y => (r.y0, r.y1),
     };
-    let before = |s: f64| frac_energy(t, halves(r, axis, s).0);
+    let before = |s: f64| energy(halves(r, axis, s).0);
     if total.is_nan() || total <= 0.0 {
         return start + fraction * (end - start);
     }

@@ -239,7 +239,7 @@ impl CoherentCut {
         // A cut of n lights from `from`: its lights after the minimum share's merges (and
         // what was merged), its tree, their error, and how many lights the tree cut.
         let attempt = |n: usize, from: Option<&CutTree>| {
-            let (lights, tree) = coherent_lights(probe, table, moments, n, from, None);
+            let (lights, tree) = coherent_lights(probe, table, moments, n, from, (&[], &[]));
             let cut = lights.len();
             let (lights, last) = merged(lights, min_share, last_merge, probe);
             let e = reference.error(&lights);
@@ -251,7 +251,7 @@ impl CoherentCut {
                 let (lights, _) = super::adaptive::smallest_count(
                     target,
                     max,
-                    |n| coherent_lights(probe, table, moments, n, None, None).0,
+                    |n| coherent_lights(probe, table, moments, n, None, (&[], &[])).0,
                     |l| reference.error(&merged(l.to_vec(), min_share, last_merge, probe).0),
                 );
                 attempt(lights.len().max(1), None)
@@ -310,7 +310,7 @@ impl CoherentCut {
 
 /// The coherent cut of a probe whose energy table `ws` holds, following the previous
 /// frame's tree; returns this frame's tree. The median rule first cuts the frame's compact
-/// sources out ([`sources`]) and cuts the rest; the variance rule keeps the greedy tree.
+/// sources out ([`sources`]) and cuts the rest; the variance rule takes no sources.
 fn cut_tabled(
     ws: &mut Workspace,
     probe: &Probe,
@@ -331,51 +331,43 @@ fn cut_tabled(
         Some(_) if split == Split::Variance => Sources::default(),
         Some(table) => sources(probe, &table.over(probe), lights),
     };
-    let frame_harmonics = match ws.table.as_ref() {
-        Some(table) if sources.slots > 0 => Some(harmonics(&table.over(probe))),
-        _ => None,
+    ws.prepare(probe, split);
+    let Some(table) = ws.table.as_ref() else {
+        return (frame_cut(Vec::new()), CutTree::default());
     };
-    if sources.slots == 0 {
-        ws.prepare(probe, split);
-        let (out, tree) = match ws.table.as_ref() {
-            Some(t) => coherent_lights(probe, t, ws.moments_for(split), lights, previous, None),
-            None => (Vec::new(), CutTree::default()),
-        };
-        return (frame_cut(out), tree);
-    }
-    // The sources, each a light of (its weight of) its own pixel; the rest of the
-    // frame, without them, cut coherently for the lights left.
-    let w = probe.width;
-    let (mut rest, mut rest_table) = ws.rest.take().unwrap_or_else(|| {
-        let empty = Probe {
-            width: 0,
-            height: 0,
-            rgb: Vec::new(),
-            luminance: probe.luminance,
-        };
-        (empty, EnergyTable::default())
-    });
-    rest_of(probe, &sources.pixels, &mut rest, &mut rest_table);
-    ws.prepare(&rest, split);
+    // The sources, each a light of (its weight of) its own pixel; the rest of the frame,
+    // without them, cut coherently for the lights left: the cut and its lights see the
+    // frame's own tables and pixels less what the sources took.
+    let (w, h) = (probe.width, probe.height);
+    let d_omega = crate::sphere::row_solid_angles(w, h);
+    let taken: Vec<super::greedy::Taken> = sources
+        .pixels
+        .iter()
+        .map(|&(i, weight)| super::greedy::Taken {
+            x: i % w,
+            y: i / w,
+            energy: weight * probe.y(probe.rgb[i]) * d_omega[i / w],
+            emptied: weight >= 1.0,
+        })
+        .collect();
     let (mut out, mut tree) = coherent_lights(
-        &rest,
-        &rest_table,
+        probe,
+        table,
         ws.moments_for(split),
         lights - sources.slots,
         previous,
-        frame_harmonics,
+        (&taken, &sources.pixels),
     );
     tree.sources = sources.slots;
-    // What the rest lost of each source pixel, radiance × solid angle: rest and
-    // sources sum to the frame. (A weight too small to change the f32 pixel leaves
-    // nothing, and no light.)
-    let d_omega = crate::sphere::row_solid_angles(w, probe.height);
+    // What each source took of its pixel, radiance × solid angle: rest and sources sum to
+    // the frame. Each pixel holds energy (it is above the source threshold), so place_frac
+    // keeps every one, in order: its direction and region, with the part as its rgb.
     let (pixels, parts): (Vec<FracRegion>, Vec<[f64; 3]>) = sources
         .pixels
         .iter()
-        .filter_map(|&(i, _)| {
-            let (a, b) = (probe.rgb[i], rest.rgb[i]);
-            let part = [0, 1, 2].map(|c| (a[c] as f64 - b[c] as f64) * d_omega[i / w]);
+        .map(|&(i, weight)| {
+            let a = probe.rgb[i];
+            let part = [0, 1, 2].map(|c| weight * a[c] as f64 * d_omega[i / w]);
             let (x, y) = ((i % w) as f64, (i / w) as f64);
             let pixel = FracRegion {
                 x0: x,
@@ -383,12 +375,9 @@ fn cut_tabled(
                 x1: x + 1.0,
                 y1: y + 1.0,
             };
-            part.iter().any(|&c| c > 0.0).then_some((pixel, part))
+            (pixel, part)
         })
         .unzip();
-    ws.rest = Some((rest, rest_table));
-    // Each pixel holds energy (it is above the source threshold), so place_frac keeps
-    // every one, in order: its direction and region, with the part as its rgb.
     let placed = place_frac(probe, &pixels, None);
     out.extend(
         placed
@@ -397,34 +386,6 @@ fn cut_tabled(
             .map(|(l, rgb)| Light { rgb, ..l }),
     );
     (frame_cut(out), tree)
-}
-
-/// The frame without its sources, into `rest` (its memory reused), with its energy table:
-/// each source pixel i keeps (1 − its weight) of itself. One pass: each row is copied,
-/// dimmed and tabled while it is in cache.
-fn rest_of(probe: &Probe, sources: &[(usize, f64)], rest: &mut Probe, table: &mut EnergyTable) {
-    let (w, h) = (probe.width, probe.height);
-    // In pixel order; a pixel listed twice is dimmed twice, in the order listed.
-    let mut dimmed: Vec<(usize, f32)> = sources
-        .iter()
-        .map(|&(i, weight)| (i, (1.0 - weight) as f32))
-        .collect();
-    dimmed.sort_by_key(|&(i, _)| i);
-    let mut dimmed = dimmed.into_iter().peekable();
-    rest.width = w;
-    rest.height = h;
-    rest.luminance = probe.luminance;
-    rest.rgb.clear();
-    rest.rgb.reserve(probe.rgb.len());
-    table.begin(w, h, probe.luminance);
-    for (y, row) in probe.rgb.chunks_exact(w.max(1)).take(h).enumerate() {
-        let start = rest.rgb.len();
-        rest.rgb.extend_from_slice(row);
-        while let Some((i, keep)) = dimmed.next_if(|&(i, _)| i < (y + 1) * w) {
-            rest.rgb[i] = rest.rgb[i].map(|c| c * keep);
-        }
-        table.push_row(&rest.rgb[start..]);
-    }
 }
 
 /// `lights` with those under the minimum share `share` merged away, each light's share
@@ -446,15 +407,15 @@ fn merged(
 }
 
 /// The coherent cut's lights of `probe`, from its energy table `table` and, for
-/// [`Split::Variance`], its moment tables `moments`; the seam turns with `harmonics`, the
-/// whole frame's when `probe` is a frame's rest (see [`super::greedy::greedy_regions`]).
+/// [`Split::Variance`], its moment tables `moments`, without the parts of pixels `taken`
+/// (the sources': as the greedy cut sees them, and as pixel index and weight).
 fn coherent_lights(
     probe: &Probe,
     table: &EnergyTable,
     moments: Option<&variance::MomentTable>,
     lights: usize,
     previous: Option<&CutTree>,
-    harmonics: Option<Vec<Vec<(f64, f64)>>>,
+    taken: (&[super::greedy::Taken], &[(usize, f64)]),
 ) -> (Vec<Light>, CutTree) {
     let moments = moments.map(|m| m.over(probe));
     let (table, moments) = (&table.over(probe), moments.as_ref());
@@ -463,7 +424,7 @@ fn coherent_lights(
         moments,
         lights,
         previous.and_then(|p| p.greedy.as_ref()),
-        harmonics,
+        taken.0,
     );
     let tree = CutTree {
         seam: greedy.seam,
@@ -471,5 +432,6 @@ fn coherent_lights(
         greedy: Some(greedy),
         ..Default::default()
     };
-    (place_frac(probe, &regions, Some(table.placement())), tree)
+    let lights = place_frac_without(probe, &regions, Some(table.placement()), taken.1);
+    (lights, tree)
 }

@@ -41,6 +41,18 @@ pub fn place_frac(
     regions: &[FracRegion],
     blocks: Option<&crate::cut::place::PlacementBlocks>,
 ) -> Vec<Light> {
+    place_frac_without(probe, regions, blocks, &[])
+}
+
+/// [`place_frac`] of the frame without `taken`: (pixel index y·W + x, weight w), w of each
+/// such pixel is not the frame's (a source's part, a light of its own).
+#[must_use]
+pub(crate) fn place_frac_without(
+    probe: &Probe,
+    regions: &[FracRegion],
+    blocks: Option<&crate::cut::place::PlacementBlocks>,
+    taken: &[(usize, f64)],
+) -> Vec<Light> {
     let (w, h) = (probe.width, probe.height);
     let angles = PixelAngles::new(w, h);
     let d_omega = sphere::row_solid_angles(w, h);
@@ -101,13 +113,30 @@ pub fn place_frac(
             }
             sums.add_row(acc, angles.sin_theta[y], angles.cos_theta[y], wy);
         }
+        // Less what was taken; what is left of a pixel taken whole is rounding, no light.
+        let mut taken_energy = 0.0;
+        for &(i, weight) in taken {
+            let (x, y) = (i % w, i / w);
+            let ox = coverage(x, r.x0, r.x1) + coverage(x + w, r.x0, r.x1);
+            let wy = coverage(y, r.y0, r.y1) * d_omega[y];
+            if ox > 0.0 && wy > 0.0 {
+                let mut acc = [0.0f64; 6];
+                let px = &probe.rgb[i..i + 1];
+                accumulate(px, x, &angles, &probe.luminance, -weight * ox, &mut acc);
+                sums.add_row(acc, angles.sin_theta[y], angles.cos_theta[y], wy);
+                taken_energy -= acc[3] * wy;
+            }
+        }
         let RegionSums {
-            rgb,
+            mut rgb,
             weighted_direction: dir,
             energy,
         } = sums;
-        if energy.is_nan() || energy <= 0.0 {
+        if energy.is_nan() || energy <= 1e-9 * taken_energy {
             continue;
+        }
+        if taken_energy > 0.0 {
+            rgb = rgb.map(|c| c.max(0.0));
         }
         let len = dir.length();
         let direction = if len > 1e-9 * energy && len.is_finite() {
