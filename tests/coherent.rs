@@ -871,7 +871,7 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
             // The median rule's kept tree does not forget where it started: a change in
             // how many pixels are sources is a split or merge whose place depends on the
             // history, so a warm-up does not bring a chunk to the whole run's tree
-            // (measured 24× cold and 39× warm; docs/stability.md).
+            // (measured 43× cold and 20× warm; docs/stability.md).
             if warmup.is_some() && split == "variance" {
                 assert!(
                     boundary <= 2.0 * median,
