@@ -66,11 +66,10 @@ pub(crate) struct ExtractArgs {
     /// Temporally coherent cut, the default for a sequence (more than one frame, a
     /// --frames range, or --warmup): the split tree kept from frame to frame (axes and
     /// positions with hysteresis, the seam turning with the lighting, sub-pixel split
-    /// positions), so lights move continuously; frames are cut in order. With the variance
-    /// split (the default here) it keeps the per-frame greedy variance tree: exactly N
-    /// lights, the variance cut's accuracy. With `--split median` a pixel holding about a
-    /// light's share of the energy is a light of its own, and a few of the N lights may be
-    /// held in reserve for a growing sun
+    /// positions), so lights move continuously; frames are cut in order. Either split keeps
+    /// its per-frame greedy tree, with exactly N lights: the variance split (the default
+    /// here) with the variance cut's accuracy; with `--split median` a pixel holding about
+    /// a light's share of the energy is also a light of its own
     #[arg(long, conflicts_with = "independent")]
     pub(crate) coherent: bool,
     /// Cut every frame on its own, in parallel (the default for a single frame and with
