@@ -36,7 +36,8 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
             // Exactly N: the sources, and the rest of the frame cut for the other lights.
             let s = sources(&p, &EnergyTable::new(&p).over(&p), n);
             assert_eq!(lights.len(), n, "{rel} N = {n}");
-            assert_eq!(s.slots, s.pixels.len(), "{rel} N = {n}");
+            // The sources leave the rest of the frame at least one light.
+            assert!(s.slots() < n, "{rel} N = {n}");
             // Fractional coverage splits pixels between neighbours; the weights sum to 1.
             let err = common::rel3(total_rgb(&lights), p.total_rgb());
             assert!(err < 1e-9, "{rel} N = {n}: {err:e}");

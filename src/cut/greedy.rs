@@ -94,10 +94,17 @@ impl GreedyTree {
 pub struct Taken {
     pub x: usize,
     pub y: usize,
+    /// The part of the pixel taken, in (0, 1].
+    pub weight: f64,
     /// The energy taken, in the energy table's units.
     pub energy: f64,
+}
+
+impl Taken {
     /// Whether nothing of the pixel is left.
-    pub emptied: bool,
+    pub fn emptied(&self) -> bool {
+        self.weight >= 1.0
+    }
 }
 
 struct Fit<'a> {
@@ -144,7 +151,7 @@ impl Fit<'_> {
         let emptied = self
             .taken
             .iter()
-            .filter(|p| p.emptied && inside(p.x as f64 + 0.5, p.y as f64 + 0.5))
+            .filter(|p| p.emptied() && inside(p.x as f64 + 0.5, p.y as f64 + 0.5))
             .count() as u64;
         centres_with_energy(self.t, r).saturating_sub(emptied)
     }

@@ -115,13 +115,8 @@ pub fn frac_energy(t: &Energy, r: FracRegion) -> f64 {
 /// How much of pixel (x, y) of a W-wide frame the fractional region `r` covers (its
 /// columns past W wrap round to 0), in [0, 1].
 pub(crate) fn pixel_overlap(r: FracRegion, x: usize, y: usize, width: usize) -> f64 {
-    let (x, y, w) = (x as f64, y as f64, width as f64);
-    let oy = (r.y1.min(y + 1.0) - r.y0.max(y)).max(0.0);
-    if oy == 0.0 {
-        return 0.0;
-    }
-    let ox = |x: f64| (r.x1.min(x + 1.0) - r.x0.max(x)).max(0.0);
-    (ox(x) + ox(x + w)) * oy
+    use super::place::coverage;
+    (coverage(x, r.x0, r.x1) + coverage(x + width, r.x0, r.x1)) * coverage(y, r.y0, r.y1)
 }
 
 pub(crate) fn halves(r: FracRegion, axis: Axis, s: f64) -> (FracRegion, FracRegion) {

@@ -239,7 +239,7 @@ impl CoherentCut {
         // A cut of n lights from `from`: its lights after the minimum share's merges (and
         // what was merged), its tree, their error, and how many lights the tree cut.
         let attempt = |n: usize, from: Option<&CutTree>| {
-            let (lights, tree) = coherent_lights(probe, table, moments, n, from, (&[], &[]));
+            let (lights, tree) = coherent_lights(probe, table, moments, n, from, &[]);
             let cut = lights.len();
             let (lights, last) = merged(lights, min_share, last_merge, probe);
             let e = reference.error(&lights);
@@ -251,7 +251,7 @@ impl CoherentCut {
                 let (lights, _) = super::adaptive::smallest_count(
                     target,
                     max,
-                    |n| coherent_lights(probe, table, moments, n, None, (&[], &[])).0,
+                    |n| coherent_lights(probe, table, moments, n, None, &[]).0,
                     |l| reference.error(&merged(l.to_vec(), min_share, last_merge, probe).0),
                 );
                 attempt(lights.len().max(1), None)
@@ -346,19 +346,19 @@ fn cut_tabled(
         .map(|&(i, weight)| super::greedy::Taken {
             x: i % w,
             y: i / w,
+            weight,
             energy: weight * probe.y(probe.rgb[i]) * d_omega[i / w],
-            emptied: weight >= 1.0,
         })
         .collect();
     let (mut out, mut tree) = coherent_lights(
         probe,
         table,
         ws.moments_for(split),
-        lights - sources.slots,
+        lights - sources.slots(),
         previous,
-        (&taken, &sources.pixels),
+        &taken,
     );
-    tree.sources = sources.slots;
+    tree.sources = sources.slots();
     // What each source took of its pixel, radiance × solid angle: rest and sources sum to
     // the frame. Each pixel holds energy (it is above the source threshold), so place_frac
     // keeps every one, in order: its direction and region, with the part as its rgb.
@@ -408,14 +408,14 @@ fn merged(
 
 /// The coherent cut's lights of `probe`, from its energy table `table` and, for
 /// [`Split::Variance`], its moment tables `moments`, without the parts of pixels `taken`
-/// (the sources': as the greedy cut sees them, and as pixel index and weight).
+/// (the sources').
 fn coherent_lights(
     probe: &Probe,
     table: &EnergyTable,
     moments: Option<&variance::MomentTable>,
     lights: usize,
     previous: Option<&CutTree>,
-    taken: (&[super::greedy::Taken], &[(usize, f64)]),
+    taken: &[super::greedy::Taken],
 ) -> (Vec<Light>, CutTree) {
     let moments = moments.map(|m| m.over(probe));
     let (table, moments) = (&table.over(probe), moments.as_ref());
@@ -424,7 +424,7 @@ fn coherent_lights(
         moments,
         lights,
         previous.and_then(|p| p.greedy.as_ref()),
-        taken.0,
+        taken,
     );
     let tree = CutTree {
         seam: greedy.seam,
@@ -432,6 +432,6 @@ fn coherent_lights(
         greedy: Some(greedy),
         ..Default::default()
     };
-    let lights = place_frac_without(probe, &regions, Some(table.placement()), taken.1);
+    let lights = place_frac_without(probe, &regions, Some(table.placement()), taken);
     (lights, tree)
 }

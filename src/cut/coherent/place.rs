@@ -44,14 +44,14 @@ pub fn place_frac(
     place_frac_without(probe, regions, blocks, &[])
 }
 
-/// [`place_frac`] of the frame without `taken`: (pixel index y·W + x, weight w), w of each
-/// such pixel is not the frame's (a source's part, a light of its own).
+/// [`place_frac`] of the frame without the parts of pixels `taken` (a source's part, a
+/// light of its own).
 #[must_use]
 pub(crate) fn place_frac_without(
     probe: &Probe,
     regions: &[FracRegion],
     blocks: Option<&crate::cut::place::PlacementBlocks>,
-    taken: &[(usize, f64)],
+    taken: &[crate::cut::greedy::Taken],
 ) -> Vec<Light> {
     let (w, h) = (probe.width, probe.height);
     let angles = PixelAngles::new(w, h);
@@ -115,8 +115,8 @@ pub(crate) fn place_frac_without(
         }
         // Less what was taken; what is left of a pixel taken whole is rounding, no light.
         let mut taken_energy = 0.0;
-        for &(i, weight) in taken {
-            let (x, y) = (i % w, i / w);
+        for &crate::cut::greedy::Taken { x, y, weight, .. } in taken {
+            let i = y * w + x;
             let ox = coverage(x, r.x0, r.x1) + coverage(x + w, r.x0, r.x1);
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
             if ox > 0.0 && wy > 0.0 {

@@ -11,11 +11,17 @@ pub const SOURCE_ON: f64 = 1.0;
 /// The compact sources of a frame cut into `n` lights.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Sources {
-    /// How many pixels are sources; the rest of the frame is cut for n − slots lights.
-    pub slots: usize,
     /// (pixel index y·W + x, weight in (0, 1]), brightest first (ties in pixel order):
     /// the part of each pixel that is a light of its own.
     pub pixels: Vec<(usize, f64)>,
+}
+
+impl Sources {
+    /// How many pixels are sources; the rest of the frame is cut for n − slots lights.
+    #[must_use]
+    pub fn slots(&self) -> usize {
+        self.pixels.len()
+    }
 }
 
 /// The frame's compact sources: pixels holding about a light's share E/N of the energy
@@ -70,12 +76,8 @@ pub fn sources(probe: &Probe, t: &Energy, n: usize) -> Sources {
     }
     bright.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     bright.truncate(n - 1);
-    let slots = bright.len();
     for p in &mut bright {
         p.1 = p.1.min(1.0);
     }
-    Sources {
-        slots,
-        pixels: bright,
-    }
+    Sources { pixels: bright }
 }
