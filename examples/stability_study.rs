@@ -19,6 +19,7 @@ use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame, Measures};
 use probecut::probe::NonFinite;
 use probecut::temporal::smooth::{smooth_with_probes, SmoothSettings};
+use probecut::temporal::track::MatchSettings;
 use rayon::prelude::*;
 
 const LIGHTS: usize = 64;
@@ -81,7 +82,19 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
             measure(&tracked(turned), Some(&exact))
         });
         let per_frame = tracked(per_frame);
-        let smoothed = smooth_with_probes(&per_frame, &frames, &SmoothSettings::default());
+        let smoothed = smooth_with_probes(
+            &per_frame,
+            &frames,
+            &SmoothSettings::default(),
+            &MatchSettings::default(),
+        )
+        .map_err(|e| {
+            format!(
+                "smoothing: frames {} and {} too crowded",
+                e.pair,
+                e.pair + 1
+            )
+        })?;
         rows.push(Row {
             split,
             smoothed: measure(&smoothed, Some(&exact)),

@@ -614,10 +614,12 @@ pub fn exact_frames(
     })
 }
 
-/// Smooths a tracked file's directions along its tracks, then gives each frame's lights
+/// Smooths a tracked file's directions along its tracks matched afresh within a wider
+/// gate ([`crate::temporal::smooth::seed_directions`]), then gives each frame's lights
 /// that frame's own energy nearest each direction ([`crate::temporal::smooth::reintegrate`]),
-/// reading the source frames; returns their exact values for the measures. The file is
-/// changed only when every frame could be read.
+/// reading the source frames, and tracks the smoothed lights under the file's matching;
+/// returns the frames' exact values for the measures. The file is changed only when every
+/// frame could be read.
 ///
 /// # Errors
 ///
@@ -631,19 +633,31 @@ pub fn smooth_with_frames(
     progress: Progress,
 ) -> Result<Vec<ExactFrame>> {
     let frames = file.tracked_frames();
-    let directions = crate::temporal::smooth::smooth_directions(&frames, settings);
+    let matching = file.tracking.unwrap_or_default();
+    let directions = crate::temporal::smooth::seed_directions(&frames, settings, &matching)
+        .map_err(|e| e.error(frames[e.pair].frame, frames[e.pair + 1].frame))?;
     let done = with_sources(file, sources, read, nonfinite, progress, |k, loaded| {
         let lights =
             crate::temporal::smooth::reintegrate(&loaded.probe, &frames[k].lights, &directions[k]);
         (lights, ExactFrame::of(&loaded.probe))
     })?;
-    let (lights, exact): (Vec<_>, Vec<_>) = done.into_iter().unzip();
+    let (lights, exact): (Vec<Vec<crate::cut::Light>>, Vec<_>) = done.into_iter().unzip();
+    // The smoothed lights glide where the input's jumped: they are tracked afresh.
+    let refs: Vec<&[crate::cut::Light]> = lights.iter().map(Vec::as_slice).collect();
+    let (ids, _) = track_ids(&refs, &matching)
+        .map_err(|e| e.error(frames[e.pair].frame, frames[e.pair + 1].frame))?;
     let smoothed: Vec<TrackedFrame> = frames
         .into_iter()
         .zip(lights)
-        .map(|(f, lights)| TrackedFrame { lights, ..f })
+        .zip(ids)
+        .map(|((f, lights), tracks)| TrackedFrame {
+            lights,
+            tracks,
+            ..f
+        })
         .collect();
     file.set_tracked_frames(&smoothed);
+    file.tracking = Some(matching);
     file.smoothing = Some(*settings);
     Ok(exact)
 }

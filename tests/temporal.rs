@@ -372,20 +372,25 @@ fn smoothing_fits_constant_motion_without_lag_and_smooths_the_track_ends() {
     }
 }
 
-/// `smooth --frames` on a per-frame cut (directions smoothed along the tracks, each frame's
-/// energy and positions from the frame itself): at least 2× less excess flicker than its
-/// input and no more error, on the sequences where it was measured to (sunrise, 64 lights,
-/// 24 frames; docs/stability.md has the rest).
+/// `smooth --frames` on a per-frame cut (seed directions smoothed along the lights' wider
+/// matching, each frame's energy and positions from the frame itself): at least 2× less
+/// excess flicker than its input and no more than 1.1× its error, on the turn, the shadow
+/// and the noise made from both shipped probes, with either split (64 lights, 24 frames;
+/// docs/stability.md has the table).
 #[test]
 fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
     use probecut::measure::flicker::ExactFrame;
     use probecut::temporal::smooth::smooth_with_probes;
-    let base = common::load("probes/sunrise.exr");
-    for (kind, split) in [
-        ("turn", probecut::cut::Split::Median),
-        ("turn", probecut::cut::Split::Variance),
-        ("noise", probecut::cut::Split::Variance),
-    ] {
+    let cases = ["courtyard", "sunrise"].into_iter().flat_map(|probe| {
+        ["turn", "shadow", "noise"]
+            .into_iter()
+            .flat_map(move |kind| {
+                [probecut::cut::Split::Median, probecut::cut::Split::Variance]
+                    .map(|split| (probe, kind, split))
+            })
+    });
+    for (probe, kind, split) in cases {
+        let base = common::load(&format!("probes/{probe}.exr"));
         let frames: Vec<_> = (0..24)
             .map(|f| common::motions::frame(kind, &base, f).unwrap())
             .collect();
@@ -400,9 +405,16 @@ fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
             .map(|p| cut_probe(p, &settings).lights)
             .collect();
         let input = common::tracked(cut, &MatchSettings::default());
-        let smoothed = smooth_with_probes(&input, &frames, &SmoothSettings::default());
-        for (f, p) in smoothed.iter().zip(&frames) {
+        let smoothed = smooth_with_probes(
+            &input,
+            &frames,
+            &SmoothSettings::default(),
+            &MatchSettings::default(),
+        )
+        .unwrap();
+        for ((f, p), i) in smoothed.iter().zip(&frames).zip(&input) {
             assert!(common::rel3(total_rgb(&f.lights), p.total_rgb()) < 1e-9);
+            assert_eq!(f.frame, i.frame);
         }
         let (a, b) = (
             measure(&input, Some(&exact)).summary,
@@ -413,10 +425,53 @@ fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
             b.diffuse_excess_flicker.unwrap(),
         );
         let (ea, eb) = (a.diffuse_error.unwrap(), b.diffuse_error.unwrap());
-        eprintln!("{kind} {split:?}: excess {fa:.2e} -> {fb:.2e}, error {ea:.4} -> {eb:.4}");
-        assert!(fb * 2.0 <= fa, "{kind} {split:?}: excess {fa} -> {fb}");
-        assert!(eb <= 1.1 * ea, "{kind} {split:?}: error {ea} -> {eb}");
+        eprintln!(
+            "{probe} {kind} {split:?}: excess {fa:.2e} -> {fb:.2e}, error {ea:.4} -> {eb:.4}"
+        );
+        assert!(
+            fb * 2.0 <= fa,
+            "{probe} {kind} {split:?}: excess {fa} -> {fb}"
+        );
+        assert!(
+            eb <= 1.1 * ea,
+            "{probe} {kind} {split:?}: error {ea} -> {eb}"
+        );
     }
+}
+
+/// The shipped sun fixture.
+const SUN: &str = "sequences/sun/sun.####.exr";
+
+/// Runs probecut with `args`; it must succeed.
+fn run(args: &[&str]) {
+    let o = common::probecut(args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+/// `extract --smooth` smooths with the frames it cut (as `smooth --frames` does, the same
+/// bytes), and the smoothed file is tracked afresh: its lights glide where the per-frame
+/// cut's jumped, so it has less churn and a smaller largest jump than its input.
+#[test]
+fn extract_smooth_uses_the_frames_and_tracks_the_smoothed_lights() {
+    let dir = common::tempdir::TempDir::new();
+    let [a, t, b] = ["a.json", "t.json", "b.json"].map(|n| dir.path().join(n));
+    let [a_, t_, b_] = [&a, &t, &b].map(|p| p.to_str().unwrap());
+    run(&["extract", SUN, "--independent", "--smooth", "-q", "-o", a_]);
+    run(&["extract", SUN, "--independent", "--track", "-q", "-o", t_]);
+    run(&["smooth", t_, "--frames", SUN, "-q", "-o", b_]);
+    assert_eq!(std::fs::read(&a).unwrap(), std::fs::read(&b).unwrap());
+    let summary = |p: &std::path::Path| {
+        let file = probecut::io::lights_file::LightsFile::load(p).unwrap();
+        measure(&file.tracked_frames(), None).summary
+    };
+    let (before, after) = (summary(&t), summary(&b));
+    assert!(
+        after.churn < before.churn,
+        "{} -> {}",
+        before.churn,
+        after.churn
+    );
+    assert!(after.jitter_max_deg < before.jitter_max_deg);
 }
 
 /// The report states how the lights were cut, lists the five worst frame pairs (worst
@@ -425,11 +480,7 @@ fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
 fn the_report_states_the_cut_and_shows_worst_pairs_and_brightest_tracks() {
     let dir = common::tempdir::TempDir::new();
     let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
-    let run = |args: &[&str]| {
-        let o = common::probecut(args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    };
-    let pattern = "sequences/sun/sun.####.exr";
+    let pattern = SUN;
     run(&[
         "extract",
         pattern,

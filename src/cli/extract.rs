@@ -85,7 +85,8 @@ pub(crate) struct ExtractArgs {
     pub(crate) track: bool,
     #[command(flatten)]
     pub(crate) matching: MatchArgs,
-    /// Also smooth along the tracks (as `probecut smooth`; implies --track)
+    /// Also smooth along the tracks, reading the frames a second time for their energy (as
+    /// `probecut smooth --frames`; implies --track)
     #[arg(long)]
     pub(crate) smooth: bool,
     /// Smoothing window radius in frames
@@ -178,12 +179,21 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         pipeline::track(&mut file, &matching)?;
     }
     if args.smooth {
-        pipeline::smooth(
+        // The frames are at hand: their own energy goes into the smoothed lights.
+        let settings = SmoothSettings {
+            radius: args.radius,
+        };
+        let pb = progress_bar(file.frames.len(), args.quiet);
+        let smoothed = pipeline::smooth_with_frames(
             &mut file,
-            &SmoothSettings {
-                radius: args.radius,
-            },
+            &settings,
+            &frames,
+            &options.read,
+            options.nonfinite,
+            &|| pb.inc(1),
         );
+        pb.finish_and_clear();
+        smoothed?;
     }
     file.missing = resolved.missing;
     let failed: Vec<(i64, String)> = file

@@ -56,9 +56,10 @@ pub(crate) enum Command {
         probecut report tracks.json --frames 'shot/probe.####.exr' -o report/   # adds the exact comparisons")]
     Report(ReportArgs),
     /// Smooth lights along their tracks. With --frames: directions smoothed along the
-    /// tracks seed each frame's lights, whose energy and position come from that frame
-    /// (one Lloyd step). Without: only the file's own lights are blended, which lowers
-    /// jitter but cannot promise anything against the true lighting
+    /// lights matched within twice the tracking gate seed each frame's lights, whose
+    /// energy and position come from that frame (one Lloyd step); the result is tracked
+    /// afresh. Without: only the file's own lights are blended, which lowers jitter but
+    /// cannot promise anything against the true lighting
     #[command(after_help = "Examples:\n  \
         probecut smooth tracks.json --frames 'shot/probe.####.exr' -o smooth.json   # recommended; prints before/after\n  \
         probecut smooth tracks.json -o smooth.json   # no frames: blends the lights only")]

@@ -16,7 +16,13 @@
 //!
 //! Each light keeps its own colour, scaled to the smoothed energy; then each frame's
 //! lights are scaled per channel so that their Σ rgb is again that frame's ∫ L dΩ.
+//!
+//! With the frames, the directions are smoothed as seeds along tracks of their own: the
+//! lights matched afresh within [`SEED_GATE`] times the tracking gate, so that a light a
+//! per-frame cut moved farther than the tracking gate glides over the window instead of
+//! jumping; its cell's centroid, not the seed, is where the light then sits.
 
+use super::track::{track_ids, track_ids_widened, MatchSettings, TooCrowded};
 use super::TrackedFrame;
 use crate::light::Light;
 use crate::probe::Probe;
@@ -32,9 +38,18 @@ pub struct SmoothSettings {
     pub radius: usize,
 }
 
-/// The default window radius: 4 frames (measured in docs/stability.md: on the per-frame
-/// cuts of the study it lowers excess flicker more than 2 did, and never raised the error).
-pub const DEFAULT_RADIUS: usize = 4;
+/// The default window radius: 10 frames (measured in docs/stability.md: on the per-frame
+/// cuts of the study, with the seeds' wider matching, it lowers excess flicker at least 2×
+/// on the turn, the shadow and the noise, where 4 and 8 did not, and never raised the
+/// error).
+pub const DEFAULT_RADIUS: usize = 10;
+
+/// How much wider than the tracking gate the matching is along which `smooth --frames`
+/// smooths its seeds ([`seed_directions`]): where a per-frame cut's tree changes, a light
+/// jumps farther than the tracking gate and its track ends; matched within twice the gate,
+/// the jump is spread over the window instead of taken at once (measured in
+/// docs/stability.md).
+pub const SEED_GATE: f64 = 2.0;
 
 impl Default for SmoothSettings {
     fn default() -> Self {
@@ -182,24 +197,64 @@ pub fn smooth(
     out
 }
 
+/// The seeds `smooth --frames` gives each frame: the lights matched afresh, with a gate
+/// [`SEED_GATE`] times the one `matching` gives (the file's tracking), and each light's
+/// direction smoothed along those tracks ([`smooth_directions`]).
+///
+/// # Errors
+///
+/// The first pair of frames with too many pairs within the wider gate.
+pub fn seed_directions(
+    frames: &[TrackedFrame],
+    settings: &SmoothSettings,
+    matching: &MatchSettings,
+) -> Result<Vec<Vec<DVec3>>, TooCrowded> {
+    let lights: Vec<&[Light]> = frames.iter().map(|f| f.lights.as_slice()).collect();
+    let (ids, _) = track_ids_widened(&lights, matching, SEED_GATE)?;
+    let seeds: Vec<TrackedFrame> = frames
+        .iter()
+        .zip(ids)
+        .map(|(f, tracks)| TrackedFrame {
+            tracks,
+            ..f.clone()
+        })
+        .collect();
+    Ok(smooth_directions(&seeds, settings))
+}
+
 /// Smooths tracked frames whose probes are in memory (`probes[k]` is frame k, sanitised):
-/// [`smooth_directions`], then [`reintegrate`] each frame. What `smooth --frames` does.
-#[must_use]
+/// [`seed_directions`], then [`reintegrate`] each frame, then tracks the smoothed lights
+/// under `matching`. What `smooth --frames` does.
+///
+/// # Errors
+///
+/// The first pair of frames too crowded to match (within the seeds' wider gate or the
+/// tracking gate).
 pub fn smooth_with_probes(
     frames: &[TrackedFrame],
     probes: &[Probe],
     settings: &SmoothSettings,
-) -> Vec<TrackedFrame> {
-    let directions = smooth_directions(frames, settings);
-    frames
+    matching: &MatchSettings,
+) -> Result<Vec<TrackedFrame>, TooCrowded> {
+    let directions = seed_directions(frames, settings, matching)?;
+    let lights: Vec<Vec<Light>> = frames
         .iter()
         .zip(probes)
         .zip(&directions)
-        .map(|((f, p), d)| TrackedFrame {
-            lights: reintegrate(p, &f.lights, d),
-            ..f.clone()
+        .map(|((f, p), d)| reintegrate(p, &f.lights, d))
+        .collect();
+    let refs: Vec<&[Light]> = lights.iter().map(Vec::as_slice).collect();
+    let (ids, _) = track_ids(&refs, matching)?;
+    Ok(frames
+        .iter()
+        .zip(lights)
+        .zip(ids)
+        .map(|((f, lights), tracks)| TrackedFrame {
+            frame: f.frame,
+            lights,
+            tracks,
         })
-        .collect()
+        .collect())
 }
 
 /// One frame's lights from smoothed directions d_i, with the frame's own energy: each

@@ -74,6 +74,16 @@ impl MatchSettings {
             None => mean_spacing(n),
         }
     }
+
+    /// These settings with a gate `scale` times as wide for frames of `n` lights (at most
+    /// 180°).
+    #[must_use]
+    pub fn widened(&self, scale: f64, n: usize) -> MatchSettings {
+        MatchSettings {
+            gate_degrees: Some((self.gate(n) * scale).to_degrees().min(180.0)),
+            ..*self
+        }
+    }
 }
 
 /// Mean spacing of `n` lights spread evenly over the sphere: √(4π/n) radians.
@@ -242,13 +252,37 @@ impl TooCrowded {
 ///
 /// The first pair of frames with too many pairs within the gate ([`TooCrowded`]).
 pub fn track_ids(frames: &[&[Light]], settings: &MatchSettings) -> Result<TrackIds, TooCrowded> {
+    track_ids_with(frames, |_| *settings)
+}
+
+/// As [`track_ids`], with each pair matched under a gate `scale` times the one `settings`
+/// give it: the wider tracks along which `smooth --frames` smooths its seeds.
+///
+/// # Errors
+///
+/// As [`track_ids`].
+pub fn track_ids_widened(
+    frames: &[&[Light]],
+    settings: &MatchSettings,
+    scale: f64,
+) -> Result<TrackIds, TooCrowded> {
+    track_ids_with(frames, |n| settings.widened(scale, n))
+}
+
+/// [`track_ids`] with the settings of each pair from `settings(n)`, n the larger light
+/// count of the pair's two frames.
+fn track_ids_with(
+    frames: &[&[Light]],
+    settings: impl Fn(usize) -> MatchSettings,
+) -> Result<TrackIds, TooCrowded> {
     let mut next = 0u64;
     let mut ids: Vec<Vec<u64>> = Vec::with_capacity(frames.len());
     let mut matches = Vec::with_capacity(frames.len().saturating_sub(1));
     for (f, lights) in frames.iter().enumerate() {
         let mut here: Vec<Option<u64>> = vec![None; lights.len()];
         if f > 0 {
-            let m = match_frames(frames[f - 1], lights, settings)
+            let pair = settings(frames[f - 1].len().max(lights.len()));
+            let m = match_frames(frames[f - 1], lights, &pair)
                 .map_err(|pairs| TooCrowded { pair: f - 1, pairs })?;
             for (i, j) in m.iter().enumerate() {
                 if let Some(j) = j {
