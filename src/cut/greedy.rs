@@ -38,7 +38,7 @@
 
 use super::coherent::{
     choose_axis, frac_energy, frac_spread, halves, harmonics, pixel_overlap, split_position,
-    split_position_by, turned_root, FracRegion, DEAD_BAND,
+    split_position_by, spread_from, turned_root, CornerSums, FracRegion, DEAD_BAND,
 };
 use super::median::Axis;
 use super::sat::Energy;
@@ -165,15 +165,11 @@ impl Fit<'_> {
         }
     }
 
-    fn spread(&self, r: FracRegion) -> f64 {
-        self.m.map_or(0.0, |m| frac_spread(m, self.t, r))
-    }
-
-    /// A region that can be split: the centres of at least two pixels with energy lie in
-    /// it (so no light is ever a sliver of a pixel another light holds), and it has spread
-    /// (variance rule) or energy (median rule).
-    fn splittable(&self, r: FracRegion) -> bool {
-        self.centres_with_energy(r) >= 2 && self.key(r) > 0.0
+    /// Whether a region whose [`key`](Self::key) is `key` can be split: it has spread
+    /// (variance rule) or energy (median rule), and the centres of at least two pixels
+    /// with energy lie in it (so no light is ever a sliver of a pixel another light holds).
+    fn splittable(&self, r: FracRegion, key: f64) -> bool {
+        key > 0.0 && self.centres_with_energy(r) >= 2
     }
 
     /// The median rule's split: the energy halves along the longer side (the previous
@@ -209,24 +205,13 @@ impl Fit<'_> {
         (axis, if axis == Axis::X { s - self.seam } else { s })
     }
 
-    /// The parts' imbalance (I_a − I_b)/(I_a + I_b) at position s (0 when neither holds
-    /// spread).
-    fn imbalance(&self, r: FracRegion, axis: Axis, s: f64) -> f64 {
-        let (a, b) = halves(r, axis, s);
-        let (ia, ib) = (self.spread(a), self.spread(b));
-        if ia + ib > 0.0 {
-            (ia - ib) / (ia + ib)
-        } else {
-            0.0
-        }
-    }
-
-    /// The position where the imbalance is `target` (it grows with s), by bisection.
-    fn solve(&self, r: FracRegion, axis: Axis, target: f64) -> f64 {
-        let (mut lo, mut hi) = span(r, axis);
+    /// The position where the parts' imbalance (I_a − I_b)/(I_a + I_b) is `target` (it
+    /// grows with s), by bisection.
+    fn solve(splits: &Splits, target: f64) -> f64 {
+        let (mut lo, mut hi) = span(splits.r, splits.axis);
         for _ in 0..BISECTION {
             let mid = 0.5 * (lo + hi);
-            if self.imbalance(r, axis, mid) < target {
+            if splits.imbalance(mid) < target {
                 lo = mid;
             } else {
                 hi = mid;
@@ -240,23 +225,27 @@ impl Fit<'_> {
     /// the band's edge past it. Returns (position, larger part's spread). A region whose
     /// spread is all in one point is split by energy in halves instead.
     fn split(&self, r: FracRegion, axis: Axis, kept: Option<f64>) -> (f64, f64) {
-        let (start, end) = span(r, axis);
-        let cost = |s: f64| {
-            let (a, b) = halves(r, axis, s);
-            self.spread(a).max(self.spread(b))
+        let Some(m) = self.m else {
+            return (split_position(self.t, r, axis, 0.5), 0.0);
         };
-        if self.spread(r) <= 0.0 {
+        let splits = Splits::new(m, self.t, r, axis);
+        let cost = |s: f64| {
+            let (a, b) = splits.parts(s);
+            a.max(b)
+        };
+        if splits.whole() <= 0.0 {
             let s = split_position(self.t, r, axis, 0.5);
             return (s, cost(s));
         }
+        let (start, end) = span(r, axis);
         let band = 2.0 * DEAD_BAND;
         let s = match kept.filter(|&k| k > start && k < end) {
             Some(k) => {
-                let i = self.imbalance(r, axis, k);
+                let i = splits.imbalance(k);
                 let moved = if i.abs() <= band {
                     k
                 } else {
-                    self.solve(r, axis, band.copysign(i))
+                    Self::solve(&splits, band.copysign(i))
                 };
                 if (moved - k).abs() <= MAX_MOVE {
                     moved
@@ -264,7 +253,7 @@ impl Fit<'_> {
                     k
                 }
             }
-            None => self.solve(r, axis, 0.0),
+            None => Self::solve(&splits, 0.0),
         };
         (s, cost(s))
     }
@@ -285,6 +274,80 @@ impl Fit<'_> {
         };
         let stored = if axis == Axis::X { s - self.seam } else { s };
         (axis, stored)
+    }
+}
+
+/// A region's two parts' spreads as its split along one axis moves: the tables are read
+/// once at the region's two edges across the axis, then at each position's two corners.
+/// The values are those [`frac_spread`] gives each part.
+struct Splits<'a> {
+    m: &'a Moments<'a>,
+    t: &'a Energy<'a>,
+    r: FracRegion,
+    axis: Axis,
+    start: [CornerSums; 2],
+    end: [CornerSums; 2],
+}
+
+impl<'a> Splits<'a> {
+    fn new(m: &'a Moments<'a>, t: &'a Energy<'a>, r: FracRegion, axis: Axis) -> Self {
+        let (lo, hi) = span(r, axis);
+        let at = |p: f64| edge(m, t, r, axis, p);
+        Splits {
+            m,
+            t,
+            r,
+            axis,
+            start: at(lo),
+            end: at(hi),
+        }
+    }
+
+    /// The spread of the part between the lines across the axis at `pa` < `pb`, with
+    /// their corners' sums `a` and `b`.
+    fn between(&self, a: [CornerSums; 2], pa: f64, b: [CornerSums; 2], pb: f64) -> f64 {
+        let h = self.t.height();
+        match self.axis {
+            Axis::X => spread_from([a[0], b[0], a[1], b[1]], self.r.y0, self.r.y1, h),
+            Axis::Y => spread_from([a[0], a[1], b[0], b[1]], pa, pb, h),
+        }
+    }
+
+    /// The whole region's spread.
+    fn whole(&self) -> f64 {
+        let (lo, hi) = span(self.r, self.axis);
+        self.between(self.start, lo, self.end, hi)
+    }
+
+    /// The parts' spreads (I_a, I_b) with the split at s.
+    fn parts(&self, s: f64) -> (f64, f64) {
+        let (lo, hi) = span(self.r, self.axis);
+        let mid = edge(self.m, self.t, self.r, self.axis, s);
+        (
+            self.between(self.start, lo, mid, s),
+            self.between(mid, s, self.end, hi),
+        )
+    }
+
+    /// The parts' imbalance (I_a − I_b)/(I_a + I_b) at position s (0 when neither holds
+    /// spread).
+    fn imbalance(&self, s: f64) -> f64 {
+        let (ia, ib) = self.parts(s);
+        if ia + ib > 0.0 {
+            (ia - ib) / (ia + ib)
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The tables at the two corners of the line across `axis` at position p in region r:
+/// (p, y0) and (p, y1) for a split in x, (x0, p) and (x1, p) for one in y.
+fn edge(m: &Moments, t: &Energy, r: FracRegion, axis: Axis, p: f64) -> [CornerSums; 2] {
+    let at = |x: f64, y: f64| CornerSums::at(m, t, x, y);
+    match axis {
+        Axis::X => [at(p, r.y0), at(p, r.y1)],
+        Axis::Y => [at(r.x0, p), at(r.x1, p)],
     }
 }
 
@@ -437,10 +500,13 @@ impl Repair<'_> {
         })
     }
 
-    /// The splittable leaf with the largest spread (the first on ties, depth first).
+    /// The splittable leaf with the largest spread (the first on ties, depth first);
+    /// `spread` holds each node's key.
     fn largest_leaf(&self, spread: &[f64]) -> Option<usize> {
         self.live()
-            .filter(|&i| self.nodes[i] == Node::Leaf && self.fit.splittable(self.regions[i]))
+            .filter(|&i| {
+                self.nodes[i] == Node::Leaf && self.fit.splittable(self.regions[i], spread[i])
+            })
             .fold(None, |best: Option<usize>, i| match best {
                 Some(b) if spread[b] >= spread[i] => Some(b),
                 _ => Some(i),

@@ -79,21 +79,52 @@ pub(super) fn moment_at(m: &Moments, t: &Energy, x: f64, y: f64) -> [f64; 4] {
     std::array::from_fn(|k| bilinear(a[k], b[k], c[k], d[k], tx, ty))
 }
 
+/// The tables at one fractional corner (x, y): S(x, y) ([`sat_at`]) and M(x, y)
+/// ([`moment_at`]). A region's sums come from those at its four corners, so corners that
+/// several regions share (a split's fixed edges, tried at many positions) are read once.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct CornerSums {
+    e: f64,
+    m: [f64; 4],
+}
+
+impl CornerSums {
+    pub(crate) fn at(m: &Moments, t: &Energy, x: f64, y: f64) -> Self {
+        CornerSums {
+            e: sat_at(t, x, y),
+            m: moment_at(m, t, x, y),
+        }
+    }
+}
+
 /// The spread Σ e·|p − p̄|² of a fractional region (pixel units, x × sin θ at its centre,
 /// as [`crate::cut::variance`]), 0 when it holds no energy.
 pub(crate) fn frac_spread(m: &Moments, t: &Energy, r: FracRegion) -> f64 {
-    let e = frac_energy(t, r);
+    let at = |x: f64, y: f64| CornerSums::at(m, t, x, y);
+    spread_from(
+        [
+            at(r.x0, r.y0),
+            at(r.x1, r.y0),
+            at(r.x0, r.y1),
+            at(r.x1, r.y1),
+        ],
+        r.y0,
+        r.y1,
+        t.height(),
+    )
+}
+
+/// The spread of the region [x0, x1) × [`y0`, `y1`) from the sums at its corners
+/// (x0, y0), (x1, y0), (x0, y1), (x1, y1), in a frame `height` rows high.
+pub(crate) fn spread_from(c: [CornerSums; 4], y0: f64, y1: f64, height: usize) -> f64 {
+    let [c00, c10, c01, c11] = c;
+    let e = (c11.e - c01.e) - (c10.e - c00.e);
     if e.is_nan() || e <= 0.0 {
         return 0.0;
     }
-    let (a, b, c, d) = (
-        moment_at(m, t, r.x1, r.y1),
-        moment_at(m, t, r.x0, r.y1),
-        moment_at(m, t, r.x1, r.y0),
-        moment_at(m, t, r.x0, r.y0),
-    );
-    let [mx, my, mxx, myy]: [f64; 4] = std::array::from_fn(|k| (a[k] - b[k]) - (c[k] - d[k]));
-    let theta = PI * (r.y0 + r.y1) * 0.5 / t.height() as f64;
+    let [mx, my, mxx, myy]: [f64; 4] =
+        std::array::from_fn(|k| (c11.m[k] - c01.m[k]) - (c10.m[k] - c00.m[k]));
+    let theta = PI * (y0 + y1) * 0.5 / height as f64;
     let s = theta.sin();
     let vx = (mxx / e - (mx / e).powi(2)).max(0.0);
     let vy = (myy / e - (my / e).powi(2)).max(0.0);
