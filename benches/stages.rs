@@ -1,7 +1,8 @@
 //! Per-frame cost of each stage at 1024×512 and 2048×1024: decode (ZIP half), the energy
 //! image with its summed-area tables, the cut (regions and lights) for N = 16, 64, 256,
-//! everything after decoding, the whole frame, and the reports' exact reference (every
-//! pixel against the 64 report normals, diffuse and Phong-32 lobes).
+//! everything after decoding, the whole frame, `smooth --frames`'s re-integration into 64
+//! and 256 seeds, and the reports' exact reference (every pixel against the 64 report
+//! normals, diffuse and Phong-32 lobes).
 
 mod common;
 
@@ -91,6 +92,24 @@ fn stages(c: &mut Criterion) {
                     .expect("ok")
             })
         });
+        g.finish();
+
+        // `smooth --frames`'s per-frame work: every pixel to its nearest seed, each cell's
+        // energy and centroid (the seeds: the frame's own per-frame cut).
+        let mut g = c.benchmark_group("reintegrate");
+        for n in [64usize, 256] {
+            let settings = cut::CutSettings {
+                lights: n,
+                ..common::options_64(None).cut
+            };
+            let lights = cut::cut_probe(&probe, &settings).lights;
+            let seeds: Vec<_> = lights.iter().map(|l| l.direction).collect();
+            g.bench_with_input(BenchmarkId::new(&size, n), &n, |b, _| {
+                b.iter(|| {
+                    probecut::temporal::smooth::reintegrate(black_box(&probe), &lights, &seeds)
+                })
+            });
+        }
         g.finish();
 
         let normals = probecut::sphere::fibonacci_sphere(64);

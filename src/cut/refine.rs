@@ -305,6 +305,25 @@ fn assign(probe: &Probe, angles: &PixelAngles, blocks: &Blocks, seeds: &[DVec3])
     cells
 }
 
+/// One Lloyd step from `seeds` on every pixel of a sanitised probe: each pixel goes to
+/// its nearest seed (largest d·s, the first on ties), and seed i gets its cell's
+/// rgb_i = Σ L·dΩ and the direction of its energy centroid (None for a cell without
+/// energy). What `smooth --frames` gives its smoothed directions
+/// ([`crate::temporal::smooth::reintegrate`]).
+#[must_use]
+pub fn voronoi_cells(probe: &Probe, seeds: &[DVec3]) -> Vec<([f64; 3], Option<DVec3>)> {
+    if seeds.is_empty() {
+        return Vec::new();
+    }
+    let (w, h) = (probe.width(), probe.height());
+    let angles = PixelAngles::new(w, h);
+    let blocks = Blocks::cached(&angles, w, h);
+    assign(probe, &angles, &blocks, seeds)
+        .into_iter()
+        .map(|c| (c.rgb, c.moment.try_normalize()))
+        .collect()
+}
+
 /// [`refine`], kept only where it lowers the diffuse error at [`super::adaptive`]'s
 /// normals against exact irradiance of the coarse frame the iterations run on: refinement
 /// never makes its start worse. `lights` come back unchanged when `iterations` is 0 or
@@ -393,6 +412,59 @@ fn refine_with(probe: &Probe, coarse: &Probe, lights: &[Light], iterations: usiz
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// One Lloyd step's cells match a brute-force pass (every pixel against every seed) to
+    /// rounding: the same pixels in each cell, so the same rgb and centroid.
+    #[test]
+    fn voronoi_cells_match_every_pixel_against_every_seed() {
+        let mut rng = crate::testing::Lcg(7);
+        for (w, h, n) in [(64usize, 32usize, 7usize), (96, 48, 300)] {
+            let mut probe = Probe::constant(w, h, [0.0; 3]);
+            for p in probe.rgb.iter_mut() {
+                // A quarter of the pixels black, the rest random colours.
+                if rng.next_f32() > 0.25 {
+                    *p = [rng.next_f32(), rng.next_f32(), 4.0 * rng.next_f32()];
+                }
+            }
+            let seeds: Vec<DVec3> = sphere::fibonacci_sphere(n)
+                .into_iter()
+                .map(|d| (d + DVec3::new(0.03, -0.02, 0.01)).normalize())
+                .collect();
+            let angles = PixelAngles::new(w, h);
+            let d_omega = sphere::row_solid_angles(w, h);
+            let mut rgb = vec![[0.0f64; 3]; n];
+            let mut moment = vec![DVec3::ZERO; n];
+            for y in 0..h {
+                for x in 0..w {
+                    let p = probe.at(x, y);
+                    let d = angles.direction(x, y);
+                    let mut best = (f64::NEG_INFINITY, 0);
+                    for (i, s) in seeds.iter().enumerate() {
+                        if d.dot(*s) > best.0 {
+                            best = (d.dot(*s), i);
+                        }
+                    }
+                    for c in 0..3 {
+                        rgb[best.1][c] += p[c] as f64 * d_omega[y];
+                    }
+                    moment[best.1] += d * probe.y(p) * d_omega[y];
+                }
+            }
+            let cells = voronoi_cells(&probe, &seeds);
+            assert_eq!(cells.len(), n);
+            for (i, (got, centroid)) in cells.iter().enumerate() {
+                for c in 0..3 {
+                    assert!((got[c] - rgb[i][c]).abs() <= 1e-12 * rgb[i][c].max(1e-300));
+                }
+                match (centroid, moment[i].try_normalize()) {
+                    (Some(a), Some(b)) => assert!(a.dot(b) > 1.0 - 1e-12, "{w}×{h}, seed {i}"),
+                    (None, None) => {}
+                    other => panic!("{w}×{h}, seed {i}: {other:?}"),
+                }
+            }
+        }
+        assert!(voronoi_cells(&Probe::constant(8, 4, [1.0; 3]), &[]).is_empty());
+    }
 
     /// The nearest light among a block's candidates is the nearest of all lights, for
     /// every pixel, at the poles and the seam too.

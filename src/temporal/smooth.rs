@@ -26,7 +26,6 @@ use super::track::{track_ids, track_ids_widened, MatchSettings, TooCrowded};
 use super::TrackedFrame;
 use crate::light::Light;
 use crate::probe::Probe;
-use crate::sphere::{self, PixelAngles};
 use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
@@ -260,57 +259,19 @@ pub fn smooth_with_probes(
 /// One frame's lights from smoothed directions d_i, with the frame's own energy: each
 /// pixel goes to its nearest d_i (largest n·d, the first on ties), and light i gets that
 /// cell's rgb_i = Σ L·dΩ and sits at the cell's energy centroid (one Lloyd step from the
-/// smoothed directions; the smoothed direction where the cell has no energy). So the lights
-/// sum to the frame's ∫ L dΩ exactly, their energies and positions come from the frame, and
-/// they move as smoothly as the cells' seeds do. Each light keeps the region of the cut it
-/// came from (its cell is not a rectangle).
+/// smoothed directions, [`crate::cut::refine::voronoi_cells`]; the smoothed direction where
+/// the cell has no energy). So the lights sum to the frame's ∫ L dΩ exactly, their
+/// energies and positions come from the frame, and they move as smoothly as the cells'
+/// seeds do. Each light keeps the region of the cut it came from (its cell is not a
+/// rectangle).
 #[must_use]
 pub fn reintegrate(probe: &Probe, lights: &[Light], directions: &[DVec3]) -> Vec<Light> {
-    let (w, h) = (probe.width, probe.height);
-    let angles = PixelAngles::new(w, h);
-    let d_omega = sphere::row_solid_angles(w, h);
-    let mut rgb = vec![[0.0f64; 3]; directions.len()];
-    let mut centroid = vec![DVec3::ZERO; directions.len()];
-    if directions.is_empty() {
-        return Vec::new();
-    }
-    for y in 0..h {
-        let mut row = vec![[0.0f64; 3]; directions.len()];
-        let mut row_dir = vec![DVec3::ZERO; directions.len()];
-        for x in 0..w {
-            let p = probe.at(x, y);
-            if p == [0.0; 3] {
-                continue;
-            }
-            let d = angles.direction(x, y);
-            let mut best = (f64::NEG_INFINITY, 0);
-            for (i, l) in directions.iter().enumerate() {
-                let c = d.dot(*l);
-                if c > best.0 {
-                    best = (c, i);
-                }
-            }
-            for c in 0..3 {
-                row[best.1][c] += p[c] as f64;
-            }
-            row_dir[best.1] += d * probe.y(p);
-        }
-        for (acc, r) in rgb.iter_mut().zip(&row) {
-            for c in 0..3 {
-                acc[c] += r[c] * d_omega[y];
-            }
-        }
-        for (acc, r) in centroid.iter_mut().zip(&row_dir) {
-            *acc += *r * d_omega[y];
-        }
-    }
     lights
         .iter()
         .zip(directions)
-        .zip(rgb)
-        .zip(centroid)
-        .map(|(((l, &direction), rgb), c)| Light {
-            direction: c.try_normalize().unwrap_or(direction),
+        .zip(crate::cut::refine::voronoi_cells(probe, directions))
+        .map(|((l, &direction), (rgb, centroid))| Light {
+            direction: centroid.unwrap_or(direction),
             rgb,
             region: l.region,
         })
