@@ -641,21 +641,9 @@ pub fn smooth_with_frames(
             crate::temporal::smooth::reintegrate(&loaded.probe, &frames[k].lights, &directions[k]);
         (lights, ExactFrame::of(&loaded.probe))
     })?;
-    let (lights, exact): (Vec<Vec<crate::cut::Light>>, Vec<_>) = done.into_iter().unzip();
-    // The smoothed lights glide where the input's jumped: they are tracked afresh.
-    let refs: Vec<&[crate::cut::Light]> = lights.iter().map(Vec::as_slice).collect();
-    let (ids, _) = track_ids(&refs, &matching)
+    let (lights, exact): (Vec<_>, Vec<_>) = done.into_iter().unzip();
+    let smoothed = crate::temporal::smooth::tracked_afresh(&frames, lights, &matching)
         .map_err(|e| e.error(frames[e.pair].frame, frames[e.pair + 1].frame))?;
-    let smoothed: Vec<TrackedFrame> = frames
-        .into_iter()
-        .zip(lights)
-        .zip(ids)
-        .map(|((f, lights), tracks)| TrackedFrame {
-            lights,
-            tracks,
-            ..f
-        })
-        .collect();
     file.set_tracked_frames(&smoothed);
     file.tracking = Some(matching);
     file.smoothing = Some(*settings);

@@ -236,12 +236,26 @@ pub fn smooth_with_probes(
     matching: &MatchSettings,
 ) -> Result<Vec<TrackedFrame>, TooCrowded> {
     let directions = seed_directions(frames, settings, matching)?;
-    let lights: Vec<Vec<Light>> = frames
+    let lights = frames
         .iter()
         .zip(probes)
         .zip(&directions)
         .map(|((f, p), d)| reintegrate(p, &f.lights, d))
         .collect();
+    tracked_afresh(frames, lights, matching)
+}
+
+/// The smoothed `lights` of each of `frames`, tracked under `matching`: they glide where
+/// the input's jumped, so their tracks are not the input's.
+///
+/// # Errors
+///
+/// The first pair of frames too crowded to match.
+pub fn tracked_afresh(
+    frames: &[TrackedFrame],
+    lights: Vec<Vec<Light>>,
+    matching: &MatchSettings,
+) -> Result<Vec<TrackedFrame>, TooCrowded> {
     let refs: Vec<&[Light]> = lights.iter().map(Vec::as_slice).collect();
     let (ids, _) = track_ids(&refs, matching)?;
     Ok(frames
