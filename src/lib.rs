@@ -59,6 +59,7 @@ pub mod sphere;
 pub mod temporal;
 #[cfg(test)]
 mod testing;
+pub mod voronoi;
 
 pub use cut::adaptive::Budget;
 pub use cut::coherent::CoherentCut;

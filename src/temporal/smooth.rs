@@ -273,7 +273,7 @@ pub fn tracked_afresh(
 /// One frame's lights from smoothed directions d_i, with the frame's own energy: each
 /// pixel goes to its nearest d_i (largest n·d, the first on ties), and light i gets that
 /// cell's rgb_i = Σ L·dΩ and sits at the cell's energy centroid (one Lloyd step from the
-/// smoothed directions, [`crate::cut::refine::voronoi_cells`]; the smoothed direction where
+/// smoothed directions, [`crate::voronoi::voronoi_cells`]; the smoothed direction where
 /// the cell has no energy). So the lights sum to the frame's ∫ L dΩ exactly, their
 /// energies and positions come from the frame, and they move as smoothly as the cells'
 /// seeds do. Each light keeps the region of the cut it came from (its cell is not a
@@ -283,7 +283,7 @@ pub fn reintegrate(probe: &Probe, lights: &[Light], directions: &[DVec3]) -> Vec
     lights
         .iter()
         .zip(directions)
-        .zip(crate::cut::refine::voronoi_cells(probe, directions))
+        .zip(crate::voronoi::voronoi_cells(probe, directions))
         .map(|((l, &direction), (rgb, centroid))| Light {
             direction: centroid.unwrap_or(direction),
             rgb,
