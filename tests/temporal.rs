@@ -450,7 +450,8 @@ fn run(args: &[&str]) {
 
 /// `extract --smooth` smooths with the frames it cut (as `smooth --frames` does, the same
 /// bytes), and the smoothed file is tracked afresh: its lights glide where the per-frame
-/// cut's jumped, so it has less churn and a smaller largest jump than its input.
+/// cut's jumped, so it has less churn and a smaller largest jump than its input. Without
+/// the frames the default radius is shorter.
 #[test]
 fn extract_smooth_uses_the_frames_and_tracks_the_smoothed_lights() {
     let dir = common::tempdir::TempDir::new();
@@ -472,6 +473,14 @@ fn extract_smooth_uses_the_frames_and_tracks_the_smoothed_lights() {
         after.churn
     );
     assert!(after.jitter_max_deg < before.jitter_max_deg);
+    // The default radius: 10 with the frames, 4 for the blend without them.
+    let c = dir.path().join("c.json");
+    run(&["smooth", t_, "-q", "-o", c.to_str().unwrap()]);
+    let radius = |p: &std::path::Path| {
+        let file = probecut::io::lights_file::LightsFile::load(p).unwrap();
+        file.smoothing.map(|s| s.radius)
+    };
+    assert_eq!((radius(&b), radius(&c)), (Some(10), Some(4)));
 }
 
 /// The report states how the lights were cut, lists the five worst frame pairs (worst

@@ -78,9 +78,10 @@ pub(crate) struct SmoothArgs {
     pub(crate) tracks: PathBuf,
     #[command(flatten)]
     pub(crate) sources: SourceArgs,
-    /// Window radius in frames (the window is 2r + 1 frames)
-    #[arg(long, default_value_t = probecut::temporal::smooth::DEFAULT_RADIUS, allow_negative_numbers = true, value_parser = radius)]
-    pub(crate) radius: usize,
+    /// Window radius in frames (the window is 2r + 1 frames) [default: 10 with --frames, 4
+    /// without]
+    #[arg(long, allow_negative_numbers = true, value_parser = radius)]
+    pub(crate) radius: Option<usize>,
     #[command(flatten)]
     pub(crate) out: OutputArgs,
 }
@@ -98,8 +99,13 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
         );
         pipeline::track(&mut file, &MatchSettings::default())?;
     }
+    use probecut::temporal::smooth::{BLEND_RADIUS, DEFAULT_RADIUS};
     let settings = SmoothSettings {
-        radius: args.radius,
+        radius: args.radius.unwrap_or(if args.sources.frames.is_empty() {
+            BLEND_RADIUS
+        } else {
+            DEFAULT_RADIUS
+        }),
     };
     let before_frames = file.tracked_frames();
     // With the source frames, the smoothed directions get each frame's own energy; without

@@ -37,11 +37,16 @@ pub struct SmoothSettings {
     pub radius: usize,
 }
 
-/// The default window radius: 10 frames (measured in docs/stability.md: on the per-frame
-/// cuts of the study, with the seeds' wider matching, it lowers excess flicker at least 2×
-/// on the turn, the shadow and the noise, where 4 and 8 did not, and never raised the
-/// error).
+/// The default window radius with the frames: 10 (measured in docs/stability.md: on the
+/// per-frame cuts of the study, with the seeds' wider matching, it lowers excess flicker
+/// at least 2× on the turn, the shadow and the noise, where 4 and 8 did not, and never
+/// raised the error).
 pub const DEFAULT_RADIUS: usize = 10;
+
+/// The default window radius without the frames ([`smooth`]): 4. Its median of ln E
+/// lags real change over a long window: at radius 10 a shadow passing over sunrise's sun
+/// gave 17× the per-frame cut's error, at 4 it gives 1.4× (docs/stability.md).
+pub const BLEND_RADIUS: usize = 4;
 
 /// How much wider than the tracking gate the matching is along which `smooth --frames`
 /// smooths its seeds ([`seed_directions`]): where a per-frame cut's tree changes, a light
