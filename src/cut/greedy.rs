@@ -49,6 +49,16 @@ use super::variance::Moments;
 /// splits above it and every region below them.
 pub const MAX_MOVE: f64 = 1.0;
 
+/// A kept split at `kept` re-fitted to `moved`: `moved` if that is within [`MAX_MOVE`],
+/// else `kept`.
+fn refit(kept: f64, moved: f64) -> f64 {
+    if (moved - kept).abs() <= MAX_MOVE {
+        moved
+    } else {
+        kept
+    }
+}
+
 /// The repair's hysteresis: a merge-and-split happens only when the largest leaf spread is
 /// more than this × the smallest spread of a node whose parts are both leaves.
 pub const REPAIR: f64 = 1.25;
@@ -192,12 +202,7 @@ impl Fit<'_> {
                     k
                 } else {
                     let edge = 0.5 + DEAD_BAND * (f - 0.5).signum();
-                    let moved = self.split_at(r, axis, edge);
-                    if (moved - k).abs() <= MAX_MOVE {
-                        moved
-                    } else {
-                        k
-                    }
+                    refit(k, self.split_at(r, axis, edge))
                 }
             }
             None => self.split_at(r, axis, 0.5),
@@ -242,15 +247,10 @@ impl Fit<'_> {
         let s = match kept.filter(|&k| k > start && k < end) {
             Some(k) => {
                 let i = splits.imbalance(k);
-                let moved = if i.abs() <= band {
+                if i.abs() <= band {
                     k
                 } else {
-                    Self::solve(&splits, band.copysign(i))
-                };
-                if (moved - k).abs() <= MAX_MOVE {
-                    moved
-                } else {
-                    k
+                    refit(k, Self::solve(&splits, band.copysign(i)))
                 }
             }
             None => Self::solve(&splits, 0.0),

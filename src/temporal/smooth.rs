@@ -159,7 +159,9 @@ pub fn smooth_directions(frames: &[TrackedFrame], settings: &SmoothSettings) -> 
 /// are scaled per channel so that their Σ rgb is again that frame's ∫ L dΩ. This can only
 /// move energy between the lights a frame already has: it lowers jitter and energy
 /// flicker but promises nothing against the true lighting, which it never sees (measured:
-/// it raises the excess flicker of per-frame cuts). With the frames, use [`reintegrate`].
+/// it raises the excess flicker of per-frame cuts). Its radius should be short,
+/// [`BLEND_RADIUS`] (the median lags real change over a long window), not the default
+/// that suits the frames. With the frames, use [`reintegrate`].
 #[must_use]
 pub fn smooth(
     frames: &[TrackedFrame],
