@@ -12,7 +12,25 @@ pub const BANDS: usize = 4;
 /// Σ_x E_x e^(−2πik(x+½)/W).
 pub(crate) fn harmonics(t: &Energy) -> Vec<Vec<(f64, f64)>> {
     let (w, h) = (t.width(), t.height());
-    let trig: Vec<Vec<(f64, f64)>> = (1..=HARMONICS)
+    TRIG.with_borrow_mut(|(width, trig)| {
+        if *width != w || trig.is_empty() {
+            *trig = trig_table(w);
+            *width = w;
+        }
+        band_harmonics(t, h, trig)
+    })
+}
+
+thread_local! {
+    /// The last width's [`trig_table`]: a sequence's frames share one width, and the
+    /// table is 8·W sines and cosines.
+    static TRIG: std::cell::RefCell<(usize, Vec<Vec<(f64, f64)>>)> =
+        const { std::cell::RefCell::new((0, Vec::new())) };
+}
+
+/// (cos, sin) of −2πk(x + ½)/W for k = 1..=HARMONICS (outer) and x = 0..W (inner).
+fn trig_table(w: usize) -> Vec<Vec<(f64, f64)>> {
+    (1..=HARMONICS)
         .map(|k| {
             (0..w)
                 .map(|x| {
@@ -21,7 +39,12 @@ pub(crate) fn harmonics(t: &Energy) -> Vec<Vec<(f64, f64)>> {
                 })
                 .collect()
         })
-        .collect();
+        .collect()
+}
+
+/// [`harmonics`] with the width's trig table.
+fn band_harmonics(t: &Energy, h: usize, trig: &[Vec<(f64, f64)>]) -> Vec<Vec<(f64, f64)>> {
+    let w = t.width();
     (0..BANDS)
         .map(|b| {
             let (y0, y1) = (b * h / BANDS, (b + 1) * h / BANDS);
