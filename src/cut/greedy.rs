@@ -38,7 +38,7 @@
 
 use super::coherent::{
     choose_axis, frac_energy, frac_spread, halves, harmonics, pixel_overlap, split_position,
-    split_position_by, spread_from, turned_root, CornerSums, FracRegion, DEAD_BAND,
+    split_position_by, spread_from, turned_root, CornerSums, FracRegion, GridMemo, DEAD_BAND,
 };
 use super::median::Axis;
 use super::sat::Energy;
@@ -281,8 +281,8 @@ impl Fit<'_> {
 /// once at the region's two edges across the axis, then at each position's two corners.
 /// The values are those [`frac_spread`] gives each part.
 struct Splits<'a> {
-    m: &'a Moments<'a>,
     t: &'a Energy<'a>,
+    grid: GridMemo<'a>,
     r: FracRegion,
     axis: Axis,
     start: [CornerSums; 2],
@@ -292,14 +292,15 @@ struct Splits<'a> {
 impl<'a> Splits<'a> {
     fn new(m: &'a Moments<'a>, t: &'a Energy<'a>, r: FracRegion, axis: Axis) -> Self {
         let (lo, hi) = span(r, axis);
-        let at = |p: f64| edge(m, t, r, axis, p);
+        let grid = GridMemo::new(m, t);
+        let (start, end) = (edge(&grid, r, axis, lo), edge(&grid, r, axis, hi));
         Splits {
-            m,
             t,
+            grid,
             r,
             axis,
-            start: at(lo),
-            end: at(hi),
+            start,
+            end,
         }
     }
 
@@ -322,7 +323,7 @@ impl<'a> Splits<'a> {
     /// The parts' spreads (I_a, I_b) with the split at s.
     fn parts(&self, s: f64) -> (f64, f64) {
         let (lo, hi) = span(self.r, self.axis);
-        let mid = edge(self.m, self.t, self.r, self.axis, s);
+        let mid = edge(&self.grid, self.r, self.axis, s);
         (
             self.between(self.start, lo, mid, s),
             self.between(mid, s, self.end, hi),
@@ -343,11 +344,10 @@ impl<'a> Splits<'a> {
 
 /// The tables at the two corners of the line across `axis` at position p in region r:
 /// (p, y0) and (p, y1) for a split in x, (x0, p) and (x1, p) for one in y.
-fn edge(m: &Moments, t: &Energy, r: FracRegion, axis: Axis, p: f64) -> [CornerSums; 2] {
-    let at = |x: f64, y: f64| CornerSums::at(m, t, x, y);
+fn edge(grid: &GridMemo, r: FracRegion, axis: Axis, p: f64) -> [CornerSums; 2] {
     match axis {
-        Axis::X => [at(p, r.y0), at(p, r.y1)],
-        Axis::Y => [at(r.x0, p), at(r.x1, p)],
+        Axis::X => [grid.at(p, r.y0), grid.at(p, r.y1)],
+        Axis::Y => [grid.at(r.x0, p), grid.at(r.x1, p)],
     }
 }
 

@@ -50,38 +50,12 @@ pub(super) fn sat_at(t: &Energy, x: f64, y: f64) -> f64 {
     )
 }
 
-/// The moment table M(x, y) = (Σe·x, Σe·y, Σe·x², Σe·y²) over [0, x) × [0, y) at fractional
-/// (x, y), bilinear like [`sat_at`]; past x = W the second turn's pixels are counted at
-/// x + W, so a region across the seam has continuous coordinates.
-pub(super) fn moment_at(m: &Moments, t: &Energy, x: f64, y: f64) -> [f64; 4] {
-    let (w, h) = (t.width(), t.height());
-    if x > w as f64 && w > 0 {
-        let wf = w as f64;
-        let (b, full, eb) = (
-            moment_at(m, t, x - wf, y),
-            moment_at(m, t, wf, y),
-            sat_at(t, x - wf, y),
-        );
-        return [
-            full[0] + b[0] + wf * eb,
-            full[1] + b[1],
-            full[2] + b[2] + 2.0 * wf * b[0] + wf * wf * eb,
-            full[3] + b[3],
-        ];
-    }
-    let (ix, iy, tx, ty) = cell(w, h, x, y);
-    let (a, b, c, d) = (
-        m.corner(ix, iy),
-        m.corner(ix + 1, iy),
-        m.corner(ix, iy + 1),
-        m.corner(ix + 1, iy + 1),
-    );
-    std::array::from_fn(|k| bilinear(a[k], b[k], c[k], d[k], tx, ty))
-}
-
-/// The tables at one fractional corner (x, y): S(x, y) ([`sat_at`]) and M(x, y)
-/// ([`moment_at`]). A region's sums come from those at its four corners, so corners that
-/// several regions share (a split's fixed edges, tried at many positions) are read once.
+/// The tables at one fractional corner (x, y): S(x, y), bilinear like [`sat_at`], and
+/// the moment table M(x, y) = (Σe·x, Σe·y, Σe·x², Σe·y²) over [0, x) × [0, y), bilinear
+/// too; past x = W the second turn's pixels are counted at x + W, so a region across the
+/// seam has continuous coordinates. A region's sums come from those at its four corners,
+/// so corners that several regions share (a split's fixed edges, tried at many positions)
+/// are read once.
 #[derive(Debug, Clone, Copy)]
 pub(crate) struct CornerSums {
     e: f64,
@@ -90,10 +64,96 @@ pub(crate) struct CornerSums {
 
 impl CornerSums {
     pub(crate) fn at(m: &Moments, t: &Energy, x: f64, y: f64) -> Self {
-        CornerSums {
-            e: sat_at(t, x, y),
-            m: moment_at(m, t, x, y),
+        Self::from_grid(t.width(), t.height(), x, y, &|ix, iy| {
+            (t.prefix(ix, iy), m.corner(ix, iy))
+        })
+    }
+
+    /// The sums at fractional (x, y) of a W×H frame from those at whole-pixel corners,
+    /// `grid(ix, iy)` = (S, M) there.
+    pub(crate) fn from_grid(
+        w: usize,
+        h: usize,
+        x: f64,
+        y: f64,
+        grid: &impl Fn(usize, usize) -> (f64, [f64; 4]),
+    ) -> Self {
+        if x > w as f64 && w > 0 {
+            let wf = w as f64;
+            let b = Self::from_grid(w, h, x - wf, y, grid);
+            let full = Self::from_grid(w, h, wf, y, grid);
+            let eb = b.e;
+            return CornerSums {
+                e: b.e + full.e,
+                m: [
+                    full.m[0] + b.m[0] + wf * eb,
+                    full.m[1] + b.m[1],
+                    full.m[2] + b.m[2] + 2.0 * wf * b.m[0] + wf * wf * eb,
+                    full.m[3] + b.m[3],
+                ],
+            };
         }
+        let (ix, iy, tx, ty) = cell(w, h, x, y);
+        let (a, b, c, d) = (
+            grid(ix, iy),
+            grid(ix + 1, iy),
+            grid(ix, iy + 1),
+            grid(ix + 1, iy + 1),
+        );
+        CornerSums {
+            e: bilinear(a.0, b.0, c.0, d.0, tx, ty),
+            m: std::array::from_fn(|k| bilinear(a.1[k], b.1[k], c.1[k], d.1[k], tx, ty)),
+        }
+    }
+}
+
+/// The tables at whole-pixel corners, remembered: a split's bisection reads the same few
+/// grid cells at every step once it is within a pixel, so each is read from the tables
+/// once. The values are the tables' own, so sums are those [`CornerSums::at`] gives.
+pub(crate) struct GridMemo<'a> {
+    m: &'a Moments<'a>,
+    t: &'a Energy<'a>,
+    /// (ix, iy, S, M) of the corners read last, and the slot to be replaced next.
+    slots: std::cell::RefCell<([GridEntry; MEMO_SLOTS], usize)>,
+}
+
+/// (ix, iy, S, M) at a whole-pixel corner.
+type GridEntry = (usize, usize, f64, [f64; 4]);
+
+/// Whole-pixel corners a [`GridMemo`] holds: a split's two moving corners touch eight,
+/// and a region across the seam eight more.
+const MEMO_SLOTS: usize = 16;
+
+impl<'a> GridMemo<'a> {
+    pub(crate) fn new(m: &'a Moments<'a>, t: &'a Energy<'a>) -> Self {
+        GridMemo {
+            m,
+            t,
+            slots: std::cell::RefCell::new((
+                [(usize::MAX, usize::MAX, 0.0, [0.0; 4]); MEMO_SLOTS],
+                0,
+            )),
+        }
+    }
+
+    /// (S, M) at whole-pixel corner (ix, iy).
+    fn grid(&self, ix: usize, iy: usize) -> (f64, [f64; 4]) {
+        let mut memo = self.slots.borrow_mut();
+        let (slots, next) = &mut *memo;
+        if let Some(e) = slots.iter().find(|e| e.0 == ix && e.1 == iy) {
+            return (e.2, e.3);
+        }
+        let value = (self.t.prefix(ix, iy), self.m.corner(ix, iy));
+        slots[*next] = (ix, iy, value.0, value.1);
+        *next = (*next + 1) % MEMO_SLOTS;
+        value
+    }
+
+    /// [`CornerSums::at`] (x, y).
+    pub(crate) fn at(&self, x: f64, y: f64) -> CornerSums {
+        CornerSums::from_grid(self.t.width(), self.t.height(), x, y, &|ix, iy| {
+            self.grid(ix, iy)
+        })
     }
 }
 
@@ -225,5 +285,48 @@ pub(crate) fn split_position_by(
         (a + (target - ea) / (eb - ea) * (b - a)).clamp(a, b)
     } else {
         a
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cut::sat::EnergyTable;
+    use crate::cut::variance::MomentTable;
+    use crate::testing::Lcg;
+
+    #[test]
+    fn remembered_corners_give_the_tables_sums_bit_for_bit() {
+        // Points in and across blocks, on whole pixels, past the seam (x > W), and runs of
+        // points within one cell (a bisection's last steps), more than the memo holds.
+        let (w, h) = (70usize, 36usize);
+        let mut rng = Lcg(7);
+        let mut p = Probe::constant(w, h, [0.0; 3]);
+        for px in p.rgb.iter_mut() {
+            let v = 0.1 + 5.0 * rng.next_f32();
+            *px = [v, 0.7 * v, 0.3 * v];
+        }
+        let (e, m) = (EnergyTable::new(&p), MomentTable::new(&p));
+        let (t, m) = (e.over(&p), m.over(&p));
+        let grid = GridMemo::new(&m, &t);
+        let mut points = Vec::new();
+        for _ in 0..400 {
+            let x = rng.next_f32() as f64 * 2.0 * w as f64;
+            let y = rng.next_f32() as f64 * h as f64;
+            points.push((x, y));
+            points.push((x.floor(), y.floor()));
+            for k in 1..4 {
+                points.push((x.floor() + 0.25 * k as f64, y));
+            }
+        }
+        points.push((w as f64, h as f64));
+        points.push((2.0 * w as f64, 0.0));
+        for (x, y) in points {
+            let (a, b) = (grid.at(x, y), CornerSums::at(&m, &t, x, y));
+            assert_eq!(a.e.to_bits(), b.e.to_bits(), "({x}, {y})");
+            for k in 0..4 {
+                assert_eq!(a.m[k].to_bits(), b.m[k].to_bits(), "({x}, {y}) moment {k}");
+            }
+        }
     }
 }

@@ -24,12 +24,15 @@ pub(crate) fn harmonics(t: &Energy) -> Vec<Vec<(f64, f64)>> {
 thread_local! {
     /// The last width's [`trig_table`]: a sequence's frames share one width, and the
     /// table is 8·W sines and cosines.
-    static TRIG: std::cell::RefCell<(usize, Vec<Vec<(f64, f64)>>)> =
+    static TRIG: std::cell::RefCell<(usize, TrigTable)> =
         const { std::cell::RefCell::new((0, Vec::new())) };
 }
 
+/// (cos, sin) per harmonic k (outer) and column x (inner).
+type TrigTable = Vec<Vec<(f64, f64)>>;
+
 /// (cos, sin) of −2πk(x + ½)/W for k = 1..=HARMONICS (outer) and x = 0..W (inner).
-fn trig_table(w: usize) -> Vec<Vec<(f64, f64)>> {
+fn trig_table(w: usize) -> TrigTable {
     (1..=HARMONICS)
         .map(|k| {
             (0..w)
