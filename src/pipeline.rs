@@ -1,5 +1,7 @@
 //! The frame pipeline: for every frame in parallel, read → sanitise → cut, streamed so that
-//! at most one decoded frame per thread is alive. It wires stages; it computes nothing.
+//! at most one decoded frame per thread is alive; or, for the coherent cut, frames cut in
+//! order while the threads decode the frames ahead (the private `ahead` module). It wires
+//! stages; it computes nothing.
 
 use crate::cut::adaptive::Budget;
 use crate::cut::coherent::CoherentCut;
@@ -15,6 +17,8 @@ use crate::temporal::smooth::SmoothSettings;
 use crate::temporal::track::{track_ids, MatchSettings};
 use crate::temporal::TrackedFrame;
 use rayon::prelude::*;
+
+mod ahead;
 
 thread_local! {
     /// Each worker thread's tables, kept from frame to frame: a 2K frame's summed-area
@@ -434,11 +438,10 @@ fn check_mode(options: &ExtractOptions) -> Result<()> {
     Ok(())
 }
 
-/// The coherent cut of a sequence: frames are decoded in parallel a group at a time, each
-/// group while the one before it is cut, in frame order, each frame following the
-/// previous frame's tree (see [`crate::cut::coherent`]). A group holds up to two frames per
-/// thread; two groups are in flight at once, so each holds at most half the memory budget
-/// (a frame larger than that is a group of its own). A failed frame is skipped; the next
+/// The coherent cut of a sequence: frames are cut in frame order on this thread, each
+/// following the previous frame's tree (see [`crate::cut::coherent`]), while the pool's
+/// other threads decode and table the frames ahead: up to two per thread, within the memory
+/// budget together (a frame alone may take all of it). A failed frame is skipped; the next
 /// one follows the last frame that was cut.
 fn extract_coherent(
     frames: &[FrameSource],
@@ -446,81 +449,38 @@ fn extract_coherent(
     mut coherent: CoherentCut,
     progress: Progress,
 ) -> Vec<Result<FrameRecord, FailedFrame>> {
-    let chunk = 2 * rayon::current_num_threads().max(1);
-    let budget = options.read.max_memory / 2;
-    let mut out = Vec::with_capacity(frames.len());
+    let window = 2 * rayon::current_num_threads().max(1) + 1;
     let warm = options.warmup.len();
     let all: Vec<&FrameSource> = options.warmup.iter().chain(frames).collect();
-    let mut headers = all.iter().map(|f| read_header(&f.path, &options.read));
-    let mut pending = headers.next();
-    // The next group of headers: up to `chunk` frames within `budget` bytes (frame and
-    // tables, as each header estimates them).
-    let mut next_group = || -> Option<(Vec<Result<Header>>, u64)> {
-        let first = pending.take()?;
-        let mut bytes = first.as_ref().map_or(0, |h| h.memory);
-        let mut group = vec![first];
-        for h in headers.by_ref() {
-            let m = h.as_ref().map_or(0, |h| h.memory);
-            if group.len() == chunk || bytes.saturating_add(m) > budget {
-                pending = Some(h);
-                break;
-            }
-            bytes += m;
-            group.push(h);
-        }
-        Some((group, bytes))
-    };
-    // A group decoded and tabled in parallel, its first frame being all[start]; its bytes
-    // go along.
     let split = coherent.split();
-    let decode = |start: usize, (group, bytes): (Vec<Result<Header>>, u64)| {
-        let loaded: Vec<Result<(LoadedFrame, FrameTables)>> = group
-            .into_par_iter()
-            .zip(&all[start..])
-            .map(|(h, f)| {
-                h.and_then(|h| load_tabled(f, h, &options.read, options.nonfinite, split))
-            })
-            .collect();
-        (loaded, bytes)
-    };
-    let mut index = 0;
-    let mut current = next_group().map(|g| decode(0, g));
-    while let Some((loaded, held)) = current.take() {
-        let start = index;
-        let end = start + loaded.len();
-        let cut_group = || -> Vec<Result<FrameRecord, FailedFrame>> {
-            all[start..end]
-                .iter()
-                .zip(loaded)
-                .map(|(source, l)| match l {
-                    Err(e) => Err(FailedFrame::new(source, &e)),
-                    Ok((loaded, tables)) => {
-                        let cut = coherent.cut_prepared(&loaded.probe, tables);
-                        Ok(frame_record(source, &loaded, &cut))
-                    }
-                })
-                .collect()
-        };
-        // The next group is decoded while this one is cut, when both fit the budget.
-        let (records, next) = match next_group() {
-            Some(group) if held.saturating_add(group.1) <= options.read.max_memory => {
-                rayon::join(cut_group, || Some(decode(end, group)))
-            }
-            group => {
-                let records = cut_group();
-                (records, group.map(|g| decode(end, g)))
-            }
-        };
-        for result in records {
+    let mut out = Vec::with_capacity(frames.len());
+    ahead::in_order(
+        all.len(),
+        window,
+        options.read.max_memory,
+        |i| {
+            let header = read_header(&all[i].path, &options.read);
+            let bytes = header.as_ref().map_or(0, |h| h.memory);
+            (header, bytes)
+        },
+        |i, header: Result<Header>| {
+            header.and_then(|h| load_tabled(all[i], h, &options.read, options.nonfinite, split))
+        },
+        |i, loaded| {
+            let record = match loaded {
+                Err(e) => Err(FailedFrame::new(all[i], &e)),
+                Ok((loaded, tables)) => {
+                    let cut = coherent.cut_prepared(&loaded.probe, tables);
+                    Ok(frame_record(all[i], &loaded, &cut))
+                }
+            };
             // A warm-up frame only moves the tree on; one that fails is passed over.
-            if index >= warm {
-                out.push(result);
+            if i >= warm {
+                out.push(record);
                 progress();
             }
-            index += 1;
-        }
-        current = next;
-    }
+        },
+    );
     out
 }
 
