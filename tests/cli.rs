@@ -406,6 +406,67 @@ fn missing_and_broken_frames_are_listed_and_the_rest_written() {
     );
 }
 
+/// A frame that fails while it is decoded (its header is sound), in the middle of a
+/// coherent sequence cut on 1, 2 or 3 threads (so by the cutting thread or one ahead of
+/// it), is passed over: every other frame's lights are those of the same sequence without
+/// that frame's file.
+#[test]
+fn a_frame_failing_mid_decode_is_passed_over_by_the_coherent_cut() {
+    let dir = common::tempdir::TempDir::new();
+    let (with, without) = (dir.path().join("with"), dir.path().join("without"));
+    std::fs::create_dir_all(&with).unwrap();
+    std::fs::create_dir_all(&without).unwrap();
+    for f in 1001..=1008 {
+        let bytes = std::fs::read(fixture(&format!("sun/sun.{f}.exr"))).unwrap();
+        if f == 1004 {
+            // Flip bytes inside the compressed pixel data, past the header and offsets.
+            let mut broken = bytes.clone();
+            let at = broken.len() * 3 / 5;
+            for b in &mut broken[at..at + 64] {
+                *b ^= 0x5a;
+            }
+            std::fs::write(with.join(format!("p.{f}.exr")), broken).unwrap();
+        } else {
+            std::fs::write(with.join(format!("p.{f}.exr")), &bytes).unwrap();
+            std::fs::write(without.join(format!("p.{f}.exr")), &bytes).unwrap();
+        }
+    }
+    let lights = |d: &std::path::Path, threads: &str| {
+        let o = probecut(
+            &[
+                "extract",
+                "p.####.exr",
+                "--frames",
+                "1001-1008",
+                "-n",
+                "16",
+                "--threads",
+                threads,
+                "-o",
+                "out.json",
+            ],
+            d,
+        );
+        let file = LightsFile::load(&d.join("out.json")).unwrap();
+        let frames: Vec<_> = file
+            .frames
+            .iter()
+            .map(|f| (f.frame, f.lights.clone()))
+            .collect();
+        (o, file.failed, frames)
+    };
+    let (_, _, expected) = lights(&without, "1");
+    assert_eq!(expected.len(), 7);
+    for threads in ["1", "2", "3"] {
+        let (o, failed, frames) = lights(&with, threads);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("frame 1004 failed"), "{}", stderr(&o));
+        assert!(stderr(&o).contains("cannot decode"), "{}", stderr(&o));
+        assert_eq!(failed.iter().map(|f| f.frame).collect::<Vec<_>>(), [1004]);
+        assert!(frames == expected, "{threads} threads");
+    }
+}
+
 #[test]
 fn unusable_input_exits_2_and_writes_nothing() {
     let dir = common::tempdir::TempDir::new();
