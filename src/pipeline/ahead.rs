@@ -57,7 +57,10 @@ impl<J, T> Slots<J, T> {
         loop {
             match std::mem::replace(&mut slots[i], Slot::Taken) {
                 Slot::Done(t) => return t,
-                Slot::Panicked(panic) => resume_unwind(panic),
+                Slot::Panicked(panic) => {
+                    drop(slots);
+                    resume_unwind(panic)
+                }
                 Slot::Queued(job) => {
                     drop(slots);
                     return prepare(i, job);
@@ -125,7 +128,7 @@ pub(super) fn in_order<J: Send, T: Send>(
                     waiting = Some((job, bytes));
                     break;
                 }
-                held += bytes;
+                held = held.saturating_add(bytes);
                 sizes.push_back(bytes);
                 slots.lock()[planned] = Slot::Queued(job);
                 let j = planned;
@@ -134,7 +137,7 @@ pub(super) fn in_order<J: Send, T: Send>(
             }
             let result = slots.take(i, planned, prepare);
             consume(i, result);
-            held -= sizes.pop_front().unwrap_or(0);
+            held = held.saturating_sub(sizes.pop_front().unwrap_or(0));
         }
     });
 }
