@@ -622,17 +622,20 @@ impl Pixels<'_> {
 
 /// `n` black pixels, or None if the memory cannot be had. The allocator's zeroed memory
 /// (fresh pages are zero already, so a large frame is not written twice: once with zeros,
-/// once by the decoder).
+/// once by the decoder), backed by huge pages where the kernel allows.
 fn zeroed_pixels(n: usize) -> Option<Vec<[f32; 3]>> {
     if n == 0 {
         return Some(Vec::new());
     }
     let layout = std::alloc::Layout::array::<[f32; 3]>(n).ok()?;
     // SAFETY: the layout's size is not zero (n > 0 and the element is 12 bytes).
-    let ptr = unsafe { std::alloc::alloc_zeroed(layout) }.cast::<[f32; 3]>();
+    let ptr = unsafe { std::alloc::alloc_zeroed(layout) };
     if ptr.is_null() {
         return None;
     }
+    // Before the decoder first writes it (fresh pages are faulted in on that write).
+    memory::advise_huge_pages(ptr, layout.size());
+    let ptr = ptr.cast::<[f32; 3]>();
     // SAFETY: `ptr` comes from the global allocator with the layout of exactly n elements
     // of this type (so capacity n), and all n are initialised: all-zero bits are 0.0f32.
     Some(unsafe { Vec::from_raw_parts(ptr, n, n) })

@@ -68,6 +68,35 @@ fn process_limits() -> [Option<u64>; 2] {
     [None, None]
 }
 
+/// Asks the kernel to back the whole pages of `len` bytes at `start` (memory this process
+/// has allocated and not yet written) with huge pages where it can: a frame's memory is
+/// then faulted in a few hundred times instead of once per 4 KiB page. Advice only: the
+/// contents and the result do not change, and a refusal is ignored.
+#[cfg(target_os = "linux")]
+pub(crate) fn advise_huge_pages(start: *mut u8, len: usize) {
+    // SAFETY: sysconf takes no pointers and only reads configuration.
+    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    let Ok(page) = usize::try_from(page) else {
+        return;
+    };
+    if page == 0 {
+        return;
+    }
+    let first = (start as usize).div_ceil(page) * page;
+    let end = (start as usize).saturating_add(len) / page * page;
+    if end > first {
+        // SAFETY: [first, end) lies within the caller's allocation, and MADV_HUGEPAGE only
+        // changes how its pages are backed, never what they hold.
+        unsafe {
+            libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
+        }
+    }
+}
+
+/// Huge pages are a Linux advice; elsewhere there is nothing to do.
+#[cfg(not(target_os = "linux"))]
+pub(crate) fn advise_huge_pages(_start: *mut u8, _len: usize) {}
+
 /// Bytes as the messages print them: KiB below 1 MiB, MiB below 10 GiB, else GiB.
 #[must_use]
 pub fn human(bytes: u64) -> String {
@@ -192,6 +221,22 @@ impl Drop for Reservation<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The huge-page advice leaves what the memory holds as it was, for any start and
+    /// length (a destructive advice such as MADV_DONTNEED would zero the pages).
+    #[test]
+    fn huge_page_advice_keeps_the_contents() {
+        let mut v: Vec<u32> = (0..3_000_000u32)
+            .map(|i| i.wrapping_mul(2_654_435_761))
+            .collect();
+        let expected = v.clone();
+        let bytes = v.len() * 4;
+        for (offset, len) in [(0, bytes), (1, bytes - 1), (4097, 3 << 20), (0, 10), (5, 0)] {
+            // SAFETY: every offset is within the vector's buffer, and offset + len within it.
+            advise_huge_pages(unsafe { v.as_mut_ptr().cast::<u8>().add(offset) }, len);
+        }
+        assert!(v == expected);
+    }
 
     #[test]
     fn sizes_parse() {
