@@ -33,13 +33,17 @@ pub fn default_budget() -> u64 {
 #[cfg(unix)]
 fn physical_memory() -> Option<u64> {
     // SAFETY: sysconf takes no pointers and only reads configuration.
-    let (pages, size) = unsafe {
-        (
-            libc::sysconf(libc::_SC_PHYS_PAGES),
-            libc::sysconf(libc::_SC_PAGESIZE),
-        )
-    };
-    (pages > 0 && size > 0).then(|| pages as u64 * size as u64)
+    let pages = unsafe { libc::sysconf(libc::_SC_PHYS_PAGES) };
+    let pages = u64::try_from(pages).ok().filter(|&p| p > 0)?;
+    Some(pages * page_size()? as u64)
+}
+
+/// The system's page size in bytes.
+#[cfg(unix)]
+fn page_size() -> Option<usize> {
+    // SAFETY: sysconf takes no pointers and only reads configuration.
+    let size = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
+    usize::try_from(size).ok().filter(|&s| s > 0)
 }
 
 #[cfg(not(unix))]
@@ -74,14 +78,9 @@ fn process_limits() -> [Option<u64>; 2] {
 /// contents and the result do not change, and a refusal is ignored.
 #[cfg(target_os = "linux")]
 pub(crate) fn advise_huge_pages(start: *mut u8, len: usize) {
-    // SAFETY: sysconf takes no pointers and only reads configuration.
-    let page = unsafe { libc::sysconf(libc::_SC_PAGESIZE) };
-    let Ok(page) = usize::try_from(page) else {
+    let Some(page) = page_size() else {
         return;
     };
-    if page == 0 {
-        return;
-    }
     let first = (start as usize).div_ceil(page) * page;
     let end = (start as usize).saturating_add(len) / page * page;
     if end > first {
