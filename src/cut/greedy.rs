@@ -667,7 +667,8 @@ mod tests {
     fn regions_tile_the_frame_exactly_n_and_repeat() {
         let p = sky(96, 48, 7);
         let (t, m) = (EnergyTable::new(&p), MomentTable::new(&p));
-        let (t, m) = (t.over(&p), m.over(&p));
+        let t = t.over(&p);
+        let m = m.over(t);
         for moments in [None, Some(&m)] {
             for n in [1, 5, 16, 33] {
                 let (regions, tree) = greedy_regions(&t, moments, n, None, &[]);

@@ -6,6 +6,7 @@ pub mod adaptive;
 pub mod coherent;
 pub(crate) mod greedy;
 pub mod median;
+pub(crate) mod moments;
 pub mod place;
 pub mod refine;
 pub(crate) mod sampled;
@@ -251,7 +252,7 @@ impl Workspace {
             (Split::Variance, Some(moments)) => variance::variance_cut(
                 &variance::VarianceTables {
                     energy: table,
-                    moments: moments.over(probe),
+                    moments: moments.over(table),
                 },
                 settings.lights,
             ),

@@ -543,7 +543,7 @@ impl<'a> Energy<'a> {
 
     /// e(x, y), exactly as it was tabled.
     #[inline]
-    fn e(&self, x: usize, y: usize) -> f64 {
+    pub(crate) fn e(&self, x: usize, y: usize) -> f64 {
         let t = self.table;
         luminance_with(&t.weights, self.rgb[y * t.width + x]) * t.d_omega[y]
     }
@@ -626,7 +626,7 @@ impl RowSink for SanitizingSink<'_> {
         self.counts = PixelCounts::default();
         self.table.begin(width, height, luminance);
         if let Some(m) = self.moments.as_mut() {
-            m.begin(width, height, luminance);
+            m.begin(width, height);
         }
     }
 

@@ -24,157 +24,14 @@
 //! make that region's split position poor but never makes a value NaN or a count wrong.
 
 use super::median::{feasible_boundaries, halves, Axis, Candidate};
-use super::sat::{CoarseTable, Energy, Tabled};
+pub use super::moments::{MomentTable, Moments};
+use super::sat::{Energy, Tabled};
 use super::Region;
-use crate::probe::{luminance_with, Probe};
-use crate::sphere;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 
-/// Coarse summed-area tables (see [`super::sat`]) of e·x, e·y, e·x², e·y² (e = Y·dΩ, x and
-/// y the pixel centre's coordinates about the frame's centre), queried through
-/// [`over`](Self::over) with the frame they were built from.
-#[derive(Debug, Clone, Default)]
-pub struct MomentTable {
-    table: CoarseTable<[f64; 4]>,
-    d_omega: Vec<f64>,
-    weights: [f64; 3],
-    width: usize,
-    height: usize,
-    /// x about the centre, per column (the value `moment_of` computes).
-    xc: Vec<f64>,
-    row: Vec<[f64; 4]>,
-    energies: Vec<f64>,
-    rows_in: usize,
-}
-
-impl MomentTable {
-    /// The moment tables of a sanitised probe.
-    #[must_use]
-    pub fn new(probe: &Probe) -> Self {
-        let mut t = MomentTable::default();
-        t.rebuild(probe);
-        t
-    }
-
-    /// Rebuilds the tables for another sanitised probe, reusing their memory.
-    pub fn rebuild(&mut self, probe: &Probe) {
-        let (w, h) = (probe.width, probe.height);
-        self.begin(w, h, probe.luminance);
-        let mut energies = std::mem::take(&mut self.energies);
-        energies.resize(w, 0.0);
-        for (y, pixels) in probe.rgb.chunks_exact(w.max(1)).take(h).enumerate() {
-            let dw = self.d_omega[y];
-            for (e, &p) in energies.iter_mut().zip(pixels) {
-                *e = luminance_with(&self.weights, p) * dw;
-            }
-            self.push_energies(&energies);
-        }
-        self.energies = energies;
-    }
-
-    /// Starts tables for a `width × height` frame whose rows' energies follow, top to
-    /// bottom (e = Y·dΩ with Y = `luminance` · rgb, as [`super::sat::EnergyTable`] has them).
-    pub fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]) {
-        self.width = width;
-        self.height = height;
-        self.weights = luminance;
-        self.d_omega = sphere::row_solid_angles(width, height);
-        self.table.begin(width, height);
-        self.row.resize(width, [0.0; 4]);
-        self.xc = (0..width)
-            .map(|x| x as f64 + 0.5 - width as f64 * 0.5)
-            .collect();
-        self.rows_in = 0;
-    }
-
-    /// Takes the next row's energies e(x, y). Rows beyond the height are ignored.
-    #[inline(always)]
-    pub fn push_energies(&mut self, energies: &[f64]) {
-        let (w, h, y) = (self.width, self.height, self.rows_in);
-        if y >= h || energies.len() != w {
-            return;
-        }
-        let yc = y as f64 + 0.5 - h as f64 * 0.5;
-        for ((m, &e), &xc) in self.row.iter_mut().zip(energies).zip(&self.xc) {
-            let (ex, ey) = (e * xc, e * yc);
-            *m = [ex, ey, ex * xc, ey * yc];
-        }
-        self.table.push_row(&self.row);
-        self.rows_in += 1;
-    }
-
-    /// The tables with the frame they were built from, to be queried.
-    #[must_use]
-    pub fn over<'a>(&'a self, probe: &'a Probe) -> Moments<'a> {
-        Moments {
-            table: self,
-            rgb: &probe.rgb,
-        }
-    }
-}
-
-/// (e·x, e·y, e·x², e·y²) of a pixel, with x and y its centre about the frame's centre.
-#[inline]
-fn moment_of(
-    weights: &[f64; 3],
-    d_omega: &[f64],
-    w: usize,
-    h: usize,
-    rgb: [f32; 3],
-    x: usize,
-    y: usize,
-) -> [f64; 4] {
-    let e = luminance_with(weights, rgb) * d_omega[y];
-    let xc = x as f64 + 0.5 - w as f64 * 0.5;
-    let yc = y as f64 + 0.5 - h as f64 * 0.5;
-    let (ex, ey) = (e * xc, e * yc);
-    [ex, ey, ex * xc, ey * yc]
-}
-
-/// A [`MomentTable`] with the frame it was built from.
-#[derive(Debug, Clone, Copy)]
-pub struct Moments<'a> {
-    table: &'a MomentTable,
-    rgb: &'a [[f32; 3]],
-}
-
-impl Moments<'_> {
-    #[inline]
-    fn value(&self, x: usize, y: usize) -> [f64; 4] {
-        let t = self.table;
-        moment_of(
-            &t.weights,
-            &t.d_omega,
-            t.width,
-            t.height,
-            self.rgb[y * t.width + x],
-            x,
-            y,
-        )
-    }
-
-    /// The table entry at grid corner (x, y), 0 ≤ x ≤ W, 0 ≤ y ≤ H.
-    #[inline]
-    #[must_use]
-    pub fn corner(&self, x: usize, y: usize) -> [f64; 4] {
-        self.table.table.prefix(x, y, |x, y| self.value(x, y))
-    }
-
-    /// Σ e·x, Σ e·y, Σ e·x², Σ e·y² over the region.
-    #[inline]
-    #[must_use]
-    pub fn moments(&self, r: Region) -> [f64; 4] {
-        self.table.table.sum(r, |x, y| self.value(x, y))
-    }
-
-    /// The table along a line of corners (see [`super::sat::CoarseTable::line`]).
-    pub fn line(&self, along: Axis, at: usize, from: usize, to: usize, out: &mut Vec<[f64; 4]>) {
-        self.table
-            .table
-            .line(along, at, from, to, |x, y| self.value(x, y), out);
-    }
-}
+/// A region and its spread I.
+pub type Part = (Region, f64);
 
 /// The energy and moment tables a variance cut consults.
 pub struct VarianceTables<'t> {
@@ -204,13 +61,13 @@ impl VarianceTables<'_> {
 
     /// The split of a region with at least two pixels with energy that minimises the larger
     /// of its parts' spreads I, over every feasible boundary of both axes (the first such
-    /// boundary on ties: X before Y, left to right).
+    /// boundary on ties: X before Y, left to right): each part with its spread.
     #[must_use]
-    pub fn split(&self, r: Region) -> (Region, Region) {
+    pub fn split(&self, r: Region) -> (Part, Part) {
         let h = self.energy.height();
         let spread =
             |e: f64, m: [f64; 4], p: Region| e * variance_of(e, self.energy.count(p), m, p, h);
-        let mut best: Option<(f64, Region, Region)> = None;
+        let mut best: Option<(f64, Part, Part)> = None;
         let (mut e0, mut e1, mut m0, mut m1) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for axis in [Axis::X, Axis::Y] {
             let Some((lo, hi)) = feasible_boundaries(&self.energy, r, axis) else {
@@ -223,33 +80,18 @@ impl VarianceTables<'_> {
                 Axis::X => (r.y0, r.y1, r.x0, r.x1),
                 Axis::Y => (r.x0, r.x1, r.y0, r.y1),
             };
-            let (near, far, lo_, hi_) = (near as usize, far as usize, lo as usize, hi as usize);
-            self.energy.line(axis, near, lo_, hi_, &mut e0);
-            self.energy.line(axis, far, lo_, hi_, &mut e1);
-            self.moments.line(axis, near, lo_, hi_, &mut m0);
-            self.moments.line(axis, far, lo_, hi_, &mut m1);
-            let corner = |s: u32, across: usize| match axis {
-                Axis::X => (s as usize, across),
-                Axis::Y => (across, s as usize),
-            };
-            let e_at = |s: u32, across: usize| {
-                let (x, y) = corner(s, across);
-                self.energy.prefix(x, y)
-            };
-            let m_at = |s: u32, across: usize| {
-                let (x, y) = corner(s, across);
-                self.moments.corner(x, y)
-            };
-            let (es, ee) = (
-                (e_at(start, near), e_at(start, far)),
-                (e_at(end, near), e_at(end, far)),
-            );
-            let (ms, me) = (
-                (m_at(start, near), m_at(start, far)),
-                (m_at(end, near), m_at(end, far)),
+            let (near, far) = (near as usize, far as usize);
+            // Along the region's whole span, so that its corners are the lines' ends.
+            let (first, last) = (start as usize, end as usize);
+            self.moments.line(axis, near, first, last, &mut e0, &mut m0);
+            self.moments.line(axis, far, first, last, &mut e1, &mut m1);
+            let n = last - first;
+            let ((es, ee), (ms, me)) = (
+                ((e0[0], e1[0]), (e0[n], e1[n])),
+                ((m0[0], m1[0]), (m0[n], m1[n])),
             );
             for s in lo..=hi {
-                let k = (s - lo) as usize;
+                let k = (s - start) as usize;
                 let (a, b) = halves(r, axis, s);
                 // Corners (c00, c10, c01, c11) of each part, c_ij at (x_i, y_j), so that
                 // its sum is (c11 − c01) − (c10 − c00), as a region's sum is.
@@ -267,9 +109,9 @@ impl VarianceTables<'_> {
                         part(m0[k], m1[k], me.0, me.1),
                     ),
                 };
-                let cost = spread(ea, ma, a).max(spread(eb, mb, b));
-                if best.as_ref().map_or(true, |(c, _, _)| cost < *c) {
-                    best = Some((cost, a, b));
+                let (ia, ib) = (spread(ea, ma, a), spread(eb, mb, b));
+                if best.as_ref().map_or(true, |(c, ..)| ia.max(ib) < *c) {
+                    best = Some((ia.max(ib), (a, ia), (b, ib)));
                 }
             }
         }
@@ -283,7 +125,8 @@ impl VarianceTables<'_> {
                 } else {
                     (Axis::Y, (r.y0 + r.y1) / 2)
                 };
-                halves(r, axis, s)
+                let (a, b) = halves(r, axis, s);
+                ((a, self.spread(a)), (b, self.spread(b)))
             }
         }
     }
@@ -324,22 +167,19 @@ pub fn variance_cut(tables: &VarianceTables, n: usize) -> Vec<Region> {
     }
     let mut leaves = vec![root];
     let mut heap = BinaryHeap::new();
-    let push = |heap: &mut BinaryHeap<Candidate>, r: Region, index: usize| {
+    let push = |heap: &mut BinaryHeap<Candidate>, (r, key): (Region, f64), index: usize| {
         if tables.energy.count(r) >= 2 {
-            heap.push(Candidate {
-                key: tables.spread(r),
-                index,
-            });
+            heap.push(Candidate { key, index });
         }
     };
-    push(&mut heap, root, 0);
+    push(&mut heap, (root, tables.spread(root)), 0);
     while leaves.len() < n {
         let Some(Candidate { index, .. }) = heap.pop() else {
             break;
         };
         let (a, b) = tables.split(leaves[index]);
-        leaves[index] = a;
-        leaves.push(b);
+        leaves[index] = a.0;
+        leaves.push(b.0);
         push(&mut heap, a, index);
         push(&mut heap, b, leaves.len() - 1);
     }
@@ -350,67 +190,7 @@ pub fn variance_cut(tables: &VarianceTables, n: usize) -> Vec<Region> {
 mod tests {
     use super::*;
     use crate::cut::sat::EnergyTable;
-
-    #[test]
-    fn moments_match_direct_sums() {
-        // Across blocks of the coarse tables, with a region edge inside a block.
-        let mut p = Probe::constant(40, 24, [0.1; 3]);
-        *p.at_mut(3, 2) = [5.0; 3];
-        *p.at_mut(30, 19) = [2.0, 1.0, 0.5];
-        let (e, m) = (EnergyTable::new(&p), MomentTable::new(&p));
-        let (e, m) = (e.over(&p), m.over(&p));
-        let r = Region::new(2, 1, 35, 21);
-        let d = sphere::row_solid_angles(40, 24);
-        let mut direct = [0.0f64; 4];
-        for y in 1..21 {
-            for x in 2..35 {
-                let w = p.y(p.at(x, y)) * d[y];
-                let (xc, yc) = (x as f64 + 0.5 - 20.0, y as f64 + 0.5 - 12.0);
-                direct[0] += w * xc;
-                direct[1] += w * yc;
-                direct[2] += w * xc * xc;
-                direct[3] += w * yc * yc;
-            }
-        }
-        let got = m.moments(r);
-        for k in 0..4 {
-            assert!(
-                (got[k] - direct[k]).abs() < 1e-12,
-                "{k}: {got:?} {direct:?}"
-            );
-        }
-        let t = VarianceTables {
-            energy: e,
-            moments: m,
-        };
-        assert!(t.variance(r) > 0.0);
-    }
-
-    #[test]
-    fn moments_streamed_with_the_rows_match_moments_of_the_frame() {
-        // Rows sanitised and tabled by the sink (a negative sample among them) give the
-        // same moment tables, bit for bit, as the sanitised frame tabled afterwards.
-        let mut p = Probe::constant(37, 21, [0.2; 3]);
-        for (i, px) in p.rgb.iter_mut().enumerate() {
-            *px = [(i % 7) as f32 * 0.3, (i % 5) as f32, 0.25];
-        }
-        *p.at_mut(5, 9) = [-1.0, 2.0, 0.5];
-        let mut streamed = p.clone();
-        let (mut e, mut m) = (EnergyTable::default(), MomentTable::default());
-        let mut sink = crate::cut::sat::SanitizingSink::with_moments(&mut e, Some(&mut m));
-        crate::probe::RowSink::begin(&mut sink, 37, 21, streamed.luminance);
-        crate::probe::feed_rows(&mut streamed, 0, &mut sink);
-        sink.finish(crate::probe::NonFinite::Error).unwrap();
-        p.sanitize(crate::probe::NonFinite::Error).unwrap();
-        assert_eq!(streamed, p);
-        let reference = MomentTable::new(&p);
-        let (a, b) = (m.over(&p), reference.over(&p));
-        for y in 0..=21 {
-            for x in 0..=37 {
-                assert_eq!(a.corner(x, y), b.corner(x, y), "({x}, {y})");
-            }
-        }
-    }
+    use crate::probe::Probe;
 
     #[test]
     fn two_spots_split_between_them() {
@@ -420,7 +200,8 @@ mod tests {
         *p.at_mut(5, 8) = [1.0; 3];
         *p.at_mut(25, 8) = [1.0; 3];
         let (e, m) = (EnergyTable::new(&p), MomentTable::new(&p));
-        let (e, m) = (e.over(&p), m.over(&p));
+        let e = e.over(&p);
+        let m = m.over(e);
         let t = VarianceTables {
             energy: e,
             moments: m,

@@ -307,7 +307,8 @@ mod tests {
             *px = [v, 0.7 * v, 0.3 * v];
         }
         let (e, m) = (EnergyTable::new(&p), MomentTable::new(&p));
-        let (t, m) = (e.over(&p), m.over(&p));
+        let t = e.over(&p);
+        let m = m.over(t);
         let grid = GridMemo::new(&m, &t);
         let mut points = Vec::new();
         for _ in 0..400 {

@@ -417,8 +417,9 @@ fn coherent_lights(
     previous: Option<&CutTree>,
     taken: &[super::greedy::Taken],
 ) -> (Vec<Light>, CutTree) {
-    let moments = moments.map(|m| m.over(probe));
-    let (table, moments) = (&table.over(probe), moments.as_ref());
+    let table = table.over(probe);
+    let moments = moments.map(|m| m.over(table));
+    let (table, moments) = (&table, moments.as_ref());
     let (regions, greedy) = super::greedy::greedy_regions(
         table,
         moments,
