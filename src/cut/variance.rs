@@ -212,3 +212,98 @@ mod tests {
         assert_eq!(variance_cut(&t, 5).len(), 2);
     }
 }
+
+#[cfg(test)]
+mod precision {
+    use super::*;
+    use crate::cut::sat::EnergyTable;
+    use crate::probe::Probe;
+    use crate::testing::Lcg;
+
+    /// Σ with Neumaier's compensation.
+    fn sum(values: impl Iterator<Item = f64>) -> f64 {
+        let (mut s, mut c) = (0.0f64, 0.0f64);
+        for v in values {
+            let t = s + v;
+            c += if s.abs() >= v.abs() {
+                (s - t) + v
+            } else {
+                (v - t) + s
+            };
+            s = t;
+        }
+        s + c
+    }
+
+    /// I(r) by two compensated passes about the region's own centroid.
+    fn spread_direct(p: &Probe, r: Region) -> f64 {
+        let (w, h) = (p.width, p.height);
+        let d = crate::sphere::row_solid_angles(w, h);
+        let px = || {
+            (r.y0 as usize..r.y1 as usize)
+                .flat_map(move |y| (r.x0 as usize..r.x1 as usize).map(move |x| (x, y)))
+        };
+        let e = |x: usize, y: usize| crate::probe::luminance_with(&p.luminance, p.at(x, y)) * d[y];
+        let big = sum(px().map(|(x, y)| e(x, y)));
+        if big <= 0.0 {
+            return 0.0;
+        }
+        let mx = sum(px().map(|(x, y)| e(x, y) * x as f64)) / big;
+        let my = sum(px().map(|(x, y)| e(x, y) * y as f64)) / big;
+        let theta = std::f64::consts::PI * (r.y0 as f64 + r.y1 as f64) * 0.5 / h as f64;
+        let s2 = theta.sin().powi(2);
+        sum(px().map(|(x, y)| {
+            let (dx, dy) = (x as f64 - mx, y as f64 - my);
+            e(x, y) * (s2 * dx * dx + dy * dy)
+        }))
+    }
+
+    /// The spreads of 386 small regions (4 to 5000 pixels) of each shipped probe, from
+    /// the tables, against two compensated passes over their pixels: RMS relative error
+    /// under 1.2e-7 (7.6e-8 and 7.8e-8 measured; the moment tables before the lines had
+    /// 1.8e-7 and 1.9e-7), and none worse than 3e-6.
+    #[test]
+    fn small_regions_spreads_match_compensated_sums() {
+        for probe in ["courtyard", "sunrise"] {
+            let path = format!(
+                "{}/sequences/probes/{probe}.exr",
+                env!("CARGO_MANIFEST_DIR")
+            );
+            let options = Default::default();
+            let mut p = crate::io::frame::read_frame(std::path::Path::new(&path), &options)
+                .expect("a shipped probe");
+            p.sanitize(crate::probe::NonFinite::Zero).expect("finite");
+            let (et, mt) = (EnergyTable::new(&p), MomentTable::new(&p));
+            let e = et.over(&p);
+            let t = VarianceTables {
+                energy: e,
+                moments: mt.over(e),
+            };
+            let mut rng = Lcg(2024);
+            let (mut sq, mut n, mut worst) = (0.0f64, 0usize, 0.0f64);
+            while n < 386 {
+                let rw = 1 + (rng.next_f32() * 100.0) as u32;
+                let rh = 1 + (rng.next_f32() * 50.0) as u32;
+                if !(4..=5000).contains(&(rw * rh)) {
+                    continue;
+                }
+                let x0 = (rng.next_f32() * (p.width as u32 - rw) as f32) as u32;
+                let y0 = (rng.next_f32() * (p.height as u32 - rh) as f32) as u32;
+                let r = Region::new(x0, y0, x0 + rw, y0 + rh);
+                let want = spread_direct(&p, r);
+                if want <= 0.0 {
+                    continue;
+                }
+                let rel = (t.spread(r) - want).abs() / want;
+                sq += rel * rel;
+                worst = worst.max(rel);
+                n += 1;
+            }
+            let rms = (sq / n as f64).sqrt();
+            assert!(
+                rms < 1.2e-7 && worst < 3e-6,
+                "{probe}: rms {rms:.3e}, worst {worst:.3e}"
+            );
+        }
+    }
+}
