@@ -107,8 +107,8 @@ fn a_frame_that_claims_to_be_huge_fails_alone() {
 fn max_memory_refuses_a_frame_that_does_not_fit() {
     let dir = common::tempdir::TempDir::new();
     copy_sun(dir.path(), &[1001, 1002]);
-    // 256×128 frames need 256·128·18 bytes (the f32 frame and its coarse tables) = 576 KiB.
-    for (budget, ok) in [("576K", true), ("540K", false)] {
+    // 256×128 frames need 256·128·15 bytes (the f32 frame and its coarse tables) = 480 KiB.
+    for (budget, ok) in [("480K", true), ("450K", false)] {
         let o = probecut(
             &[
                 "extract",
@@ -128,7 +128,7 @@ fn max_memory_refuses_a_frame_that_does_not_fit() {
         } else {
             assert_eq!(code(&o), Some(2), "{err}");
             assert!(
-                err.contains("p.1001.exr") && err.contains("256×128") && err.contains("576 KiB"),
+                err.contains("p.1001.exr") && err.contains("256×128") && err.contains("480 KiB"),
                 "{err}"
             );
         }

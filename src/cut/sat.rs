@@ -42,8 +42,9 @@ pub const BLOCK: usize = 16;
 /// Blocks whose partial sums the cache holds at once (a power of two).
 const SLOTS: usize = 512;
 
-/// A quantity summed in the tables: f64 energy, the moments `[f64; 4]`, or u32 counts
-/// (whose sums wrap, exactly, as inclusion–exclusion of a count never goes negative).
+/// A quantity summed in the tables: f64 energy, or u32 counts (whose sums wrap, exactly, as
+/// inclusion–exclusion of a count never goes negative); and the moments `[f64; 4]`, whose
+/// region sums take the same four corners ([`super::moments`]).
 pub trait Tabled: Copy + Default {
     #[must_use]
     fn plus(self, other: Self) -> Self;

@@ -269,9 +269,16 @@ mod precision {
                 "{}/sequences/probes/{probe}.exr",
                 env!("CARGO_MANIFEST_DIR")
             );
-            let options = Default::default();
-            let mut p = crate::io::frame::read_frame(std::path::Path::new(&path), &options)
-                .expect("a shipped probe");
+            // Read with the exr crate itself: the cut does not depend on `io`.
+            let image = exr::prelude::read_first_rgba_layer_from_file(
+                &path,
+                |size, _| Probe::constant(size.width(), size.height(), [0.0; 3]),
+                |p: &mut Probe, at, (r, g, b, _): (f32, f32, f32, f32)| {
+                    *p.at_mut(at.x(), at.y()) = [r, g, b];
+                },
+            )
+            .expect("a shipped probe");
+            let mut p = image.layer_data.channel_data.pixels;
             p.sanitize(crate::probe::NonFinite::Zero).expect("finite");
             let (et, mt) = (EnergyTable::new(&p), MomentTable::new(&p));
             let e = et.over(&p);

@@ -6,15 +6,19 @@
 //! frames already in flight leave room, so the budget holds for any thread count and the
 //! output does not depend on it.
 
+use crate::cut::moments::LINE;
 use crate::cut::sat::BLOCK;
 use std::sync::Mutex;
 
 /// Bytes per pixel of the cut's tables: the coarse summed-area tables ([`crate::cut::sat`])
-/// of f64 energy, u32 count and the variance split's four f64 moments, each two entries per
-/// [`BLOCK`] pixels, and the light placement's seven f64 sums per block
-/// ([`crate::cut::place::PlacementBlocks`]).
-pub const TABLE_BYTES_PER_PIXEL: u64 =
-    (2 * (8 + 4 + 32) * BLOCK as u64 + 7 * 8).div_ceil((BLOCK * BLOCK) as u64);
+/// of f64 energy and u32 count, each two entries per [`BLOCK`] pixels, the light
+/// placement's seven f64 sums per block ([`crate::cut::place::PlacementBlocks`]), and the
+/// variance split's moment lines, two kinds of line of two f64 every [`LINE`] pixels
+/// ([`crate::cut::moments`]): 2.22, rounded up.
+pub const TABLE_BYTES_PER_PIXEL: u64 = (2 * (8 + 4) * BLOCK as u64 * LINE as u64
+    + 7 * 8 * LINE as u64
+    + 2 * 2 * 8 * (BLOCK * BLOCK) as u64)
+    .div_ceil((BLOCK * BLOCK * LINE) as u64);
 /// Bytes per pixel of a decoded RGB f32 frame.
 pub const FRAME_BYTES_PER_PIXEL: u64 = 12;
 
@@ -235,6 +239,23 @@ mod tests {
             advise_huge_pages(unsafe { v.as_mut_ptr().cast::<u8>().add(offset) }, len);
         }
         assert!(v == expected);
+    }
+
+    /// The budget counts what a variance cut's tables hold for a frame with dark pixels
+    /// (so with a count table), to within the byte it rounds up.
+    #[test]
+    fn the_budget_counts_the_tables_bytes() {
+        let (w, h) = (2048usize, 1024usize);
+        let mut p = crate::probe::Probe::constant(w, h, [1.0; 3]);
+        *p.at_mut(5, 5) = [0.0; 3];
+        let e = crate::cut::sat::EnergyTable::new(&p);
+        let m = crate::cut::variance::MomentTable::new(&p);
+        let held = (e.bytes() + m.bytes()) as f64 / (w * h) as f64;
+        let counted = TABLE_BYTES_PER_PIXEL as f64;
+        assert!(
+            held <= counted && held > counted - 1.0,
+            "{held} held, {counted} counted"
+        );
     }
 
     #[test]
