@@ -87,24 +87,52 @@ fn before(v: usize, n: usize) -> (usize, usize) {
     (k, line_at(k, n))
 }
 
-/// Summation by parts of the weights (w, w²) with w(k) = `c0` + k over a run of prefix
-/// values s[0..=n] (s[k] = S at the run's k-th corner): (Σ w·Δs, Σ w²·Δs) over the run's
-/// n pixels, Δs(k) = s[k + 1] − s[k], without forming Δs.
+/// Summation by parts of the weights (w, w²), w(k) = `c0` + k, along a run of prefix values
+/// s[0], s[1], … (s[k] = S at the run's k-th corner), taken one corner at a time:
+/// (Σ w·Δs, Σ w²·Δs) over the run's first n pixels, Δs(k) = s[k + 1] − s[k], without
+/// forming Δs. With F(k) = s[k] − s[0] it keeps Σ_{0 < k < n} F(k) and Σ F(k)·(2w(k) − 1).
+struct ByParts {
+    c0: f64,
+    t1: f64,
+    t2: f64,
+}
+
+impl ByParts {
+    fn new(c0: f64) -> Self {
+        ByParts {
+            c0,
+            t1: 0.0,
+            t2: 0.0,
+        }
+    }
+
+    /// Takes corner k's F(k), k = 1, 2, … in turn.
+    #[inline]
+    fn add(&mut self, k: usize, f: f64) {
+        self.t1 += f;
+        self.t2 += f * (2.0 * (self.c0 + k as f64) - 1.0);
+    }
+
+    /// The sums over the first n > 0 pixels, F(k) taken for 0 < k < n and f = F(n).
+    #[inline]
+    fn over(&self, n: usize, f: f64) -> [f64; 2] {
+        let last = self.c0 + (n - 1) as f64;
+        [last * f - self.t1, last * last * f - self.t2]
+    }
+}
+
+/// [`ByParts`] over a whole run s[0..=n]: (Σ w·Δs, Σ w²·Δs) over its n pixels.
 #[inline]
 fn by_parts(s: &[f64], c0: f64) -> [f64; 2] {
     let n = s.len() - 1;
     if n == 0 {
         return [0.0; 2];
     }
-    let (s0, last) = (s[0], c0 + (n - 1) as f64);
-    let (mut t1, mut t2) = (0.0, 0.0);
+    let mut sums = ByParts::new(c0);
     for (k, &v) in s.iter().enumerate().take(n).skip(1) {
-        let f = v - s0;
-        t1 += f;
-        t2 += f * (2.0 * (c0 + k as f64) - 1.0);
+        sums.add(k, v - s[0]);
     }
-    let f = s[n] - s0;
-    [last * f - t1, last * last * f - t2]
+    sums.over(n, s[n] - s[0])
 }
 
 impl MomentTable {
@@ -350,8 +378,7 @@ impl Moments<'_> {
                 band = by_parts(&b[..=band_hi - band_lo], centre(band_lo, n_across));
                 self.band_sums(along, p, end, band_lo, band_w, &mut seg);
             }
-            // Σ_{0 < k < n} F(k) and Σ F(k)·(2w(k) − 1), n = u − p.
-            let (mut t1, mut t2) = (0.0f64, 0.0f64);
+            let mut sums = ByParts::new(c0);
             for u in p..=end {
                 let n = u - p;
                 if u >= v {
@@ -359,12 +386,8 @@ impl Moments<'_> {
                     let a = if n == 0 {
                         stored_along
                     } else {
-                        let f = s[n] - s[0];
-                        let last = c0 + (n - 1) as f64;
-                        [
-                            stored_along[0] + (last * f - t1),
-                            stored_along[1] + (last * last * f - t2),
-                        ]
+                        let r = sums.over(n, s[n] - s[0]);
+                        [stored_along[0] + r[0], stored_along[1] + r[1]]
                     };
                     let stored = match along {
                         Axis::X => t.rows[k_across * (w + 1) + u],
@@ -380,9 +403,7 @@ impl Moments<'_> {
                     break;
                 }
                 if n > 0 {
-                    let f = s[n] - s[0];
-                    t1 += f;
-                    t2 += f * (2.0 * (c0 + n as f64) - 1.0);
+                    sums.add(n, s[n] - s[0]);
                 }
                 band = [band[0] + seg[n][0], band[1] + seg[n][1]];
             }
