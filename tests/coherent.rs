@@ -3,7 +3,9 @@
 
 mod common;
 
-use probecut::cut::coherent::{frac_energy, place_frac, sources, CoherentCut, FracRegion};
+use probecut::cut::coherent::{
+    frac_energy, place_frac, source_lights, sources, CoherentCut, FracRegion,
+};
 use probecut::cut::sat::EnergyTable;
 use probecut::cut::{total_rgb, CutSettings, Light, Placement, Workspace};
 use probecut::probe::Probe;
@@ -34,7 +36,7 @@ fn conserves_energy_and_gives_n_lights_on_real_probes() {
         for n in [1, 3, 16, 64, 100] {
             let (lights, _) = coherent(&p, n, None);
             // Exactly N: the sources, and the rest of the frame cut for the other lights.
-            let s = sources(&p, &EnergyTable::new(&p).over(&p), n);
+            let s = sources(&p, &EnergyTable::new(&p).over(&p), n, &[]);
             assert_eq!(lights.len(), n, "{rel} N = {n}");
             // The sources leave the rest of the frame at least one light.
             assert!(s.slots() < n, "{rel} N = {n}");
@@ -160,7 +162,7 @@ fn a_cut_with_sources_leaves_nothing_behind() {
         let mut c = CoherentCut::new(64, split);
         let a = c.cut(&p);
         // The variance rule's kept greedy tree takes no sources (see `cut::greedy`).
-        let sources = c.tree().map_or(0, |t| t.sources);
+        let sources = c.tree().map_or(0, |t| t.sources.len());
         assert_eq!(sources > 0, split == probecut::cut::Split::Median);
         c.restart();
         let b = c.cut(&p);
@@ -228,11 +230,10 @@ fn zero_energy_gives_no_lights() {
 
 /// The targets on the shipped moving-sun fixture (a 9-pixel sun moving one pixel,
 /// 1.4°, per frame over a still sky), end to end through `extract --coherent` and
-/// `track`, with either split. Measured at 64 lights over 24 frames: per-frame cuts'
-/// diffuse excess flicker 0.00106; the coherent cut's 0.0000018 (median) and 0.0000017
-/// (variance), because the sun's pixels are lights of their own that move with it
-/// exactly (see [`sources`]) while the sky's lights hold still; error 0.0027 and 0.0039
-/// against the per-frame cuts' 0.0049.
+/// `track`, with either split. Measured at 64 lights over 24 frames, median split:
+/// per-frame diffuse excess flicker 1.11e-3, coherent 1.9e-4 (5.8× lower), because the
+/// sun is one source (see [`sources`]), cut into 9 lights that move with it, while the
+/// sky's lights hold still; error 0.0031 against the per-frame cut's 0.0049.
 #[test]
 fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
     use probecut::io::sequence::resolve;
@@ -300,12 +301,13 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
             &[per_frame.clone(), coherent.clone()],
             false,
         );
-        // Far beyond the target (measured ~600×): a lost source isolation shows here.
+        // Beyond the target (measured 5.8×): the sun, 4° across, is one source cut into
+        // 9 lights that move with it; a lost source isolation shows here.
         let (a, b) = (
             per_frame.diffuse_excess_flicker.unwrap(),
             coherent.diffuse_excess_flicker.unwrap(),
         );
-        assert!(b * 50.0 < a, "{split:?}: coherent {b} vs per-frame {a}");
+        assert!(b * 4.5 < a, "{split:?}: coherent {b} vs per-frame {a}");
         assert_eq!(coherent.churn, 0.0, "{split:?}");
         assert!(coherent.glossy_tv_ratio.unwrap() < per_frame.glossy_tv_ratio.unwrap());
     }
@@ -313,7 +315,7 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
 
 /// A one-pixel sun is one light of the coherent cut, exactly that pixel, at either
 /// split; moved one pixel, it is one light again, one pixel on, and the sky's lights
-/// barely move.
+/// barely move. (The sky is far too faint to be part of the median rule's source.)
 #[test]
 fn a_one_pixel_sun_is_one_light_that_moves_with_it() {
     let (w, h) = (128usize, 64usize);
@@ -398,7 +400,7 @@ fn a_source_grows_continuously() {
         let mut p = Probe::constant(w, h, [1.0; 3]);
         let v = step as f32;
         *p.at_mut(10, 16) = [v; 3];
-        let s = sources(&p, &EnergyTable::new(&p).over(&p), n);
+        let s = sources(&p, &EnergyTable::new(&p).over(&p), n, &[]);
         let weight = s
             .pixels
             .iter()
@@ -481,6 +483,104 @@ fn a_lamp_switching_on_is_followed_without_lag() {
     }
 }
 
+/// An antialiased sun moving a tenth of a pixel a frame over the courtyard probe: its
+/// bright pixels come and go one at a time (measured 9 ↔ 10), but it stays one source with
+/// one light, which holds all of the disc, so the rest of the frame keeps its count and
+/// its tree.
+#[test]
+fn a_moving_sun_is_one_source_while_its_bright_pixels_come_and_go() {
+    let base = common::load("probes/courtyard.exr");
+    let (w, h) = (base.width(), base.height());
+    let d_omega = probecut::sphere::row_solid_angles(w, h);
+    let mut c = CoherentCut::new(64, probecut::cut::Split::Median);
+    let mut bright_counts = std::collections::BTreeSet::new();
+    for f in 0..24 {
+        let (cx, cy) = (0.3 * w as f64 + 0.1 * f as f64, h as f64 / 3.0);
+        let p = common::motions::disc(&base, cx, cy, 1.6, 0.25);
+        let energy = |x: usize, y: usize| p.y(p.at(x, y)) * d_omega[y];
+        let share = (0..h)
+            .flat_map(|y| (0..w).map(move |x| (x, y)))
+            .map(|(x, y)| energy(x, y))
+            .sum::<f64>()
+            / 64.0;
+        let disc_pixels: Vec<(usize, usize)> = (cy as usize - 3..cy as usize + 4)
+            .flat_map(|y| (cx as usize - 3..cx as usize + 4).map(move |x| (x, y)))
+            .filter(|&(x, y)| p.at(x, y) != base.at(x, y))
+            .collect();
+        bright_counts.insert(
+            disc_pixels
+                .iter()
+                .filter(|&&(x, y)| energy(x, y) > 0.5 * share)
+                .count(),
+        );
+        let cut = c.cut(&p);
+        assert_eq!(cut.lights.len(), 64, "frame {f}");
+        let tree = c.tree().unwrap();
+        assert_eq!(tree.sources.len(), 1, "frame {f}");
+        assert_eq!(tree.sources[0].1, 1, "frame {f}: one light for a small sun");
+        // The sun's light holds every pixel the disc touches, whole.
+        let sun = cut
+            .lights
+            .iter()
+            .max_by(|a, b| a.energy().total_cmp(&b.energy()))
+            .unwrap();
+        let held: f64 = disc_pixels.iter().map(|&(x, y)| energy(x, y)).sum();
+        assert!(sun.energy() >= held * (1.0 - 1e-9), "frame {f}");
+    }
+    assert!(bright_counts.len() > 1, "{bright_counts:?}");
+}
+
+/// A source's lights: k parts of equal energy that sum to the source, which move with it.
+#[test]
+fn a_source_is_cut_into_equal_parts_that_move_with_it() {
+    let (w, h) = (64usize, 32usize);
+    let d_omega = probecut::sphere::row_solid_angles(w, h);
+    let frame = |x0: usize| {
+        let mut p = Probe::constant(w, h, [0.1; 3]);
+        for y in 15..18 {
+            for x in x0..x0 + 3 {
+                *p.at_mut(x, y) = [1000.0 + (3 * x + y - x0) as f32, 900.0, 800.0];
+            }
+        }
+        p
+    };
+    for k in 1..=9 {
+        let mut before: Option<Vec<Light>> = None;
+        for x0 in [20usize, 21] {
+            let p = frame(x0);
+            let pixels: Vec<(usize, f64)> = (14..19)
+                .flat_map(|y| (x0 - 1..x0 + 4).map(move |x| (y * w + x, 1.0)))
+                .collect();
+            let lights = source_lights(&p, &d_omega, &pixels, k);
+            assert_eq!(lights.len(), k);
+            let want = pixels.iter().fold([0.0f64; 3], |a, &(i, _)| {
+                let v = p.rgb()[i];
+                [0, 1, 2].map(|c| a[c] + v[c] as f64 * d_omega[i / w])
+            });
+            assert!(common::rel3(total_rgb(&lights), want) < 1e-12, "k = {k}");
+            let e: Vec<f64> = lights.iter().map(Light::energy).collect();
+            for (j, &ej) in e.iter().enumerate() {
+                // Balanced: each part ⌊·/2⌋ / · of its parent, so within a factor of
+                // 2 of E/k; for k a power of two, exactly E/k.
+                let mean = e.iter().sum::<f64>() / k as f64;
+                assert!(ej > 0.5 * mean && ej < 2.0 * mean, "k = {k}, part {j}");
+                if k.is_power_of_two() {
+                    assert!((ej / mean - 1.0).abs() < 1e-9, "k = {k}, part {j}: {e:?}");
+                }
+            }
+            if let Some(b) = &before {
+                // One pixel on (2π / 64 of longitude), each part moved with the source.
+                for (a, l) in b.iter().zip(&lights) {
+                    let moved = probecut::sphere::angle_between(a.direction, l.direction);
+                    let step = std::f64::consts::TAU / w as f64;
+                    assert!(moved < step * 1.0001 && moved > 0.5 * step, "k = {k}");
+                }
+            }
+            before = Some(lights);
+        }
+    }
+}
+
 /// Noise of 3% on the sunrise probe's sun pixels does not change how many slots the
 /// sources hold, so the rest of the frame keeps its tree.
 #[test]
@@ -490,7 +590,10 @@ fn noise_keeps_the_source_slots() {
     let mut slots = Vec::new();
     for f in 0..6 {
         c.cut(&noise(&base, f));
-        slots.push(c.tree().map_or(0, |t| t.sources));
+        slots.push(
+            c.tree()
+                .map_or(0, |t| t.sources.iter().map(|s| s.1).sum::<usize>()),
+        );
     }
     assert!(slots[0] > 0, "the sunrise sun is a source: {slots:?}");
     assert!(slots.iter().all(|&s| s == slots[0]), "{slots:?}");
@@ -659,15 +762,16 @@ fn meets_targets(name: &str, s: &[probecut::measure::flicker::Summary], turning:
 #[test]
 fn median_coherent_cut_meets_the_targets_on_both_probes_but_the_moving_sun() {
     use probecut::cut::Split::Median;
-    // The median rule misses one target: under the small antialiased sun moving 0.14° a
-    // frame its excess flicker is not 3× below the per-frame median cut's (measured
-    // 6.25e-3 against 7.40e-6 on the courtyard, whose per-frame cut holds still there, and
-    // 9.70e-4 against 2.71e-3 on sunrise, 2.8× lower; docs/stability.md). Every other
-    // target holds, on both probes.
+    // The median rule misses one target on one probe: under the small antialiased sun
+    // moving 0.14° a frame on the courtyard, its excess flicker is not 3× below the
+    // per-frame median cut's (measured 1.43e-5 against 7.40e-6, where the per-frame cut's
+    // whole-pixel regions hold still and integrate the sun pixel by pixel, while the
+    // coherent cut's one light for the sun is a point; docs/stability.md). On sunrise the
+    // same sun is 190× lower. Every other target holds, on both probes.
     let failures = study_failures(Median);
-    let expected = |f: &String| f.contains(" sun: excess flicker ");
+    let expected = |f: &String| f.contains("courtyard.exr sun: excess flicker ");
     assert!(failures.iter().all(expected), "{failures:#?}");
-    assert!(failures.len() <= 2, "{failures:#?}");
+    assert!(failures.len() <= 1, "{failures:#?}");
 }
 
 /// The coherent variance cut meets every target of the stability study on every sequence
@@ -869,11 +973,8 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
             assert_eq!(file.settings.warmup, warmup.map(|_| 8));
             let boundary = steps(&merged).into_iter().find(|p| p.0 == 1012).unwrap().1;
             eprintln!("{split} {name}: boundary step {boundary:.3e}, whole run's median step {median:.3e}");
-            // The median rule's kept tree does not forget where it started: a change in
-            // how many pixels are sources is a split or merge whose place depends on the
-            // history, so a warm-up does not bring a chunk to the whole run's tree
-            // (measured 43× cold and 20× warm; docs/stability.md).
-            if warmup.is_some() && split == "variance" {
+            // Measured 0.97× (variance) and 1.10× (median) cold, 1.02× and 1.10× warm.
+            if warmup.is_some() {
                 assert!(
                     boundary <= 2.0 * median,
                     "{split}: {boundary} against {median}"

@@ -22,11 +22,13 @@
 //! below the source threshold can be shared by two lights at (almost) one direction, and
 //! a region of a dark frame part may hold no energy: such lights are dropped.
 
+mod blob;
 mod frac;
 mod place;
 mod seam;
 mod sources;
 
+pub use blob::*;
 pub use frac::*;
 pub use place::*;
 pub use seam::*;
@@ -58,9 +60,9 @@ pub struct CutTree {
     /// Where the cut's root begins, in columns from the frame's left edge, in [0, W).
     pub seam: f64,
     pub width: usize,
-    /// How many pixels were cut out as compact sources (see [`sources`]); the tree holds
-    /// the other lights.
-    pub sources: usize,
+    /// The compact sources cut out (see [`sources`]): each one's energy centroid and how
+    /// many lights it was cut into. The tree holds the other lights.
+    pub sources: Vec<(DVec3, usize)>,
     /// The kept greedy tree.
     pub greedy: Option<super::greedy::GreedyTree>,
 }
@@ -329,15 +331,40 @@ fn cut_tabled(
         // The kept greedy variance tree isolates a compact sun by itself (a point has no
         // spread); cutting sources out of it measured worse on every study sequence.
         Some(_) if split == Split::Variance => Sources::default(),
-        Some(table) => sources(probe, &table.over(probe), lights),
+        Some(table) => sources(
+            probe,
+            &table.over(probe),
+            lights,
+            previous.map_or(&[][..], |p| &p.sources[..]),
+        ),
     };
     ws.prepare(probe, split);
     let Some(table) = ws.table.as_ref() else {
         return (frame_cut(Vec::new()), CutTree::default());
     };
-    // The sources, each a light of (its weight of) its own pixel; the rest of the frame,
-    // without them, cut coherently for the lights left: the cut and its lights see the
-    // frame's own tables and pixels less what the sources took.
+    let moments = ws.moments_for(split);
+    let (mut out, mut tree) = cut_around(probe, table, moments, lights, previous, &sources);
+    // Sources that hold most of a tiny frame can leave the rest fewer pixels than lights:
+    // such a frame is cut without them, so that it still has min(N, pixels with energy).
+    let want = (energetic_pixels as usize).min(lights);
+    if out.len() < want && sources.slots() > 0 {
+        (out, tree) = cut_around(probe, table, moments, lights, previous, &Sources::default());
+    }
+    (frame_cut(out), tree)
+}
+
+/// The lights of a frame with `sources` cut out: each source's own lights
+/// ([`source_lights`]), and the rest of the frame, without what the sources took, cut
+/// coherently for the other lights. The cut and its lights see the frame's own tables and
+/// pixels less what the sources took.
+fn cut_around(
+    probe: &Probe,
+    table: &EnergyTable,
+    moments: Option<&variance::MomentTable>,
+    lights: usize,
+    previous: Option<&CutTree>,
+    sources: &Sources,
+) -> (Vec<Light>, CutTree) {
     let (w, h) = (probe.width, probe.height);
     let d_omega = crate::sphere::row_solid_angles(w, h);
     let taken: Vec<super::greedy::Taken> = sources
@@ -353,39 +380,27 @@ fn cut_tabled(
     let (mut out, mut tree) = coherent_lights(
         probe,
         table,
-        ws.moments_for(split),
+        moments,
         lights - sources.slots(),
         previous,
         &taken,
     );
-    tree.sources = sources.slots();
-    // What each source took of its pixel, radiance × solid angle: rest and sources sum to
-    // the frame. Each pixel holds energy (it is above the source threshold), so place_frac
-    // keeps every one, in order: its direction and region, with the part as its rgb.
-    let (pixels, parts): (Vec<FracRegion>, Vec<[f64; 3]>) = sources
-        .pixels
+    tree.sources = sources
+        .centres
         .iter()
-        .map(|&(i, weight)| {
-            let a = probe.rgb[i];
-            let part = [0, 1, 2].map(|c| weight * a[c] as f64 * d_omega[i / w]);
-            let (x, y) = ((i % w) as f64, (i / w) as f64);
-            let pixel = FracRegion {
-                x0: x,
-                y0: y,
-                x1: x + 1.0,
-                y1: y + 1.0,
-            };
-            (pixel, part)
-        })
-        .unzip();
-    let placed = place_frac(probe, &pixels, None);
+        .copied()
+        .zip(sources.lights.iter().copied())
+        .collect();
+    // Each source's lights: what it took of its pixels, radiance × solid angle (rest and
+    // sources sum to the frame).
     out.extend(
-        placed
-            .into_iter()
-            .zip(parts)
-            .map(|(l, rgb)| Light { rgb, ..l }),
+        sources
+            .blobs
+            .iter()
+            .zip(&sources.lights)
+            .flat_map(|(b, &k)| source_lights(probe, &d_omega, &sources.pixels[b.clone()], k)),
     );
-    (frame_cut(out), tree)
+    (out, tree)
 }
 
 /// `lights` with those under the minimum share `share` merged away, each light's share

@@ -1,5 +1,5 @@
-//! Compact sources: pixels holding about a light's share of the energy or more, each cut
-//! out as a light of its own.
+//! Compact sources: a small sun, found from the pixels that hold about a light's share of
+//! the energy or more, cut out with its surroundings and given lights of its own.
 
 use super::*;
 use crate::cut::sat::BLOCK;
@@ -13,35 +13,65 @@ pub const SOURCE_ON: f64 = 1.0;
 /// The compact sources of a frame cut into `n` lights.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Sources {
-    /// (pixel index y·W + x, weight in (0, 1]), brightest first (ties in pixel order):
-    /// the part of each pixel that is a light of its own.
+    /// (pixel index y·W + x, weight in (0, 1]): the part of each pixel that a source's
+    /// light holds, source by source ([`Sources::blobs`]), each in pixel order.
     pub pixels: Vec<(usize, f64)>,
+    /// Each source's pixels, a range of `pixels`: the most energetic source first.
+    pub blobs: Vec<std::ops::Range<usize>>,
+    /// How many lights each source is cut into ([`super::source_lights`]).
+    pub lights: Vec<usize>,
+    /// Each source's energy centroid (a unit vector), by which the next frame finds it.
+    pub centres: Vec<glam::DVec3>,
 }
 
 impl Sources {
-    /// How many pixels are sources; the rest of the frame is cut for n − slots lights.
+    /// How many sources, each a light, there are; the rest of the frame is cut for the
+    /// n − slots other lights.
     #[must_use]
     pub fn slots(&self) -> usize {
-        self.pixels.len()
+        self.lights.iter().sum()
     }
 }
 
-/// The frame's compact sources: pixels holding about a light's share E/N of the energy
-/// or more. Such a pixel is given a light of its own, exactly itself: a finer split would
-/// only share it between lights at one direction, and a coarser one would blur a small
-/// sun that the reference integrates pixel by pixel. So a one-pixel sun is one light, and
-/// a sun of nine pixels moving over a still sky is nine lights moving with it while the
-/// rest of the frame, cut without it, holds still.
+/// How far, in pixels (8-connected steps), a source reaches around each of its bright
+/// pixels.
+pub const HALO: usize = 2;
+
+/// A pixel of a source's halo is taken at a weight that ramps from 0 at [`HALO_OFF`]
+/// times a light's share E/N to 1 at [`HALO_ON`] times it: a faint sky round a sun stays
+/// with the rest of the frame.
+pub const HALO_OFF: f64 = 1e-3;
+pub const HALO_ON: f64 = 2e-3;
+
+/// A source asks for one light per (RMS radius / this)², so each of its lights stands for
+/// a part about this wide.
+pub const PIECE_RADIUS_DEG: f64 = 0.5;
+
+/// A source is the last frame's source whose centroid is nearest, within this many degrees.
+pub const MATCH_DEG: f64 = 2.0;
+
+/// The frame's compact sources, given `previous`, the last frame's (centroid, lights).
 ///
-/// `t` is the frame's energy table, for E. A pixel's weight w changes continuously with
-/// the frame: it ramps from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (its light
-/// holds w of the pixel, the rest of the frame the other 1 − w). Every pixel of non-zero
-/// weight is a source, at most n − 1 of them (the brightest), so that the rest of the frame
-/// keeps a light; the rest is cut for the other lights, so a frame has exactly n, and a
-/// change of count is one split or merge of the kept tree. (Slots kept with hysteresis and
-/// held in reserve left frames with fewer lights and cost accuracy: docs/stability.md.)
+/// - **Bright pixels.** A pixel holding about a light's share E/N of the frame's energy or
+///   more is bright, with a weight c that changes continuously with the frame: it ramps
+///   from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (`t`, the frame's energy
+///   table, gives E).
+/// - **A source** is a connected group of the pixels within [`HALO`] pixels of a bright
+///   one, each taken at the largest c of the bright pixels it is near: the source's lights
+///   hold that part of the pixel, the rest of the frame the remainder. So an antialiased
+///   sun's faint edge pixels are the sun's, not the edge of a dark region of the rest
+///   whose light would swing towards the sun as it moves, and a sun whose pixels cross
+///   the threshold one by one is still one source: the rest's light count, and so its
+///   tree, does not change with them.
+/// - **Its lights.** A source asks for (ρ / [`PIECE_RADIUS_DEG`])² lights, ρ its energy's
+///   RMS angular radius, rounded, at least one and at most its bright pixels; the last
+///   frame's count for the same source (within [`MATCH_DEG`]) is kept while the ask stays
+///   within one of it. A small sun is one light; a sun of nine pixels 4° across is nine,
+///   cut by [`super::source_lights`] so that they move with it.
+/// - At most n − 1 lights go to sources (the most energetic first), so that the rest of the
+///   frame keeps one; the rest is cut for the other lights, so a frame has exactly n.
 #[must_use]
-pub fn sources(probe: &Probe, t: &Energy, n: usize) -> Sources {
+pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: &[(glam::DVec3, usize)]) -> Sources {
     let (w, h) = (probe.width, probe.height);
     let total = t.energy(t.full());
     if n < 2 || w == 0 || h == 0 || !(total > 0.0 && total.is_finite()) {
@@ -73,7 +103,136 @@ pub fn sources(probe: &Probe, t: &Energy, n: usize) -> Sources {
             }
         }
     }
-    brightest(bright, n)
+    blobs(probe, &d_omega, brightest(bright, n), n, previous, share)
+}
+
+/// The sources grown from bright pixels `cores` (index, weight c): every pixel with
+/// energy within [`HALO`] of a bright pixel q is taken at weight max c(q) over those q;
+/// the 8-connected groups of taken pixels (wrapping round the seam) are the sources, each
+/// with its lights (see [`sources`]), at most n − 1 lights in all, the most energetic
+/// source first.
+fn blobs(
+    probe: &Probe,
+    d_omega: &[f64],
+    cores: Sources,
+    n: usize,
+    previous: &[(glam::DVec3, usize)],
+    share: f64,
+) -> Sources {
+    use std::collections::BTreeMap;
+    let (w, h) = (probe.width, probe.height);
+    let r = HALO as isize;
+    let mut weight: BTreeMap<usize, f64> = BTreeMap::new();
+    let energy = |j: usize| probe.y(probe.rgb[j]) * d_omega[j / w];
+    for &(i, c) in &cores.pixels {
+        let (x, y) = ((i % w) as isize, (i / w) as isize);
+        for dy in -r..=r {
+            let yy = y + dy;
+            if yy < 0 || yy >= h as isize {
+                continue;
+            }
+            for dx in -r..=r {
+                let xx = (x + dx).rem_euclid(w as isize);
+                let j = yy as usize * w + xx as usize;
+                let g = ((energy(j) / share - HALO_OFF) / (HALO_ON - HALO_OFF)).clamp(0.0, 1.0);
+                if g.is_nan() || g <= 0.0 {
+                    continue;
+                }
+                let e = weight.entry(j).or_insert(0.0);
+                *e = e.max(c * g);
+            }
+        }
+    }
+    let is_core: std::collections::BTreeSet<usize> = cores.pixels.iter().map(|p| p.0).collect();
+    // Connected groups, by a flood over the taken pixels.
+    let mut group: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut groups: Vec<Vec<(usize, f64)>> = Vec::new();
+    for &start in weight.keys() {
+        if group.contains_key(&start) {
+            continue;
+        }
+        let g = groups.len();
+        let mut members = Vec::new();
+        let mut stack = vec![start];
+        group.insert(start, g);
+        while let Some(i) = stack.pop() {
+            members.push((i, weight[&i]));
+            let (x, y) = ((i % w) as isize, (i / w) as isize);
+            for dy in -1..=1isize {
+                let yy = y + dy;
+                if yy < 0 || yy >= h as isize {
+                    continue;
+                }
+                for dx in -1..=1isize {
+                    let j = yy as usize * w + (x + dx).rem_euclid(w as isize) as usize;
+                    if weight.contains_key(&j) && !group.contains_key(&j) {
+                        group.insert(j, g);
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        members.sort_by_key(|m| m.0);
+        groups.push(members);
+    }
+    let energy = |m: &[(usize, f64)]| -> f64 {
+        m.iter()
+            .map(|&(i, wt)| wt * probe.y(probe.rgb[i]) * d_omega[i / w])
+            .sum()
+    };
+    let mut ranked: Vec<(f64, Vec<(usize, f64)>)> =
+        groups.into_iter().map(|m| (energy(&m), m)).collect();
+    ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1[0].0.cmp(&b.1[0].0)));
+    let mut out = Sources::default();
+    let mut left = n.saturating_sub(1);
+    for (_, m) in ranked {
+        if left == 0 {
+            break;
+        }
+        let (centre, t) = extent(probe, d_omega, &m);
+        // The last frame's count for this source (the nearest within MATCH_DEG) is kept
+        // while the target stays within one light of it.
+        let kept = previous
+            .iter()
+            .filter(|p| sphere::angle_between(p.0, centre).to_degrees() < MATCH_DEG)
+            .max_by(|a, b| a.0.dot(centre).total_cmp(&b.0.dot(centre)))
+            .map(|p| p.1)
+            .filter(|&k| (t - k as f64).abs() < 1.0);
+        // At most one light per bright pixel: a one-pixel sun is one light however wide
+        // the pixel.
+        let bright = m.iter().filter(|p| is_core.contains(&p.0)).count().max(1);
+        let k = kept
+            .unwrap_or((t.round() as usize).max(1))
+            .min(bright)
+            .min(left);
+        left -= k;
+        let start = out.pixels.len();
+        out.pixels.extend(m);
+        out.blobs.push(start..out.pixels.len());
+        out.lights.push(k);
+        out.centres.push(centre);
+    }
+    out
+}
+
+/// A source of pixels `m` (index, weight): its energy centroid, and how many lights it
+/// asks for, (ρ / [`PIECE_RADIUS_DEG`])² with ρ its energy's RMS angular distance from the
+/// centroid (unrounded): one for a sun smaller than a light's reach, more as it grows.
+fn extent(probe: &Probe, d_omega: &[f64], m: &[(usize, f64)]) -> (glam::DVec3, f64) {
+    let (w, h) = (probe.width, probe.height);
+    let (mut sum, mut e) = (glam::DVec3::ZERO, 0.0);
+    for &(i, wt) in m {
+        let ei = wt * probe.y(probe.rgb[i]) * d_omega[i / w];
+        sum += sphere::pixel_direction(i % w, i / w, w, h) * ei;
+        e += ei;
+    }
+    let len = sum.length();
+    if !(len > 0.0 && e > 0.0) {
+        return (glam::DVec3::Y, 1.0);
+    }
+    // Σ e |d − c|² / Σ e = 2 (1 − |Σ e d| / Σ e) for unit d and the centroid c.
+    let rho2 = (2.0 * (1.0 - len / e)).max(0.0);
+    (sum / len, rho2 / PIECE_RADIUS_DEG.to_radians().powi(2))
 }
 
 /// The ramp of a pixel of luminance `lum` and solid angle `d_omega` (see [`sources`]),
@@ -94,7 +253,12 @@ fn brightest(mut bright: Vec<(usize, f64)>, n: usize) -> Sources {
     for p in &mut bright {
         p.1 = p.1.min(1.0);
     }
-    Sources { pixels: bright }
+    Sources {
+        pixels: bright,
+        blobs: Vec::new(),
+        lights: Vec::new(),
+        centres: Vec::new(),
+    }
 }
 
 #[cfg(test)]
@@ -116,7 +280,7 @@ mod tests {
                 }
             }
         }
-        brightest(bright, n)
+        blobs(probe, &d_omega, brightest(bright, n), n, &[], share)
     }
 
     #[test]
@@ -163,10 +327,10 @@ mod tests {
         for (k, p) in cases.iter().enumerate() {
             for n in [2, 8, 64, 300] {
                 let t = EnergyTable::new(p);
-                let got = sources(p, &t.over(p), n);
+                let got = sources(p, &t.over(p), n, &[]);
                 assert_eq!(got, every_pixel(p, n), "case {k}, N = {n}");
             }
         }
-        assert!(cases.iter().any(|p| every_pixel(p, 64).slots() > 20));
+        assert!(cases.iter().any(|p| every_pixel(p, 64).pixels.len() > 20));
     }
 }
