@@ -68,8 +68,8 @@ pub(crate) struct ExtractArgs {
     /// positions with hysteresis, the seam turning with the lighting, sub-pixel split
     /// positions), so lights move continuously; frames are cut in order. Either split keeps
     /// its per-frame greedy tree, with exactly N lights: the variance split (the default
-    /// here) with the variance cut's accuracy; with `--split median` a pixel holding about
-    /// a light's share of the energy is also a light of its own
+    /// here) with the variance cut's accuracy; with `--split median` a small sun (pixels
+    /// holding about a light's share of the energy) is cut out with lights of its own
     #[arg(long, conflicts_with = "independent")]
     pub(crate) coherent: bool,
     /// Cut every frame on its own, in parallel (the default for a single frame and with

@@ -29,7 +29,7 @@
 //!    cut the darkest regions are the largest, and merging two of them moves light far.
 //!    The count is brought to N in the greedy's own order, a split of the largest leaf or a
 //!    merge of the node of least key (the greedy's last split) at a time, so that a change
-//!    of count (a sun pixel becoming a light of its own) is what a fresh cut would do.
+//!    of count (a sun appearing, with lights of its own) is what a fresh cut would do.
 //!
 //! The first frame is the greedy cut itself, with sub-pixel splits, its seam from its
 //! content. A lamp switching on is a leaf whose key jumps: the repair splits it, in that

@@ -10,13 +10,15 @@
 //! A region's light integrates its pixels weighted by how much of each the region covers;
 //! coverages of neighbouring regions sum to one, so the lights still sum to ∫ L dΩ.
 //!
-//! With the median rule, a frame's compact sources are cut out first ([`sources`]): every
-//! pixel that holds about a light's share E/N of the energy or more becomes a light of its
-//! own, so a small sun is as many lights as it has pixels and moves as they do, while the
-//! rest of the frame, cut without it for the other lights, holds still. A pixel's weight
-//! ramps with its energy, and a change in how many pixels are sources is one split or merge
-//! of the kept tree, so nothing else jumps. (The variance rule needs no sources: a point
-//! has no spread, so its tree isolates a compact sun by itself.)
+//! With the median rule, a frame's compact sources are cut out first ([`sources`]): the
+//! pixels that hold about a light's share E/N of the energy or more seed them, each source
+//! takes those pixels and the ones within two pixels of them, and it is given lights of
+//! its own: one for a small sun, more for a wide one ([`source_lights`]), moving with it.
+//! The rest of the frame, cut without it for the other lights, holds still. A pixel's part
+//! in a source ramps with its energy, and a sun whose pixels cross the threshold one by
+//! one stays one source, so the rest's light count and tree do not change with them.
+//! (The variance rule needs no sources: a point has no spread, so its tree isolates a
+//! compact sun by itself.)
 //!
 //! Unlike the per-frame cut, a region may hold a fraction of a pixel, so a pixel just
 //! below the source threshold can be shared by two lights at (almost) one direction, and
@@ -54,7 +56,7 @@ pub struct FracRegion {
 }
 
 /// What the next frame's cut starts from: the kept greedy tree ([`super::greedy`]), with
-/// its seam, and how many pixels the frame gave lights of their own.
+/// its seam, and the compact sources the frame gave lights of their own.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CutTree {
     /// Where the cut's root begins, in columns from the frame's left edge, in [0, W).

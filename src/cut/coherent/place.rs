@@ -44,8 +44,8 @@ pub fn place_frac(
     place_frac_without(probe, regions, blocks, &[])
 }
 
-/// [`place_frac`] of the frame without the parts of pixels `taken` (a source's part, a
-/// light of its own).
+/// [`place_frac`] of the frame without the parts of pixels `taken` (a source's part, with
+/// lights of its own).
 #[must_use]
 pub(crate) fn place_frac_without(
     probe: &Probe,
