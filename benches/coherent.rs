@@ -1,8 +1,10 @@
 //! Per-frame cost of the coherent cut against the per-frame cut, 64 lights, on the shipped
-//! 1024×512 probes, decoded and sanitised: the courtyard (no pixel is a source) and sunrise
-//! (its sun's pixels are sources, so the rest of the frame is tabled a second time). Each
-//! coherent iteration follows the tree of the frame before (the same frame: the steady
-//! state of a still shot) and, as the pipeline does, rebuilds the energy table first.
+//! 1024×512 probes, decoded and sanitised: the courtyard (no source) and sunrise (its sun
+//! is a source of the median rule). And, for the median rule's sources at their most
+//! numerous, 1000 one-pixel suns on a sky bright enough to be in their halos, cut into
+//! 1024 lights. Each coherent iteration follows the tree of the frame before (the same
+//! frame: the steady state of a still shot) and, as the pipeline does, rebuilds the energy
+//! table first.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use probecut::cut::coherent::CoherentCut;
@@ -40,6 +42,38 @@ fn coherent(c: &mut Criterion) {
         }
         g.finish();
     }
+    // 1000 one-pixel suns at pseudo-random places (a fixed LCG) on a sky of 20: each sun
+    // holds about a light's share, and the sky round it is in its halo.
+    let (w, h) = (1024usize, 512usize);
+    let mut probe = probecut::probe::Probe::constant(w, h, [20.0; 3]);
+    let mut seed = 0x2545_f491_4f6c_dd1du64;
+    for _ in 0..1000 {
+        seed = seed
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        let (x, y) = (
+            (seed >> 33) as usize % w,
+            8 + (seed >> 13) as usize % (h - 16),
+        );
+        *probe.at_mut(x, y) = [12000.0; 3];
+    }
+    let mut g = c.benchmark_group("coherent_1024_many_suns");
+    g.sample_size(10).measurement_time(Duration::from_secs(5));
+    let settings = CutSettings {
+        lights: 1024,
+        placement: Placement::Centroid,
+        split: Split::Median,
+    };
+    let mut ws = Workspace::default();
+    g.bench_function(BenchmarkId::new("per-frame", "median"), |b| {
+        b.iter(|| ws.cut(black_box(&probe), &settings))
+    });
+    let mut coherent = CoherentCut::new(1024, Split::Median);
+    coherent.cut(&probe);
+    g.bench_function(BenchmarkId::new("coherent", "median"), |b| {
+        b.iter(|| coherent.cut(black_box(&probe)))
+    });
+    g.finish();
 }
 
 criterion_group!(benches, coherent);

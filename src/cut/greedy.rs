@@ -117,12 +117,56 @@ impl Taken {
     }
 }
 
+/// The parts of `taken` (sorted by row) in the rows that [y0, y1) overlaps.
+pub(crate) fn in_rows(taken: &[Taken], y0: f64, y1: f64) -> &[Taken] {
+    let lo = taken.partition_point(|p| p.y as f64 + 1.0 <= y0);
+    let hi = taken.partition_point(|p| (p.y as f64) < y1).max(lo);
+    &taken[lo..hi]
+}
+
+/// Visits, in their order, the parts of `taken` (sorted by row, then column) whose pixels
+/// region `r` of a frame `width` wide may cover (its columns unrolled past the frame's
+/// right edge): the only ones that can count for it.
+pub(crate) fn for_each_in(taken: &[Taken], r: FracRegion, width: usize, mut f: impl FnMut(&Taken)) {
+    let band = in_rows(taken, r.y0, r.y1);
+    let (y0, y1) = (
+        r.y0.floor().max(0.0) as usize,
+        r.y1.ceil().max(0.0) as usize,
+    );
+    // A band is read whole unless bisecting each row's columns (two runs, two bisections
+    // each) costs less.
+    let log = (usize::BITS - band.len().leading_zeros()) as usize;
+    if band.len() <= 4 * log * (y1 - y0).max(1) {
+        band.iter().for_each(f);
+        return;
+    }
+    let (x0, x1) = (
+        r.x0.floor().max(0.0) as usize,
+        r.x1.ceil().max(0.0) as usize,
+    );
+    // Frame columns: the run past the edge (wrapped to the row's start), then the run
+    // before it; a column both partly cover (a region almost W wide) is visited once.
+    let high = (x0.min(width), x1.min(width));
+    let low = (
+        x0.saturating_sub(width).min(width),
+        x1.saturating_sub(width).min(high.0),
+    );
+    let runs = [low, high];
+    for y in y0..y1 {
+        for (a, b) in runs.into_iter().filter(|(a, b)| a < b) {
+            let s = band.partition_point(|p| (p.y, p.x) < (y, a));
+            let e = band.partition_point(|p| (p.y, p.x) < (y, b));
+            band[s..e.max(s)].iter().for_each(&mut f);
+        }
+    }
+}
+
 struct Fit<'a> {
     t: &'a Energy<'a>,
     /// With moment tables, the variance rule (spread I); without, the median rule (energy).
     m: Option<&'a Moments<'a>>,
     seam: f64,
-    /// What the cut does not see of the frame `t` tables.
+    /// What the cut does not see of the frame `t` tables, sorted by row.
     taken: &'a [Taken],
 }
 
@@ -134,11 +178,11 @@ impl Fit<'_> {
             return e;
         }
         let w = self.t.width();
-        e - self
-            .taken
-            .iter()
-            .map(|p| p.energy * pixel_overlap(r, p.x, p.y, w))
-            .sum::<f64>()
+        let mut sum = 0.0;
+        for_each_in(self.taken, r, w, |p| {
+            sum += p.energy * pixel_overlap(r, p.x, p.y, w)
+        });
+        e - sum
     }
 
     /// The position along `axis` where the first part holds `fraction` of the region's
@@ -158,11 +202,12 @@ impl Fit<'_> {
             let x = if x < r.x0 { x + w } else { x };
             (r.x0..r.x1).contains(&x) && (r.y0..r.y1).contains(&y)
         };
-        let emptied = self
-            .taken
-            .iter()
-            .filter(|p| p.emptied() && inside(p.x as f64 + 0.5, p.y as f64 + 0.5))
-            .count() as u64;
+        let mut emptied = 0u64;
+        for_each_in(self.taken, r, self.t.width(), |p| {
+            if p.emptied() && inside(p.x as f64 + 0.5, p.y as f64 + 0.5) {
+                emptied += 1;
+            }
+        });
         centres_with_energy(self.t, r).saturating_sub(emptied)
     }
 
@@ -382,9 +427,9 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
 /// Cuts a frame into `n` fractional regions by the kept greedy tree (see the module's
 /// comment; the variance rule with moment tables `m`, the median rule without), following
 /// `previous` where hysteresis allows; returns the regions (depth first) and this frame's
-/// tree. The cut sees the frame `t` tables without the parts `taken` (a frame's sources);
-/// its seam turns with the whole frame, sources included, whose pixels change as a sun
-/// crosses them and would hide the turn.
+/// tree. The cut sees the frame `t` tables without the parts `taken` (a frame's sources,
+/// sorted by row); its seam turns with the whole frame, sources included, whose pixels
+/// change as a sun crosses them and would hide the turn.
 #[must_use]
 pub fn greedy_regions(
     t: &Energy,
@@ -503,13 +548,13 @@ impl Repair<'_> {
     /// The splittable leaf with the largest spread (the first on ties, depth first);
     /// `spread` holds each node's key.
     fn largest_leaf(&self, spread: &[f64]) -> Option<usize> {
+        // A leaf that cannot beat the best so far is not asked whether it can be split.
         self.live()
-            .filter(|&i| {
-                self.nodes[i] == Node::Leaf && self.fit.splittable(self.regions[i], spread[i])
-            })
+            .filter(|&i| self.nodes[i] == Node::Leaf)
             .fold(None, |best: Option<usize>, i| match best {
                 Some(b) if spread[b] >= spread[i] => Some(b),
-                _ => Some(i),
+                _ if self.fit.splittable(self.regions[i], spread[i]) => Some(i),
+                _ => best,
             })
     }
 
@@ -641,6 +686,45 @@ mod tests {
     use crate::cut::variance::MomentTable;
     use crate::probe::Probe;
     use crate::testing::Lcg;
+
+    /// `for_each_in` visits exactly the taken parts a region can cover, in their order, for
+    /// regions that cross the seam, lie past it, and span few or many rows.
+    #[test]
+    fn for_each_in_visits_the_parts_a_region_can_cover() {
+        let (w, h) = (40usize, 20usize);
+        let mut rng = Lcg(7);
+        for dense in [5usize, 300] {
+            let mut taken: Vec<Taken> = (0..dense)
+                .map(|_| Taken {
+                    x: (rng.next_f32() * w as f32) as usize % w,
+                    y: (rng.next_f32() * h as f32) as usize % h,
+                    weight: 1.0,
+                    energy: 1.0,
+                })
+                .collect();
+            taken.sort_by_key(|p| (p.y, p.x));
+            taken.dedup_by_key(|p| (p.y, p.x));
+            for _ in 0..500 {
+                let x0 = rng.next_f32() as f64 * 2.0 * w as f64;
+                let x1 = (x0 + rng.next_f32() as f64 * w as f64).min(2.0 * w as f64);
+                let y0 = rng.next_f32() as f64 * h as f64;
+                let y1 = (y0 + rng.next_f32() as f64 * h as f64).min(h as f64);
+                let r = FracRegion { x0, y0, x1, y1 };
+                let want: Vec<(usize, usize)> = taken
+                    .iter()
+                    .filter(|p| pixel_overlap(r, p.x, p.y, w) > 0.0)
+                    .map(|p| (p.y, p.x))
+                    .collect();
+                let mut got = Vec::new();
+                for_each_in(&taken, r, w, |p| got.push((p.y, p.x)));
+                let got: Vec<(usize, usize)> = got
+                    .into_iter()
+                    .filter(|&(y, x)| pixel_overlap(r, x, y, w) > 0.0)
+                    .collect();
+                assert_eq!(got, want, "{r:?}");
+            }
+        }
+    }
 
     /// A random sky with a bright pixel and a lamp, and a turned copy of it.
     fn sky(w: usize, h: usize, seed: u64) -> Probe {

@@ -369,7 +369,7 @@ fn cut_around(
 ) -> (Vec<Light>, CutTree) {
     let (w, h) = (probe.width, probe.height);
     let d_omega = crate::sphere::row_solid_angles(w, h);
-    let taken: Vec<super::greedy::Taken> = sources
+    let mut taken: Vec<super::greedy::Taken> = sources
         .pixels
         .iter()
         .map(|&(i, weight)| super::greedy::Taken {
@@ -379,6 +379,8 @@ fn cut_around(
             energy: weight * probe.y(probe.rgb[i]) * d_omega[i / w],
         })
         .collect();
+    // By row, so that a region looks only at the parts in its rows.
+    taken.sort_by_key(|p| (p.y, p.x));
     let (mut out, mut tree) = coherent_lights(
         probe,
         table,

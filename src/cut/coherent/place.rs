@@ -45,7 +45,7 @@ pub fn place_frac(
 }
 
 /// [`place_frac`] of the frame without the parts of pixels `taken` (a source's part, with
-/// lights of its own).
+/// lights of its own), sorted by row.
 #[must_use]
 pub(crate) fn place_frac_without(
     probe: &Probe,
@@ -115,7 +115,9 @@ pub(crate) fn place_frac_without(
         }
         // Less what was taken; what is left of a pixel taken whole is rounding, no light.
         let mut taken_energy = 0.0;
-        for &crate::cut::greedy::Taken { x, y, weight, .. } in taken {
+        for &crate::cut::greedy::Taken { x, y, weight, .. } in
+            crate::cut::greedy::in_rows(taken, r.y0, r.y1)
+        {
             let i = y * w + x;
             let ox = coverage(x, r.x0, r.x1) + coverage(x + w, r.x0, r.x1);
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];

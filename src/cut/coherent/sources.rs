@@ -119,11 +119,12 @@ fn blobs(
     previous: &[(glam::DVec3, usize)],
     share: f64,
 ) -> Sources {
-    use std::collections::BTreeMap;
     let (w, h) = (probe.width, probe.height);
     let r = HALO as isize;
-    let mut weight: BTreeMap<usize, f64> = BTreeMap::new();
     let energy = |j: usize| probe.y(probe.rgb[j]) * d_omega[j / w];
+    // (pixel, weight, bright) of every pixel a bright one reaches, sorted by pixel, each
+    // at the largest weight it is given.
+    let mut taken: Vec<(usize, f64, bool)> = Vec::new();
     for &(i, c) in &cores.pixels {
         let (x, y) = ((i % w) as isize, (i / w) as isize);
         for dy in -r..=r {
@@ -138,25 +139,37 @@ fn blobs(
                 if g.is_nan() || g <= 0.0 {
                     continue;
                 }
-                let e = weight.entry(j).or_insert(0.0);
-                *e = e.max(c * g);
+                taken.push((j, c * g, j == i));
             }
         }
     }
-    let is_core: std::collections::BTreeSet<usize> = cores.pixels.iter().map(|p| p.0).collect();
+    taken.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
+    let mut merged: Vec<(usize, f64, bool)> = Vec::with_capacity(taken.len());
+    for t in taken {
+        match merged.last_mut() {
+            // The first of a pixel's entries has its largest weight.
+            Some(m) if m.0 == t.0 => m.2 |= t.2,
+            _ => merged.push(t),
+        }
+    }
+    let taken = merged;
+    let find = |j: usize| taken.binary_search_by_key(&j, |t| t.0).ok();
     // Connected groups, by a flood over the taken pixels.
-    let mut group: BTreeMap<usize, usize> = BTreeMap::new();
+    let mut group = vec![usize::MAX; taken.len()];
     let mut groups: Vec<Vec<(usize, f64)>> = Vec::new();
-    for &start in weight.keys() {
-        if group.contains_key(&start) {
+    let mut bright_in: Vec<usize> = Vec::new();
+    for start in 0..taken.len() {
+        if group[start] != usize::MAX {
             continue;
         }
         let g = groups.len();
-        let mut members = Vec::new();
+        let (mut members, mut bright) = (Vec::new(), 0);
         let mut stack = vec![start];
-        group.insert(start, g);
-        while let Some(i) = stack.pop() {
-            members.push((i, weight[&i]));
+        group[start] = g;
+        while let Some(k) = stack.pop() {
+            let (i, weight, is_bright) = taken[k];
+            members.push((i, weight));
+            bright += usize::from(is_bright);
             let (x, y) = ((i % w) as isize, (i / w) as isize);
             for dy in -1..=1isize {
                 let yy = y + dy;
@@ -165,42 +178,50 @@ fn blobs(
                 }
                 for dx in -1..=1isize {
                     let j = yy as usize * w + (x + dx).rem_euclid(w as isize) as usize;
-                    if weight.contains_key(&j) && !group.contains_key(&j) {
-                        group.insert(j, g);
-                        stack.push(j);
+                    if let Some(q) = find(j).filter(|&q| group[q] == usize::MAX) {
+                        group[q] = g;
+                        stack.push(q);
                     }
                 }
             }
         }
         members.sort_by_key(|m| m.0);
         groups.push(members);
+        bright_in.push(bright);
     }
     let energy = |m: &[(usize, f64)]| -> f64 {
         m.iter()
             .map(|&(i, wt)| wt * probe.y(probe.rgb[i]) * d_omega[i / w])
             .sum()
     };
-    let mut ranked: Vec<(f64, Vec<(usize, f64)>)> =
-        groups.into_iter().map(|m| (energy(&m), m)).collect();
+    // (energy, pixels, bright pixels) of each source.
+    let mut ranked: Vec<(f64, Members, usize)> = groups
+        .into_iter()
+        .zip(bright_in)
+        .map(|(m, b)| (energy(&m), m, b))
+        .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1[0].0.cmp(&b.1[0].0)));
+    let cos_match = MATCH_DEG.to_radians().cos();
     let mut out = Sources::default();
     let mut left = n.saturating_sub(1);
-    for (_, m) in ranked {
+    for (_, m, bright) in ranked {
         if left == 0 {
             break;
         }
         let (centre, t) = extent(probe, d_omega, &m);
         // The last frame's count for this source (the nearest within MATCH_DEG) is kept
-        // while the target stays within one light of it.
+        // while the target stays within one light of it. (An ask of at most one gives one
+        // light whatever was kept: no search.)
         let kept = previous
             .iter()
-            .filter(|p| sphere::angle_between(p.0, centre).to_degrees() < MATCH_DEG)
+            .filter(|_| t > 1.0)
+            .filter(|p| p.0.dot(centre) > cos_match)
             .max_by(|a, b| a.0.dot(centre).total_cmp(&b.0.dot(centre)))
             .map(|p| p.1)
             .filter(|&k| (t - k as f64).abs() < 1.0);
         // At most one light per bright pixel: a one-pixel sun is one light however wide
         // the pixel.
-        let bright = m.iter().filter(|p| is_core.contains(&p.0)).count().max(1);
+        let bright = bright.max(1);
         let k = kept
             .unwrap_or((t.round() as usize).max(1))
             .min(bright)
@@ -234,6 +255,9 @@ fn extent(probe: &Probe, d_omega: &[f64], m: &[(usize, f64)]) -> (glam::DVec3, f
     let rho2 = (2.0 * (1.0 - len / e)).max(0.0);
     (sum / len, rho2 / PIECE_RADIUS_DEG.to_radians().powi(2))
 }
+
+/// A source's pixels: (index, weight), in pixel order.
+type Members = Vec<(usize, f64)>;
 
 /// The ramp of a pixel of luminance `lum` and solid angle `d_omega` (see [`sources`]),
 /// unclamped, when it is above the foot; a light's share of the frame is `share`.
