@@ -530,6 +530,31 @@ fn a_moving_sun_is_one_source_while_its_bright_pixels_come_and_go() {
     assert!(bright_counts.len() > 1, "{bright_counts:?}");
 }
 
+/// A chain of suns across the frame, joined by their halos, is one source spread over a
+/// box far larger than its pixels: it is one light, from its pixels (no window of its box
+/// is made), and the frame still has exactly N lights and all of its energy.
+#[test]
+fn a_chain_of_suns_across_the_frame_is_one_light() {
+    let (w, h, n) = (1024usize, 512usize, 4096usize);
+    let mut p = Probe::constant(w, h, [1.0; 3]);
+    let d_omega = probecut::sphere::row_solid_angles(w, h);
+    let sky: f64 = (0..h).map(|y| d_omega[y] * w as f64).sum();
+    // 170 suns, 5 columns and 2 rows apart within 60° of the horizon (where the sky is in
+    // their halos), holding 0.4 of the frame between them.
+    let each = 0.4 / 0.6 * sky / 170.0;
+    for k in 0..170usize {
+        let (x, y) = (10 + 5 * k, 86 + 2 * k);
+        *p.at_mut(x, y) = [(each / d_omega[y]) as f32; 3];
+    }
+    let mut c = CoherentCut::new(n, probecut::cut::Split::Median);
+    let cut = c.cut(&p);
+    assert_eq!(cut.lights.len(), n);
+    assert!(common::rel3(total_rgb(&cut.lights), p.total_rgb()) < 1e-9);
+    let sources = &c.tree().unwrap().sources;
+    assert_eq!(sources.len(), 1, "{sources:?}");
+    assert_eq!(sources[0].1, 1);
+}
+
 /// A source's lights: k parts of equal energy that sum to the source, which move with it.
 #[test]
 fn a_source_is_cut_into_equal_parts_that_move_with_it() {

@@ -17,9 +17,17 @@ pub fn source_lights(
     pixels: &[(usize, f64)],
     k: usize,
 ) -> Vec<Light> {
-    let Some(window) = Window::of(probe, d_omega, pixels) else {
+    let Some((x0, w, y0, h)) = bounds(probe, pixels) else {
         return Vec::new();
     };
+    // One light, or a source so sparse in its box (a chain of suns across the frame) that
+    // a window of it would be large: one light from the pixels themselves.
+    if k <= 1 || w * h > SPARSE * pixels.len() + 4096 {
+        return single(probe, d_omega, pixels, (x0, w, y0, h))
+            .into_iter()
+            .collect();
+    }
+    let window = Window::of(probe, d_omega, pixels, (x0, w, y0, h));
     let mut parts = Vec::new();
     let whole = FracRegion {
         x0: 0.0,
@@ -48,24 +56,73 @@ struct Window {
     sat: Vec<f64>,
 }
 
-impl Window {
-    fn of(probe: &Probe, d_omega: &[f64], pixels: &[(usize, f64)]) -> Option<Window> {
-        let width = probe.width;
-        // The shortest run of columns round the sphere that holds every pixel: it starts
-        // after the widest gap between them.
-        let mut xs: Vec<usize> = pixels.iter().map(|&(i, _)| i % width).collect();
-        xs.sort_unstable();
-        xs.dedup();
-        let (first, last) = (*xs.first()?, *xs.last()?);
-        let (mut gap, mut x0) = (width - last + first, first);
-        for pair in xs.windows(2) {
-            if pair[1] - pair[0] > gap {
-                (gap, x0) = (pair[1] - pair[0], pair[1]);
-            }
+/// A source is cut in a window of its box only while the box holds at most this many
+/// pixels per pixel of the source (and 4096 more).
+pub(super) const SPARSE: usize = 64;
+
+/// The box of `pixels`: (first column, width, first row, height), its columns the shortest
+/// run round the sphere that holds every pixel (it starts after the widest gap between
+/// them; the first column is unrolled, so first + width may pass W).
+pub(super) fn bounds(
+    probe: &Probe,
+    pixels: &[(usize, f64)],
+) -> Option<(usize, usize, usize, usize)> {
+    let width = probe.width;
+    let mut xs: Vec<usize> = pixels.iter().map(|&(i, _)| i % width).collect();
+    xs.sort_unstable();
+    xs.dedup();
+    let (first, last) = (*xs.first()?, *xs.last()?);
+    let (mut gap, mut x0) = (width - last + first, first);
+    for pair in xs.windows(2) {
+        if pair[1] - pair[0] > gap {
+            (gap, x0) = (pair[1] - pair[0], pair[1]);
         }
-        let w = width - gap + 1;
-        let y0 = pixels.iter().map(|&(i, _)| i / width).min()?;
-        let h = pixels.iter().map(|&(i, _)| i / width).max()? + 1 - y0;
+    }
+    let y0 = pixels.iter().map(|&(i, _)| i / width).min()?;
+    let h = pixels.iter().map(|&(i, _)| i / width).max()? + 1 - y0;
+    Some((x0, width - gap + 1, y0, h))
+}
+
+/// The one light of a source: Σ weight · L · dΩ over its pixels at their energy centroid,
+/// its region the box `(x0, w, y0, h)`. None without energy.
+fn single(
+    probe: &Probe,
+    d_omega: &[f64],
+    pixels: &[(usize, f64)],
+    (x0, w, y0, h): (usize, usize, usize, usize),
+) -> Option<Light> {
+    let (width, height) = (probe.width, probe.height);
+    let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0);
+    for &(i, weight) in pixels {
+        let (x, y) = (i % width, i / width);
+        let a = probe.rgb[i];
+        for (ch, v) in rgb.iter_mut().enumerate() {
+            *v += weight * a[ch] as f64 * d_omega[y];
+        }
+        let e = weight * probe.y(a) * d_omega[y];
+        dir += sphere::pixel_direction(x, y, width, height) * e;
+        energy += e;
+    }
+    let len = dir.length();
+    if !(energy > 0.0 && len > 0.0 && len.is_finite()) {
+        return None;
+    }
+    // Reported in frame columns: a box past the frame's right edge has x1 > W.
+    Some(Light {
+        direction: dir / len,
+        rgb,
+        region: crate::cut::Region::new(x0 as u32, y0 as u32, (x0 + w) as u32, (y0 + h) as u32),
+    })
+}
+
+impl Window {
+    fn of(
+        probe: &Probe,
+        d_omega: &[f64],
+        pixels: &[(usize, f64)],
+        (x0, w, y0, h): (usize, usize, usize, usize),
+    ) -> Window {
+        let width = probe.width;
         let mut px = vec![(0.0, 0.0); w * h];
         for &(i, weight) in pixels {
             let (x, y) = (i % width, i / width);
@@ -80,14 +137,14 @@ impl Window {
                 sat[(y + 1) * (w + 1) + x + 1] = sat[y * (w + 1) + x + 1] + row;
             }
         }
-        Some(Window {
+        Window {
             x0,
             y0,
             w,
             h,
             px,
             sat,
-        })
+        }
     }
 
     /// The summed area at a fractional corner (x, y): bilinear between pixel corners.

@@ -67,7 +67,8 @@ pub const MATCH_DEG: f64 = 2.0;
 ///   RMS angular radius, rounded, at least one and at most its bright pixels; the last
 ///   frame's count for the same source (within [`MATCH_DEG`]) is kept while the ask stays
 ///   within one of it. A small sun is one light; a sun of nine pixels 4° across is nine,
-///   cut by [`super::source_lights`] so that they move with it.
+///   cut by [`super::source_lights`] so that they move with it. A source spread thinly over
+///   a large box (a chain of suns across the frame) is one light.
 /// - At most n − 1 lights go to sources (the most energetic first), so that the rest of the
 ///   frame keeps one; the rest is cut for the other lights, so a frame has exactly n.
 #[must_use]
@@ -220,8 +221,10 @@ fn blobs(
             .map(|p| p.1)
             .filter(|&k| (t - k as f64).abs() < 1.0);
         // At most one light per bright pixel: a one-pixel sun is one light however wide
-        // the pixel.
-        let bright = bright.max(1);
+        // the pixel. A source sparse in its box is one light (see `source_lights`).
+        let sparse = super::blob::bounds(probe, &m)
+            .is_some_and(|(_, bw, _, bh)| bw * bh > super::blob::SPARSE * m.len() + 4096);
+        let bright = if sparse { 1 } else { bright.max(1) };
         let k = kept
             .unwrap_or((t.round() as usize).max(1))
             .min(bright)
