@@ -446,6 +446,12 @@ pub fn greedy_regions(
         previous.map(|p| (p.seam, p.harmonics.as_slice())),
         &harmonics,
     );
+    debug_assert!(
+        taken
+            .windows(2)
+            .all(|p| (p[0].y, p[0].x) <= (p[1].y, p[1].x)),
+        "taken parts by row"
+    );
     let fit = Fit { t, m, seam, taken };
     let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());
     if nodes.is_empty() {

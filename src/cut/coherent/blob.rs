@@ -17,17 +17,15 @@ pub fn source_lights(
     pixels: &[(usize, f64)],
     k: usize,
 ) -> Vec<Light> {
-    let Some((x0, w, y0, h)) = bounds(probe, pixels) else {
+    let Some(b) = bounds(probe, pixels) else {
         return Vec::new();
     };
     // One light, or a source so sparse in its box (a chain of suns across the frame) that
     // a window of it would be large: one light from the pixels themselves.
-    if k <= 1 || w * h > SPARSE * pixels.len() + 4096 {
-        return single(probe, d_omega, pixels, (x0, w, y0, h))
-            .into_iter()
-            .collect();
+    if k <= 1 || !fits_window(b, pixels.len()) {
+        return single(probe, d_omega, pixels, b).into_iter().collect();
     }
-    let window = Window::of(probe, d_omega, pixels, (x0, w, y0, h));
+    let window = Window::of(probe, d_omega, pixels, b);
     let mut parts = Vec::new();
     let whole = FracRegion {
         x0: 0.0,
@@ -35,7 +33,7 @@ pub fn source_lights(
         x1: window.w as f64,
         y1: window.h as f64,
     };
-    window.cut(whole, k.max(1), 0, &mut parts);
+    window.cut(whole, k, 0, &mut parts);
     parts
         .into_iter()
         .filter_map(|r| window.light(probe, d_omega, r))
@@ -58,15 +56,24 @@ struct Window {
 
 /// A source is cut in a window of its box only while the box holds at most this many
 /// pixels per pixel of the source (and 4096 more).
-pub(super) const SPARSE: usize = 64;
+const SPARSE: usize = 64;
+
+/// Whether a box `(x0, w, y0, h)` of a source of `pixels` pixels is small enough for a
+/// window ([`SPARSE`]).
+fn fits_window((_, w, _, h): (usize, usize, usize, usize), pixels: usize) -> bool {
+    w * h <= SPARSE * pixels + 4096
+}
+
+/// Whether the source of `pixels` can be cut into more than one light: its box fits a
+/// window.
+pub(super) fn windowed(probe: &Probe, pixels: &[(usize, f64)]) -> bool {
+    bounds(probe, pixels).is_some_and(|b| fits_window(b, pixels.len()))
+}
 
 /// The box of `pixels`: (first column, width, first row, height), its columns the shortest
 /// run round the sphere that holds every pixel (it starts after the widest gap between
 /// them; the first column is unrolled, so first + width may pass W).
-pub(super) fn bounds(
-    probe: &Probe,
-    pixels: &[(usize, f64)],
-) -> Option<(usize, usize, usize, usize)> {
+fn bounds(probe: &Probe, pixels: &[(usize, f64)]) -> Option<(usize, usize, usize, usize)> {
     let width = probe.width;
     let mut xs: Vec<usize> = pixels.iter().map(|&(i, _)| i % width).collect();
     xs.sort_unstable();
@@ -204,8 +211,7 @@ impl Window {
     /// The light of part `r` of the window, in frame coordinates; None without energy.
     fn light(&self, probe: &Probe, d_omega: &[f64], r: FracRegion) -> Option<Light> {
         let (width, height) = (probe.width, probe.height);
-        let cover =
-            |i: usize, lo: f64, hi: f64| ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0);
+        let cover = super::place::coverage;
         let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0);
         for ly in r.y0.floor() as usize..(r.y1.ceil() as usize).min(self.h) {
             let cy = cover(ly, r.y0, r.y1);

@@ -53,6 +53,12 @@ pub(crate) fn place_frac_without(
     blocks: Option<&crate::cut::place::PlacementBlocks>,
     taken: &[crate::cut::greedy::Taken],
 ) -> Vec<Light> {
+    debug_assert!(
+        taken
+            .windows(2)
+            .all(|p| (p[0].y, p[0].x) <= (p[1].y, p[1].x)),
+        "taken parts by row"
+    );
     let (w, h) = (probe.width, probe.height);
     let angles = PixelAngles::new(w, h);
     let d_omega = sphere::row_solid_angles(w, h);

@@ -25,8 +25,8 @@ pub struct Sources {
 }
 
 impl Sources {
-    /// How many sources, each a light, there are; the rest of the frame is cut for the
-    /// n − slots other lights.
+    /// How many lights the sources take; the rest of the frame is cut for the n − slots
+    /// other lights.
     #[must_use]
     pub fn slots(&self) -> usize {
         self.lights.iter().sum()
@@ -104,7 +104,7 @@ pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: &[(glam::DVec3, us
             }
         }
     }
-    blobs(probe, &d_omega, brightest(bright, n), n, previous, share)
+    blobs(probe, &d_omega, &brightest(bright, n), n, previous, share)
 }
 
 /// The sources grown from bright pixels `cores` (index, weight c): every pixel with
@@ -115,7 +115,7 @@ pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: &[(glam::DVec3, us
 fn blobs(
     probe: &Probe,
     d_omega: &[f64],
-    cores: Sources,
+    cores: &[(usize, f64)],
     n: usize,
     previous: &[(glam::DVec3, usize)],
     share: f64,
@@ -126,7 +126,7 @@ fn blobs(
     // (pixel, weight, bright) of every pixel a bright one reaches, sorted by pixel, each
     // at the largest weight it is given.
     let mut taken: Vec<(usize, f64, bool)> = Vec::new();
-    for &(i, c) in &cores.pixels {
+    for &(i, c) in cores {
         let (x, y) = ((i % w) as isize, (i / w) as isize);
         for dy in -r..=r {
             let yy = y + dy;
@@ -190,16 +190,11 @@ fn blobs(
         groups.push(members);
         bright_in.push(bright);
     }
-    let energy = |m: &[(usize, f64)]| -> f64 {
-        m.iter()
-            .map(|&(i, wt)| wt * probe.y(probe.rgb[i]) * d_omega[i / w])
-            .sum()
-    };
     // (energy, pixels, bright pixels) of each source.
     let mut ranked: Vec<(f64, Members, usize)> = groups
         .into_iter()
         .zip(bright_in)
-        .map(|(m, b)| (energy(&m), m, b))
+        .map(|(m, b)| (m.iter().map(|&(i, wt)| wt * energy(i)).sum(), m, b))
         .collect();
     ranked.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1[0].0.cmp(&b.1[0].0)));
     let cos_match = MATCH_DEG.to_radians().cos();
@@ -222,9 +217,11 @@ fn blobs(
             .filter(|&k| (t - k as f64).abs() < 1.0);
         // At most one light per bright pixel: a one-pixel sun is one light however wide
         // the pixel. A source sparse in its box is one light (see `source_lights`).
-        let sparse = super::blob::bounds(probe, &m)
-            .is_some_and(|(_, bw, _, bh)| bw * bh > super::blob::SPARSE * m.len() + 4096);
-        let bright = if sparse { 1 } else { bright.max(1) };
+        let bright = if super::blob::windowed(probe, &m) {
+            bright.max(1)
+        } else {
+            1
+        };
         let k = kept
             .unwrap_or((t.round() as usize).max(1))
             .min(bright)
@@ -274,18 +271,13 @@ fn ramp(lum: f64, d_omega: f64, share: f64) -> Option<f64> {
 
 /// The sources of a frame cut into `n` lights from its pixels above the foot (index,
 /// ramp): the n − 1 brightest, weights clamped to 1.
-fn brightest(mut bright: Vec<(usize, f64)>, n: usize) -> Sources {
+fn brightest(mut bright: Vec<(usize, f64)>, n: usize) -> Vec<(usize, f64)> {
     bright.sort_by(|a, b| b.1.total_cmp(&a.1).then(a.0.cmp(&b.0)));
     bright.truncate(n - 1);
     for p in &mut bright {
         p.1 = p.1.min(1.0);
     }
-    Sources {
-        pixels: bright,
-        blobs: Vec::new(),
-        lights: Vec::new(),
-        centres: Vec::new(),
-    }
+    bright
 }
 
 #[cfg(test)]
@@ -307,7 +299,7 @@ mod tests {
                 }
             }
         }
-        blobs(probe, &d_omega, brightest(bright, n), n, &[], share)
+        blobs(probe, &d_omega, &brightest(bright, n), n, &[], share)
     }
 
     #[test]
