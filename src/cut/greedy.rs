@@ -63,6 +63,18 @@ fn refit(kept: f64, moved: f64) -> f64 {
 /// more than this × the smallest spread of a node whose parts are both leaves.
 pub const REPAIR: f64 = 1.25;
 
+/// Keys within this relative difference are a tie, broken by the tree's depth-first order.
+/// Both rules split a region into parts of equal key (spreads equal, or energies equal), so
+/// sibling leaves tie by construction and only rounding (about 1e-13) tells them apart;
+/// rounding differs between a frame and the frame × an exposure, or with a little noise,
+/// and must decide nothing.
+pub const TIE: f64 = 1e-9;
+
+/// Whether key `a` is greater than key `b` by more than a [`TIE`].
+fn beats(a: f64, b: f64) -> bool {
+    a > b + TIE * b.abs().max(a.abs())
+}
+
 /// Bisection steps for a split position (2⁻⁵⁰ of the region: below f64 resolution).
 const BISECTION: usize = 50;
 
@@ -313,7 +325,7 @@ impl Fit<'_> {
             Some((axis, p)) => (axis, self.split(r, axis, Some(to_abs(axis, p))).0),
             None => {
                 let [x, y] = [Axis::X, Axis::Y].map(|axis| (axis, self.split(r, axis, None)));
-                let (axis, (s, _)) = if x.1 .1 <= y.1 .1 { x } else { y };
+                let (axis, (s, _)) = if !beats(x.1 .1, y.1 .1) { x } else { y };
                 (axis, s)
             }
         };
@@ -558,7 +570,7 @@ impl Repair<'_> {
         self.live()
             .filter(|&i| self.nodes[i] == Node::Leaf)
             .fold(None, |best: Option<usize>, i| match best {
-                Some(b) if spread[b] >= spread[i] => Some(b),
+                Some(b) if !beats(spread[i], spread[b]) => Some(b),
                 _ if self.fit.splittable(self.regions[i], spread[i]) => Some(i),
                 _ => best,
             })
@@ -572,7 +584,7 @@ impl Repair<'_> {
                 Node::Leaf => false,
             })
             .fold(None, |best: Option<usize>, i| match best {
-                Some(b) if spread[b] <= spread[i] => Some(b),
+                Some(b) if !beats(spread[b], spread[i]) => Some(b),
                 _ => Some(i),
             })
     }
@@ -608,7 +620,7 @@ impl Repair<'_> {
                 _ => None,
             })
             .fold(None, |best: Option<(usize, f64)>, (i, c)| match best {
-                Some(b) if b.1 <= c => Some(b),
+                Some(b) if !beats(b.1, c) => Some(b),
                 _ => Some((i, c)),
             })
             .map(|(i, _)| i)

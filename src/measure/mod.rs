@@ -3,3 +3,4 @@
 pub mod flicker;
 pub mod irradiance;
 pub(crate) mod sh9;
+pub mod tracks;

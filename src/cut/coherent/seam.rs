@@ -66,30 +66,50 @@ fn band_harmonics(t: &Energy, h: usize, trig: &[Vec<(f64, f64)>]) -> Vec<Vec<(f6
         .collect()
 }
 
-/// Σ_k |c_k − p_k e^(−2πiks/W)|²: what a turn by s columns leaves unexplained.
-pub(super) fn turn_residual(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
+/// Re⟨T_s p, c⟩ and |p|² for one band: T_s p is `prev` turned by s columns (harmonic k
+/// times e^(−2πiks/W)), c is `cur`.
+fn turned_dot(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> (f64, f64) {
     prev.iter()
         .zip(cur)
         .enumerate()
-        .map(|(i, (p, c))| {
+        .fold((0.0, 0.0), |(dot, pp), (i, (p, c))| {
             let a = -2.0 * PI * (i + 1) as f64 * s / w;
             let (ca, sa) = (a.cos(), a.sin());
             let (tr, ti) = (p.0 * ca - p.1 * sa, p.0 * sa + p.1 * ca);
-            (c.0 - tr).powi(2) + (c.1 - ti).powi(2)
+            (dot + c.0 * tr + c.1 * ti, pp + p.0 * p.0 + p.1 * p.1)
         })
-        .sum()
+}
+
+/// What a turn by s columns leaves unexplained of one band's change, as a fraction of the
+/// band's size: min over a gain g ≥ 0 of |c − g·T_s p|² / |c|² = 1 − ρ², ρ = max(0,
+/// Re⟨T_s p, c⟩) / (|p|·|c|). The band's own gain is fitted, so an exposure change, or a
+/// band of sky dimming as a whole, is not a change a turn must explain.
+fn unexplained(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
+    let cc: f64 = cur.iter().map(|c| c.0 * c.0 + c.1 * c.1).sum();
+    let (dot, pp) = turned_dot(prev, cur, s, w);
+    if cc <= 0.0 || pp <= 0.0 {
+        return 1.0;
+    }
+    let rho = dot.max(0.0) / (pp * cc).sqrt();
+    (1.0 - rho * rho).max(0.0)
 }
 
 /// How many columns the lighting has turned from `prev` to `cur` (positive: towards +x),
 /// or 0 when a turn of the whole sphere does not explain the change.
 ///
 /// A turn by s columns multiplies every harmonic k of every band of rows by e^(−2πiks/W),
-/// whatever the image (linear resampling included: it is a convolution). s is fitted to
-/// all bands at once (each band weighted by its own size, so a bright sun does not outvote
-/// the sky), by Newton steps from the first harmonic's phase. It is accepted only when, in
-/// every band, the turned previous frame explains at least 3/4 of the change. So a sun
-/// moving over a still sky, noise and dimming, which do not turn the whole sphere, leave
-/// the seam where it is.
+/// whatever the image (linear resampling included: it is a convolution). Each band is
+/// compared up to a gain of its own ([`unexplained`]), so the fit and the test are the
+/// same for a frame and the frame × any exposure: exposure is not a decision. s minimises
+/// the bands' unexplained fractions summed (each band counts alike, so a bright sun does
+/// not outvote the sky), by Newton steps from each band's first-harmonic phase change,
+/// the best kept; then once more without the bands it leaves unexplained.
+///
+/// It is accepted when the turn explains at least 3/4 of the change in all bands but one
+/// (in every band when fewer than four hold energy), and makes no band worse than no turn
+/// does. So a sun moving over a still sky, noise, dimming and a shadow arriving, which do
+/// not turn the whole sphere, leave the seam where it is (the still bands would be made
+/// worse), while a turn with a cloud over the sun's band, or a drifting exposure, is found.
 #[must_use]
 pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: usize) -> f64 {
     if prev.len() != cur.len() || prev.is_empty() || width == 0 {
@@ -97,52 +117,69 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
     }
     let w = width as f64;
     let size = |c: &[(f64, f64)]| c.iter().map(|v| v.0 * v.0 + v.1 * v.1).sum::<f64>();
-    let weights: Vec<f64> = cur
-        .iter()
-        .map(|c| {
-            let n = size(c);
-            if n > 0.0 {
-                1.0 / n
-            } else {
-                0.0
-            }
-        })
+    let held: Vec<usize> = (0..cur.len())
+        .filter(|&b| size(&cur[b]) > 0.0 && size(&prev[b]) > 0.0)
         .collect();
-    let objective = |s: f64| -> f64 {
-        prev.iter()
-            .zip(cur)
-            .zip(&weights)
-            .map(|((p, c), wt)| wt * turn_residual(p, c, s, w))
-            .sum()
-    };
-    // The start: the first harmonic's phase change in the band with the most energy.
-    let Some(band) = (0..cur.len()).max_by(|&a, &b| size(&cur[a]).total_cmp(&size(&cur[b]))) else {
+    if held.is_empty() {
         return 0.0;
-    };
-    let (Some(p1), Some(c1)) = (prev[band].first(), cur[band].first()) else {
-        return 0.0;
-    };
-    let dphase = (c1.1 * p1.0 - c1.0 * p1.1).atan2(c1.0 * p1.0 + c1.1 * p1.1);
-    let mut s = -dphase * w / (2.0 * PI);
-    let h = 1e-3;
-    for _ in 0..20 {
-        let (r0, rp, rm) = (objective(s), objective(s + h), objective(s - h));
-        let d1 = (rp - rm) / (2.0 * h);
-        let d2 = (rp - 2.0 * r0 + rm) / (h * h);
-        if d2.is_nan() || d2 <= 0.0 {
-            break;
-        }
-        let step = (d1 / d2).clamp(-1.0, 1.0);
-        s -= step;
-        if step.abs() < 1e-9 {
-            break;
-        }
     }
-    let explained = prev.iter().zip(cur).all(|(p, c)| {
-        let (before, after) = (turn_residual(p, c, 0.0, w), turn_residual(p, c, s, w));
-        size(c) == 0.0 || after <= 0.25 * before
-    });
-    if s.is_finite() && s.abs() > 1e-3 && explained {
+    let fit = |bands: &[usize]| -> f64 {
+        let objective = |s: f64| -> f64 {
+            bands
+                .iter()
+                .map(|&b| unexplained(&prev[b], &cur[b], s, w))
+                .sum()
+        };
+        // Starts: each band's first-harmonic phase change.
+        let starts = bands.iter().filter_map(|&b| {
+            let (p1, c1) = (prev[b].first()?, cur[b].first()?);
+            let dphase = (c1.1 * p1.0 - c1.0 * p1.1).atan2(c1.0 * p1.0 + c1.1 * p1.1);
+            Some(-dphase * w / (2.0 * PI))
+        });
+        let newton = |mut s: f64| {
+            let h = 1e-3;
+            for _ in 0..20 {
+                let (r0, rp, rm) = (objective(s), objective(s + h), objective(s - h));
+                let d1 = (rp - rm) / (2.0 * h);
+                let d2 = (rp - 2.0 * r0 + rm) / (h * h);
+                if d2.is_nan() || d2 <= 0.0 {
+                    break;
+                }
+                let step = (d1 / d2).clamp(-1.0, 1.0);
+                s -= step;
+                if step.abs() < 1e-9 {
+                    break;
+                }
+            }
+            (objective(s), s)
+        };
+        starts
+            .map(newton)
+            .filter(|(r, s)| r.is_finite() && s.is_finite())
+            .fold(None, |best: Option<(f64, f64)>, t| match best {
+                Some(b) if b.0 <= t.0 => Some(b),
+                _ => Some(t),
+            })
+            .map_or(0.0, |(_, s)| s)
+    };
+    let explained = |b: usize, s: f64| {
+        unexplained(&prev[b], &cur[b], s, w) <= 0.25 * unexplained(&prev[b], &cur[b], 0.0, w)
+    };
+    let mut s = fit(&held);
+    let kept: Vec<usize> = held.iter().copied().filter(|&b| explained(b, s)).collect();
+    if !kept.is_empty() && kept.len() < held.len() {
+        s = fit(&kept);
+    }
+    let need = if held.len() >= 4 {
+        held.len() - 1
+    } else {
+        held.len()
+    };
+    let count = held.iter().filter(|&&b| explained(b, s)).count();
+    let no_worse = held
+        .iter()
+        .all(|&b| unexplained(&prev[b], &cur[b], s, w) <= unexplained(&prev[b], &cur[b], 0.0, w));
+    if s.is_finite() && s.abs() > 1e-3 && count >= need && no_worse {
         s
     } else {
         0.0
