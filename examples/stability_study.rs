@@ -1,9 +1,17 @@
 //! The stability study: every sequence kind of `tests/common/motions.rs` (turn, 3% noise, a
-//! moving soft shadow, a slow antialiased sun, an exposure drift, a lamp switching on), made
-//! from both shipped probes, 64 lights, 24 frames, cut per frame and coherently with each
-//! split, measured against exact integration of every frame:
+//! moving soft shadow, a slow antialiased sun, an exposure drift, a lamp switching on; 24
+//! frames) and every combined shot (a turn with an exposure drift; that with a moving soft
+//! shadow and noise; a lamp switching on during a turn; a sun moving under a drift; a turn
+//! with a slow tilt; 32 frames), made from all ten probes of `sequences/probes/` and
+//! `sequences/probes/more/`, 64 lights, cut per frame and coherently with each split,
+//! measured against exact integration of every frame:
 //!
 //! `cargo run --release --example stability_study [PROBE [KIND]]`
+//!
+//! (PROBE is a name such as `courtyard` or `more/park`.) After the main table it prints,
+//! for every shot, how the tracks follow the motion (whole-shot track turns against the
+//! probe's, the largest share step, hand-overs, the worst pair's excess flicker over the
+//! median pair's), and last every target the shot misses.
 //!
 //! For each split it prints the coherent cut against the per-frame cut **of the same
 //! split** (the targets of docs/stability.md): error ratio, excess-flicker ratio, diffuse
@@ -12,6 +20,7 @@
 mod common;
 
 use common::{motions, tracked};
+use probecut::measure::tracks::{handovers, share_step, track_turns, TrackTurns};
 
 use probecut::cut::coherent::CoherentCut;
 use probecut::cut::{CutSettings, Light, Placement, Split, Workspace};
@@ -25,6 +34,56 @@ use rayon::prelude::*;
 const LIGHTS: usize = 64;
 const FRAMES: i64 = 24;
 
+/// The ten probes: the two shipped at 1024×512, and the eight of `more/` at 512×256.
+const PROBES: [&str; 10] = [
+    "courtyard",
+    "sunrise",
+    "more/apartment",
+    "more/bridge",
+    "more/dawn",
+    "more/hall",
+    "more/lobby",
+    "more/park",
+    "more/sunrise",
+    "more/workshop",
+];
+
+/// How one cut's tracks follow the shot.
+struct Following {
+    turns: Option<TrackTurns>,
+    /// The largest change of one track's share between two frames.
+    share_step: f64,
+    handovers: usize,
+    /// The worst pair's diffuse excess flicker over the median pair's (NaN when the median
+    /// pair has none: a still shot with one event).
+    spike: f64,
+}
+
+/// v ≤ limit (false for NaN).
+fn at_most(v: f64, limit: f64) -> bool {
+    v <= limit
+}
+
+fn following(tracked: &[probecut::measure::flicker::TrackedFrame], m: &Measures) -> Following {
+    let gate = MatchSettings::default().gate(LIGHTS);
+    let mut pairs: Vec<f64> = m
+        .pairs
+        .iter()
+        .filter_map(|p| p.diffuse_excess_flicker)
+        .collect();
+    pairs.sort_by(f64::total_cmp);
+    let spike = match (pairs.last(), pairs.get(pairs.len() / 2)) {
+        (Some(max), Some(med)) if *med > 0.0 => max / med,
+        _ => f64::NAN,
+    };
+    Following {
+        turns: track_turns(tracked),
+        share_step: share_step(tracked).map_or(0.0, |s| s.0),
+        handovers: handovers(tracked, gate).len(),
+        spike,
+    }
+}
+
 /// One split's results on one sequence.
 struct Row {
     split: Split,
@@ -34,16 +93,20 @@ struct Row {
     coherent: Measures,
     rigid: Option<Measures>,
     counts: (usize, usize),
+    per_frame_following: Following,
+    coherent_following: Following,
 }
 
 fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
     let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
         .join(format!("sequences/probes/{probe}.exr"));
+    let shot = motions::SHOTS.contains(&kind);
+    let length = if shot { motions::SHOT_FRAMES } else { FRAMES };
     let mut base = read_frame(&path, &Default::default()).map_err(|e| e.to_string())?;
     base.sanitize(NonFinite::Error)
         .map_err(|n| format!("{n} non-finite pixels"))?;
-    let frames: Vec<_> = (0..FRAMES)
-        .map(|f| motions::frame(kind, &base, f).ok_or(format!("unknown kind {kind:?}")))
+    let frames: Vec<_> = (0..length)
+        .map(|f| motions::shot(kind, &base, f).ok_or(format!("unknown kind {kind:?}")))
         .collect::<Result<_, _>>()?;
     let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
     let mut rows = Vec::new();
@@ -64,7 +127,7 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
             .fold((usize::MAX, 0), |(lo, hi), n| (lo.min(n), hi.max(n)));
         let rigid = (kind == "turn").then(|| {
             let first = &per_frame[0];
-            let turned = (0..FRAMES)
+            let turned = (0..length)
                 .map(|f| {
                     first
                         .iter()
@@ -82,6 +145,11 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
             measure(&tracked(turned), Some(&exact))
         });
         let per_frame = tracked(per_frame);
+        let coherent = tracked(coherent);
+        let (per_frame_measures, coherent_measures) = (
+            measure(&per_frame, Some(&exact)),
+            measure(&coherent, Some(&exact)),
+        );
         let smoothed = smooth_with_probes(
             &per_frame,
             &frames,
@@ -98,8 +166,10 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
         rows.push(Row {
             split,
             smoothed: measure(&smoothed, Some(&exact)),
-            per_frame: measure(&per_frame, Some(&exact)),
-            coherent: measure(&tracked(coherent), Some(&exact)),
+            per_frame_following: following(&per_frame, &per_frame_measures),
+            coherent_following: following(&coherent, &coherent_measures),
+            per_frame: per_frame_measures,
+            coherent: coherent_measures,
             rigid,
             counts,
         });
@@ -110,11 +180,15 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let probes: Vec<String> = match std::env::args().nth(1) {
         Some(p) => vec![p],
-        None => vec!["courtyard".into(), "sunrise".into()],
+        None => PROBES.iter().map(|p| p.to_string()).collect(),
     };
     let kinds: Vec<String> = match std::env::args().nth(2) {
         Some(k) => vec![k],
-        None => motions::KINDS.iter().map(|k| k.to_string()).collect(),
+        None => motions::KINDS
+            .iter()
+            .chain(&motions::SHOTS)
+            .map(|k| k.to_string())
+            .collect(),
     };
     let jobs: Vec<(String, String)> = probes
         .iter()
@@ -171,6 +245,87 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 r.counts.1,
             );
         }
+    }
+    println!();
+    println!("How the tracks follow the motion (per-frame → coherent): whole-shot tracks' turn (energy-weighted median, brightest) against the probe's, the largest share step, hand-overs, and the worst pair's excess flicker over the median pair's:");
+    println!();
+    println!("| probe | kind | split | probe turn | median track | brightest track | share step | hand-overs | worst/median pair |");
+    println!("|---|---|---|---|---|---|---|---|---|");
+    let mut misses = Vec::new();
+    for (probe, kind, rows) in &results {
+        let length = if motions::SHOTS.contains(&kind.as_str()) {
+            motions::SHOT_FRAMES
+        } else {
+            FRAMES
+        };
+        let turn = motions::yaw(kind, length - 1);
+        for r in rows {
+            let (a, b) = (&r.per_frame_following, &r.coherent_following);
+            let t = |f: &Following, g: fn(&TrackTurns) -> f64| f.turns.as_ref().map_or(f64::NAN, g);
+            let (med, bright) = (
+                |t: &TrackTurns| t.median_deg,
+                |t: &TrackTurns| t.brightest_deg,
+            );
+            println!(
+                "| {probe} | {kind} | {:?} | {turn:.1}° | {:.1}° → {:.1}° | {:.1}° → {:.1}° | {:.3} → {:.3} | {} → {} | {:.1} → {:.1} |",
+                r.split,
+                t(a, med),
+                t(b, med),
+                t(a, bright),
+                t(b, bright),
+                a.share_step,
+                b.share_step,
+                a.handovers,
+                b.handovers,
+                a.spike,
+                b.spike,
+            );
+            // The targets of a shot (docs/stability.md), for the coherent cut against the
+            // per-frame cut of the same split.
+            let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
+            let (sa, sb) = (&r.per_frame.summary, &r.coherent.summary);
+            let error = v(sb.diffuse_error) / v(sa.diffuse_error);
+            let flicker = v(sa.diffuse_excess_flicker) / v(sb.diffuse_excess_flicker);
+            let mut miss = Vec::new();
+            if !at_most(error, 1.10) {
+                miss.push(format!("error ×{error:.2}"));
+            }
+            if !at_most(3.0, flicker) {
+                miss.push(format!("flicker ÷{flicker:.1}"));
+            }
+            if r.counts != (LIGHTS, LIGHTS) {
+                miss.push(format!("lights {}–{}", r.counts.0, r.counts.1));
+            }
+            if turn != 0.0 {
+                for (name, got) in [("median", t(b, med)), ("brightest", t(b, bright))] {
+                    if !at_most((got - turn).abs(), 0.1 * turn.abs()) {
+                        miss.push(format!("{name} track {got:.1}° of {turn:.1}°"));
+                    }
+                }
+            }
+            if kind.contains("turn") && kind.contains("drift") && !at_most(b.share_step, 0.02) {
+                miss.push(format!("share step {:.3}", b.share_step));
+            }
+            // A shot still until one event (the lamp) has no median pair to compare with.
+            if b.spike.is_finite() && !at_most(b.spike, 5.0) {
+                miss.push(format!("spike {:.1}", b.spike));
+            }
+            if !miss.is_empty() {
+                misses.push(format!(
+                    "| {probe} | {kind} | {:?} | {} |",
+                    r.split,
+                    miss.join("; ")
+                ));
+            }
+        }
+    }
+    println!();
+    println!("Targets missed (error ≤ 1.10×, excess flicker ≥ 3× lower, exactly {LIGHTS} lights, tracks within 10% of the turn, share step ≤ 0.02 under a turn with a drift, worst pair ≤ 5× the median): {} of {} rows", misses.len(), 2 * results.len());
+    println!();
+    println!("| probe | kind | split | missed |");
+    println!("|---|---|---|---|");
+    for m in &misses {
+        println!("{m}");
     }
     println!();
     println!("`smooth --frames` on the per-frame cut (directions along tracks, each frame's own energy):");
