@@ -94,22 +94,27 @@ fn unexplained(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
     (1.0 - rho * rho).max(0.0)
 }
 
+/// The most of a band's change a turn may leave unexplained for the band to count as
+/// turned (see [`azimuth_shift`]).
+pub const UNEXPLAINED: f64 = 0.5;
+
 /// How many columns the lighting has turned from `prev` to `cur` (positive: towards +x),
 /// or 0 when a turn of the whole sphere does not explain the change.
 ///
 /// A turn by s columns multiplies every harmonic k of every band of rows by e^(−2πiks/W),
 /// whatever the image (linear resampling included: it is a convolution). Each band is
 /// compared up to a gain of its own ([`unexplained`]), so the fit and the test are the
-/// same for a frame and the frame × any exposure: exposure is not a decision. s minimises
-/// the bands' unexplained fractions summed (each band counts alike, so a bright sun does
-/// not outvote the sky), by Newton steps from each band's first-harmonic phase change,
-/// the best kept; then once more without the bands it leaves unexplained.
+/// same for a frame and the frame × any exposure: exposure is not a decision.
 ///
-/// It is accepted when the turn explains at least 3/4 of the change in all bands but one
-/// (in every band when fewer than four hold energy), and makes no band worse than no turn
-/// does. So a sun moving over a still sky, noise, dimming and a shadow arriving, which do
-/// not turn the whole sphere, leave the seam where it is (the still bands would be made
-/// worse), while a turn with a cloud over the sun's band, or a drifting exposure, is found.
+/// Each band's own turn is fitted (Newton steps from its first harmonic's phase change)
+/// and s is their median, so one band whose content moves on its own (a shadow over the
+/// sun, a moving sun) does not pull it; s is then refitted to the bands it explains. It
+/// is accepted when it leaves at most [`UNEXPLAINED`] of the change unexplained in all
+/// bands but one (in every band when fewer than four hold energy), and makes no band
+/// worse than no turn does. So a sun moving over a still sky, noise, dimming and a shadow
+/// arriving, which do not turn the whole sphere, leave the seam where it is (the still
+/// bands would be made worse), while a turn under a drifting exposure, or with a slowly
+/// tilting camera, is found.
 #[must_use]
 pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: usize) -> f64 {
     if prev.len() != cur.len() || prev.is_empty() || width == 0 {
@@ -123,14 +128,11 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
     if held.is_empty() {
         return 0.0;
     }
+    let left = |b: usize, s: f64| unexplained(&prev[b], &cur[b], s, w);
+    // The turn that best explains `bands` together: Newton steps on the sum of their
+    // unexplained fractions, from each band's first-harmonic phase change, the best kept.
     let fit = |bands: &[usize]| -> f64 {
-        let objective = |s: f64| -> f64 {
-            bands
-                .iter()
-                .map(|&b| unexplained(&prev[b], &cur[b], s, w))
-                .sum()
-        };
-        // Starts: each band's first-harmonic phase change.
+        let objective = |s: f64| -> f64 { bands.iter().map(|&b| left(b, s)).sum() };
         let starts = bands.iter().filter_map(|&b| {
             let (p1, c1) = (prev[b].first()?, cur[b].first()?);
             let dphase = (c1.1 * p1.0 - c1.0 * p1.1).atan2(c1.0 * p1.0 + c1.1 * p1.1);
@@ -162,12 +164,17 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
             })
             .map_or(0.0, |(_, s)| s)
     };
-    let explained = |b: usize, s: f64| {
-        unexplained(&prev[b], &cur[b], s, w) <= 0.25 * unexplained(&prev[b], &cur[b], 0.0, w)
+    let explained = |b: usize, s: f64| left(b, s) <= UNEXPLAINED * left(b, 0.0);
+    let mut each: Vec<f64> = held.iter().map(|&b| fit(&[b])).collect();
+    each.sort_by(f64::total_cmp);
+    let m = each.len();
+    let mut s = if m % 2 == 1 {
+        each[m / 2]
+    } else {
+        0.5 * (each[m / 2 - 1] + each[m / 2])
     };
-    let mut s = fit(&held);
     let kept: Vec<usize> = held.iter().copied().filter(|&b| explained(b, s)).collect();
-    if !kept.is_empty() && kept.len() < held.len() {
+    if !kept.is_empty() && kept.len() < held.len() && 2 * kept.len() >= held.len() {
         s = fit(&kept);
     }
     let need = if held.len() >= 4 {
@@ -176,9 +183,7 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
         held.len()
     };
     let count = held.iter().filter(|&&b| explained(b, s)).count();
-    let no_worse = held
-        .iter()
-        .all(|&b| unexplained(&prev[b], &cur[b], s, w) <= unexplained(&prev[b], &cur[b], 0.0, w));
+    let no_worse = held.iter().all(|&b| left(b, s) <= left(b, 0.0));
     if s.is_finite() && s.abs() > 1e-3 && count >= need && no_worse {
         s
     } else {
