@@ -850,3 +850,95 @@ fn a_hand_edited_lights_file_with_impossible_lights_is_refused() {
         }
     }
 }
+
+/// `report` counts energy hand-overs and lists them with their frames; `check
+/// --max-handovers` fails a run with more. The hand-over is made by moving most of one
+/// light's energy to its nearest neighbour (the same track ids) in one frame of a real cut.
+#[test]
+fn report_sees_an_energy_handover_and_check_fails_on_it() {
+    let dir = common::tempdir::TempDir::new();
+    let d = dir.path();
+    let seq = fixture("sun/sun.####.exr").display().to_string();
+    let o = probecut(
+        &[
+            "extract",
+            &seq,
+            "--frames",
+            "1001-1006",
+            "-n",
+            "16",
+            "--track",
+            "-q",
+            "-o",
+            "t.json",
+        ],
+        d,
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let clean = probecut(&["report", "t.json", "-q", "-o", "clean"], d);
+    assert!(clean.status.success(), "{}", stderr(&clean));
+    let mut file = LightsFile::load(&d.join("t.json")).unwrap();
+    // In frame 1004: the brightest light gives 90% of its energy to its nearest light.
+    let f = &mut file.frames[3];
+    let energy = |r: &probecut::io::lights_file::LightRecord| r.light().energy();
+    let a = (0..f.lights.len())
+        .max_by(|&i, &j| energy(&f.lights[i]).total_cmp(&energy(&f.lights[j])))
+        .unwrap();
+    let da = glam::DVec3::from_array(f.lights[a].direction);
+    let b = (0..f.lights.len())
+        .filter(|&i| i != a)
+        .max_by(|&i, &j| {
+            let d = |k: usize| da.dot(glam::DVec3::from_array(f.lights[k].direction));
+            d(i).total_cmp(&d(j))
+        })
+        .unwrap();
+    let moved = f.lights[a].rgb.map(|c| 0.9 * c);
+    f.lights[a].rgb = [0, 1, 2].map(|c| f.lights[a].rgb[c] - moved[c]);
+    f.lights[b].rgb = [0, 1, 2].map(|c| f.lights[b].rgb[c] + moved[c]);
+    let mut out = Vec::new();
+    file.write_json(&mut out).unwrap();
+    std::fs::write(d.join("h.json"), out).unwrap();
+    let o = probecut(&["report", "h.json", "-q", "-o", "rep"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("rep/report.json")).unwrap()).unwrap();
+    let count = json["summary"]["handovers"].as_u64().unwrap();
+    assert!(count >= 1, "{}", json["summary"]);
+    let first = &json["handovers"][0];
+    assert_eq!(
+        (first["from"].as_i64(), first["to"].as_i64()),
+        (Some(1003), Some(1004))
+    );
+    assert!(json["definitions"]["handovers"].is_string());
+    let html = std::fs::read_to_string(d.join("rep/report.html")).unwrap();
+    assert!(
+        html.contains("Energy hand-overs: ") && html.contains("1003→1004"),
+        "no hand-over table"
+    );
+    // The clean run has none, and passes the limit; the handed-over one fails it.
+    let clean_json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("clean/report.json")).unwrap())
+            .unwrap();
+    assert_eq!(clean_json["summary"]["handovers"].as_u64(), Some(0));
+    let ok = probecut(&["check", "clean/report.json", "--max-handovers", "0"], d);
+    assert_eq!(
+        ok.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&ok.stdout)
+    );
+    let bad = probecut(&["check", "rep/report.json", "--max-handovers", "0"], d);
+    assert_eq!(bad.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&bad.stdout).contains("regressed: handovers"));
+    // Against the clean run as a baseline, the hand-over is a regression too.
+    let worse = probecut(
+        &[
+            "check",
+            "rep/report.json",
+            "--baseline",
+            "clean/report.json",
+        ],
+        d,
+    );
+    assert_eq!(worse.status.code(), Some(1));
+}

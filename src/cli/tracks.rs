@@ -66,6 +66,7 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         exact.is_some(),
         measures,
         probecut::report::timelines(&tracked),
+        probecut::measure::tracks::handovers(&tracked, flicker::handover_gate(&tracked)),
     );
     let page = report.save(&args.output)?;
     eprintln!("probecut: wrote {}", page.display());
@@ -170,6 +171,14 @@ pub(crate) struct CheckArgs {
     /// Largest allowed glossy excess flicker (needs a report made with --frames)
     #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     pub(crate) max_glossy_excess: Option<f64>,
+    /// Most energy hand-overs allowed (a track losing over half its share to a neighbour
+    /// in one frame pair), e.g. 0
+    #[arg(long)]
+    pub(crate) max_handovers: Option<u32>,
+    /// Largest allowed change of one track's share of the frame's energy between two
+    /// frames, e.g. 0.02
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_share_step: Option<f64>,
 }
 
 pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
@@ -182,6 +191,8 @@ pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error
         ("glossy_tv_ratio", args.max_glossy_tv),
         ("diffuse_excess_flicker", args.max_diffuse_excess),
         ("glossy_excess_flicker", args.max_glossy_excess),
+        ("handovers", args.max_handovers.map(f64::from)),
+        ("share_step", args.max_share_step),
     ]
     .into_iter()
     .filter_map(|(n, v)| v.map(|v| (n, v)))
@@ -204,9 +215,11 @@ pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error
     found.extend(
         check::against_limits(&now.summary, &limits).map_err(|name| probecut::Error::Input {
             path: args.report.clone(),
-            message: format!(
-                "has no {name} (make the report with --frames for the exact comparisons)"
-            ),
+            message: if matches!(name, "handovers" | "share_step") {
+                format!("has no {name} (it was made by an older probecut: make it again)")
+            } else {
+                format!("has no {name} (make the report with --frames for the exact comparisons)")
+            },
         })?,
     );
     if found.is_empty() {

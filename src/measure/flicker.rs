@@ -104,6 +104,14 @@ pub struct Summary {
     pub glossy_excess_flicker: Option<f64>,
     pub diffuse_error: Option<f64>,
     pub glossy_error: Option<f64>,
+    /// Energy hand-overs between tracks ([`crate::measure::tracks::handovers`], within the
+    /// default tracking gate of the frames' largest count); absent in reports made before
+    /// it was measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub handovers: Option<usize>,
+    /// The largest change of one track's share of its frame's energy between two frames.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub share_step: Option<f64>,
 }
 
 /// Everything measured over a sequence.
@@ -327,6 +335,8 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
         glossy_excess_flicker: g_mean.and_then(|m| g_against.excess(m)),
         diffuse_error: errors(|f| f.diffuse_error),
         glossy_error: errors(|f| f.glossy_error),
+        handovers: Some(crate::measure::tracks::handovers(frames, handover_gate(frames)).len()),
+        share_step: crate::measure::tracks::share_step(frames).map(|s| s.0),
     };
     Measures {
         frames: frame_measures,
@@ -335,10 +345,18 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
     }
 }
 
+/// The gate within which a track gaining energy counts as taking a hand-over: the default
+/// tracking gate of the frames' largest light count.
+#[must_use]
+pub fn handover_gate(frames: &[TrackedFrame]) -> f64 {
+    let n = frames.iter().map(|f| f.lights.len()).max().unwrap_or(1);
+    crate::temporal::track::MatchSettings::default().gate(n.max(1))
+}
+
 /// Each summary measure's definition, for report.json.
 #[must_use]
 pub fn definitions() -> Vec<(&'static str, &'static str)> {
-    vec![
+    let mut all = vec![
         ("move", "a light present in two consecutive frames with the same track id; weight w = (E_a + E_b)/2, E = Y of the light's rgb"),
         ("jitter_deg", "sum(w * theta) / sum(w) over moves, theta = angle moved in degrees"),
         ("jitter_p95_deg", "w-weighted 95th percentile of theta over moves"),
@@ -353,5 +371,7 @@ pub fn definitions() -> Vec<(&'static str, &'static str)> {
         ("glossy_excess_flicker", "as diffuse_excess_flicker for the glossy lobe"),
         ("diffuse_error", "per frame sqrt(mean_n (L - T)^2) / mean_n T; mean over frames"),
         ("glossy_error", "as diffuse_error for the glossy lobe"),
-    ]
+    ];
+    all.extend(crate::measure::tracks::definitions());
+    all
 }

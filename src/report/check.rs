@@ -32,6 +32,8 @@ pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
         ("glossy_excess_flicker", s.glossy_excess_flicker, false),
         ("diffuse_error", s.diffuse_error, false),
         ("glossy_error", s.glossy_error, false),
+        ("handovers", s.handovers.map(|h| h as f64), false),
+        ("share_step", s.share_step, false),
     ]
 }
 

@@ -20,22 +20,41 @@ fn fmt(v: Option<f64>) -> String {
     }
 }
 
-/// A line chart of one or more series over frame numbers, as inline SVG.
+/// A line chart of one or more series over frame numbers, as inline SVG; its y axis
+/// starts at 0.
 fn chart(title: &str, unit: &str, x: &[f64], series: &[(&str, Vec<f64>, &str)]) -> String {
+    chart_in(title, unit, x, series, false)
+}
+
+/// [`chart`] with, when `fit`, a y axis that spans the data (angles, which go negative)
+/// instead of starting at 0.
+fn chart_in(
+    title: &str,
+    unit: &str,
+    x: &[f64],
+    series: &[(&str, Vec<f64>, &str)],
+    fit: bool,
+) -> String {
     let (w, h, left, right, top, bottom) = (720.0, 220.0, 64.0, 16.0, 28.0, 36.0);
     let finite = |v: &&f64| v.is_finite();
-    let ymax = series
-        .iter()
-        .flat_map(|s| s.1.iter().filter(finite))
-        .fold(0.0f64, |a, &b| a.max(b));
-    let ymax = if ymax > 0.0 { ymax * 1.05 } else { 1.0 };
+    let values = || series.iter().flat_map(|s| s.1.iter().filter(finite));
+    let (lo, hi) = values().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
+        (a.min(v), b.max(v))
+    });
+    let (ymin, ymax) = if !fit || !lo.is_finite() {
+        let ymax = values().fold(0.0f64, |a, &b| a.max(b));
+        (0.0, if ymax > 0.0 { ymax * 1.05 } else { 1.0 })
+    } else {
+        let pad = if hi > lo { 0.05 * (hi - lo) } else { 1.0 };
+        (lo - pad, hi + pad)
+    };
     let (x0, x1) = (
         x.iter().copied().fold(f64::INFINITY, f64::min),
         x.iter().copied().fold(f64::NEG_INFINITY, f64::max),
     );
     let xspan = if x1 > x0 { x1 - x0 } else { 1.0 };
     let px = |v: f64| left + (v - x0) / xspan * (w - left - right);
-    let py = |v: f64| top + (1.0 - v / ymax) * (h - top - bottom);
+    let py = |v: f64| top + (1.0 - (v - ymin) / (ymax - ymin)) * (h - top - bottom);
     let mut s = String::new();
     let _ = write!(
         s,
@@ -61,12 +80,14 @@ fn chart(title: &str, unit: &str, x: &[f64], series: &[(&str, Vec<f64>, &str)]) 
     let legend = (80.0f64).min((w - left - right - 300.0) / series.len().max(1) as f64);
     // Five y ticks with labels and light grid lines.
     for k in 0..=4 {
-        let v = ymax * k as f64 / 4.0;
+        let v = ymin + (ymax - ymin) * k as f64 / 4.0;
         let y = py(v);
         let label = if v == 0.0 {
             "0".to_string()
-        } else if v >= 100.0 {
+        } else if v.abs() >= 100.0 {
             format!("{v:.0}")
+        } else if fit {
+            format!("{v:.1}")
         } else {
             format!("{v:.3}")
         };
@@ -142,6 +163,47 @@ fn worst_pairs(r: &Report) -> String {
     s
 }
 
+/// The ten largest energy hand-overs (by share lost), with their frames.
+fn handover_table(r: &Report) -> String {
+    let Some(count) = r.summary.handovers else {
+        return String::new();
+    };
+    let mut s = format!(
+        "<h2>Energy hand-overs: {count}</h2><p>A track losing more than half of its share of \
+         the frame's energy in one pair while a track within the tracking gate gains it: the \
+         lights stayed while the light moved from one to the other.</p>\n"
+    );
+    if r.handovers.is_empty() {
+        return s;
+    }
+    let mut order: Vec<&crate::measure::tracks::Handover> = r.handovers.iter().collect();
+    order.sort_by(|a, b| {
+        (b.share_before - b.share_after)
+            .total_cmp(&(a.share_before - a.share_after))
+            .then(a.from.cmp(&b.from))
+    });
+    s.push_str(
+        "<table><tr><th>pair</th><th>track losing</th><th>share before → after</th>\
+         <th>track gaining</th><th>share gained</th><th>apart °</th></tr>\n",
+    );
+    for h in order.iter().take(10) {
+        let _ = writeln!(
+            s,
+            r#"<tr><td>{}→{}</td><td>#{}</td><td class="n">{} → {}</td><td>#{}</td><td class="n">{}</td><td class="n">{}</td></tr>"#,
+            h.from,
+            h.to,
+            h.losing_track,
+            fmt(Some(h.share_before)),
+            fmt(Some(h.share_after)),
+            h.gaining_track,
+            fmt(Some(h.share_gained)),
+            fmt(Some(h.apart_deg)),
+        );
+    }
+    s.push_str("</table>\n");
+    s
+}
+
 /// Direction (azimuth, elevation) and energy over time of the brightest tracks.
 fn timeline(r: &Report) -> String {
     if r.tracks.is_empty() {
@@ -156,45 +218,61 @@ fn timeline(r: &Report) -> String {
          the frames a track has a light in).</p>\n",
         r.tracks.len()
     );
-    let series = |pick: fn(&super::TrackPoint) -> f64| -> Vec<(String, Vec<f64>, &str)> {
-        r.tracks
-            .iter()
-            .zip(COLOURS.iter().cycle())
-            .map(|(t, &c)| {
-                let at: std::collections::HashMap<i64, f64> =
-                    t.points.iter().map(|p| (p.frame, pick(p))).collect();
-                let ys = r
-                    .frames
-                    .iter()
-                    .map(|f| at.get(&f.frame).copied().unwrap_or(f64::NAN))
-                    .collect();
-                (format!("#{}", t.track), ys, c)
-            })
-            .collect()
-    };
-    for (title, unit, pick) in [
+    let series =
+        |pick: fn(&super::TrackPoint) -> f64, unwrap: bool| -> Vec<(String, Vec<f64>, &str)> {
+            r.tracks
+                .iter()
+                .zip(COLOURS.iter().cycle())
+                .map(|(t, &c)| {
+                    // Longitudes unwrapped along the track, so crossing ±180° is no jump.
+                    let mut last: Option<f64> = None;
+                    let at: std::collections::HashMap<i64, f64> = t
+                        .points
+                        .iter()
+                        .map(|p| {
+                            let mut v = pick(p);
+                            if let (true, Some(l)) = (unwrap, last) {
+                                v = l + (v - l + 180.0).rem_euclid(360.0) - 180.0;
+                            }
+                            last = Some(v);
+                            (p.frame, v)
+                        })
+                        .collect();
+                    let ys = r
+                        .frames
+                        .iter()
+                        .map(|f| at.get(&f.frame).copied().unwrap_or(f64::NAN))
+                        .collect();
+                    (format!("#{}", t.track), ys, c)
+                })
+                .collect()
+        };
+    for (title, unit, pick, angle) in [
         (
             "Energy of the brightest tracks",
             "Y of rgb",
             (|p: &super::TrackPoint| p.energy) as fn(&super::TrackPoint) -> f64,
+            false,
         ),
         (
-            "Azimuth (longitude) of the brightest tracks",
+            "Azimuth (longitude, unwrapped) of the brightest tracks",
             "degrees",
             |p| p.longitude_deg,
+            true,
         ),
         (
             "Elevation (latitude) of the brightest tracks",
             "degrees",
             |p| p.latitude_deg,
+            true,
         ),
     ] {
-        let owned = series(pick);
+        let owned = series(pick, title.starts_with("Azimuth"));
         let refs: Vec<(&str, Vec<f64>, &str)> = owned
             .iter()
             .map(|(n, v, c)| (n.as_str(), v.clone(), *c))
             .collect();
-        s += &chart(title, unit, &x, &refs);
+        s += &chart_in(title, unit, &x, &refs, angle);
     }
     s
 }
@@ -246,6 +324,7 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
     }
     page.push_str("</table>\n");
     page += &worst_pairs(r);
+    page += &handover_table(r);
     page.push_str("<h2>Per frame</h2>\n");
     let xp: Vec<f64> = r.pairs.iter().map(|p| p.to as f64).collect();
     if !xp.is_empty() {
@@ -338,4 +417,35 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
     page += &timeline(r);
     page.push_str("</body></html>\n");
     page
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every point of an angle chart whose values go negative and past −180° (as an
+    /// unwrapped longitude does) lies inside the plot area: its y axis fits the data.
+    #[test]
+    fn angle_charts_fit_their_data() {
+        let x: Vec<f64> = (0..10).map(f64::from).collect();
+        let lon: Vec<f64> = (0..10).map(|f| -170.0 - 3.0 * f as f64).collect();
+        let svg = chart_in("Azimuth", "degrees", &x, &[("#1", lon, "#000")], true);
+        let points = svg
+            .split("points=\"")
+            .nth(1)
+            .and_then(|s| s.split('"').next())
+            .unwrap_or_default();
+        let ys: Vec<f64> = points
+            .split(' ')
+            .filter_map(|p| p.split(',').nth(1)?.parse().ok())
+            .collect();
+        assert_eq!(ys.len(), 10, "{svg}");
+        assert!(
+            ys.iter().all(|&y| (28.0..=220.0 - 36.0).contains(&y)),
+            "{ys:?}"
+        );
+        // Counts keep their axis from 0.
+        let svg = chart("Count", "", &x, &[("n", vec![5.0; 10], "#000")]);
+        assert!(svg.contains(">0</text>"), "{svg}");
+    }
 }

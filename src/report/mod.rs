@@ -49,6 +49,10 @@ pub struct Report {
     /// The brightest tracks (by total energy, at most [`TIMELINE_TRACKS`]) over time.
     #[serde(default)]
     pub tracks: Vec<TrackTimeline>,
+    /// Every energy hand-over between tracks, in frame order
+    /// ([`crate::measure::tracks::handovers`]).
+    #[serde(default)]
+    pub handovers: Vec<crate::measure::tracks::Handover>,
     pub definitions: BTreeMap<String, String>,
 }
 
@@ -100,7 +104,7 @@ pub fn timelines(frames: &[crate::measure::flicker::TrackedFrame]) -> Vec<TrackT
 
 impl Report {
     /// The report of measures `m` of the tracks file `tracks`, cut with `cut`, following
-    /// the brightest of `timeline`'s tracks.
+    /// the brightest of `timeline`'s tracks, listing `handovers`.
     #[must_use]
     pub fn new(
         tracks: &str,
@@ -108,6 +112,7 @@ impl Report {
         exact: bool,
         m: Measures,
         timeline: Vec<TrackTimeline>,
+        handovers: Vec<crate::measure::tracks::Handover>,
     ) -> Self {
         Report {
             format: FORMAT.into(),
@@ -130,6 +135,7 @@ impl Report {
             frames: m.frames,
             pairs: m.pairs,
             tracks: timeline,
+            handovers,
             definitions: definitions()
                 .into_iter()
                 .map(|(k, v)| (k.to_string(), v.to_string()))
