@@ -8,8 +8,8 @@ use super::*;
 pub const HARMONICS: usize = 8;
 pub const BANDS: usize = 4;
 
-/// Per band of rows, the k = 1..=HARMONICS coefficients of the band's column energies E_x:
-/// Σ_x E_x e^(−2πik(x+½)/W).
+/// Per band of rows, the k = 0..=HARMONICS coefficients of the band's column energies E_x:
+/// Σ_x E_x e^(−2πik(x+½)/W), at index k (index 0 is the band's energy).
 pub(crate) fn harmonics(t: &Energy) -> Vec<Vec<(f64, f64)>> {
     let (w, h) = (t.width(), t.height());
     TRIG.with_borrow_mut(|(width, trig)| {
@@ -31,9 +31,9 @@ thread_local! {
 /// (cos, sin) per harmonic k (outer) and column x (inner).
 type TrigTable = Vec<Vec<(f64, f64)>>;
 
-/// (cos, sin) of −2πk(x + ½)/W for k = 1..=HARMONICS (outer) and x = 0..W (inner).
+/// (cos, sin) of −2πk(x + ½)/W for k = 0..=HARMONICS (outer) and x = 0..W (inner).
 fn trig_table(w: usize) -> TrigTable {
-    (1..=HARMONICS)
+    (0..=HARMONICS)
         .map(|k| {
             (0..w)
                 .map(|x| {
@@ -72,8 +72,9 @@ fn turned_dot(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> (f64, 
     prev.iter()
         .zip(cur)
         .enumerate()
-        .fold((0.0, 0.0), |(dot, pp), (i, (p, c))| {
-            let a = -2.0 * PI * (i + 1) as f64 * s / w;
+        .skip(1)
+        .fold((0.0, 0.0), |(dot, pp), (k, (p, c))| {
+            let a = -2.0 * PI * k as f64 * s / w;
             let (ca, sa) = (a.cos(), a.sin());
             let (tr, ti) = (p.0 * ca - p.1 * sa, p.0 * sa + p.1 * ca);
             (dot + c.0 * tr + c.1 * ti, pp + p.0 * p.0 + p.1 * p.1)
@@ -85,7 +86,7 @@ fn turned_dot(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> (f64, 
 /// Re⟨T_s p, c⟩) / (|p|·|c|). The band's own gain is fitted, so an exposure change, or a
 /// band of sky dimming as a whole, is not a change a turn must explain.
 fn unexplained(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
-    let cc: f64 = cur.iter().map(|c| c.0 * c.0 + c.1 * c.1).sum();
+    let cc = ac_size(cur);
     let (dot, pp) = turned_dot(prev, cur, s, w);
     if cc <= 0.0 || pp <= 0.0 {
         return 1.0;
@@ -98,6 +99,22 @@ fn unexplained(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
 /// turned (see [`azimuth_shift`]).
 pub const UNEXPLAINED: f64 = 0.5;
 
+/// |c|² over a band's harmonics k ≥ 1: the size of its azimuthal structure.
+fn ac_size(band: &[(f64, f64)]) -> f64 {
+    band.iter().skip(1).map(|v| v.0 * v.0 + v.1 * v.1).sum()
+}
+
+/// The least azimuthal structure, |c_k≥1| / the band's energy, for a band to tell a turn:
+/// a band as even as rounding leaves a constant sky (about 1e-16) has none.
+pub const STRUCTURE: f64 = 1e-9;
+
+/// Whether a band has azimuthal structure a turn can be read from ([`STRUCTURE`]).
+fn structured(band: &[(f64, f64)]) -> bool {
+    let energy = band.first().map_or(0.0, |dc| dc.0.abs());
+    let ac = ac_size(band);
+    ac > 0.0 && ac >= (STRUCTURE * energy).powi(2)
+}
+
 /// How many columns the lighting has turned from `prev` to `cur` (positive: towards +x),
 /// or 0 when a turn of the whole sphere does not explain the change.
 ///
@@ -108,24 +125,25 @@ pub const UNEXPLAINED: f64 = 0.5;
 ///
 /// Each band's own turn is fitted (Newton steps from its first harmonic's phase change)
 /// and s is their median, so one band whose content moves on its own (a shadow over the
-/// sun, a moving sun) does not pull it; s is then refitted to the bands it explains. It
-/// is accepted when it leaves at most [`UNEXPLAINED`] of the change unexplained in all
-/// bands but one (in every band when fewer than four hold energy), and makes no band
-/// worse than no turn does. So a sun moving over a still sky, noise, dimming and a shadow
-/// arriving, which do not turn the whole sphere, leave the seam where it is (the still
-/// bands would be made worse), while a turn under a drifting exposure, or with a slowly
-/// tilting camera, is found.
+/// sun, a moving sun) does not pull it; s is then refitted to the bands it explains. Only
+/// bands with azimuthal structure ([`structured`]) count, and at least two must: one band
+/// alone cannot tell a turn from its content moving. s is accepted when it leaves at most
+/// [`UNEXPLAINED`] of the change unexplained in all counting bands but one (in every one
+/// when fewer than four count). So a sun moving over a still sky, noise, dimming and a
+/// shadow arriving, which do not turn the whole sphere, leave the seam where it is (a
+/// turn would leave the still bands' change, or make it, unexplained), while a turn with a
+/// shadow crossing its brightest band, under a drifting exposure, or with a slowly tilting
+/// camera is found.
 #[must_use]
 pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: usize) -> f64 {
     if prev.len() != cur.len() || prev.is_empty() || width == 0 {
         return 0.0;
     }
     let w = width as f64;
-    let size = |c: &[(f64, f64)]| c.iter().map(|v| v.0 * v.0 + v.1 * v.1).sum::<f64>();
     let held: Vec<usize> = (0..cur.len())
-        .filter(|&b| size(&cur[b]) > 0.0 && size(&prev[b]) > 0.0)
+        .filter(|&b| structured(&cur[b]) && structured(&prev[b]))
         .collect();
-    if held.is_empty() {
+    if held.len() < 2 {
         return 0.0;
     }
     let left = |b: usize, s: f64| unexplained(&prev[b], &cur[b], s, w);
@@ -134,7 +152,7 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
     let fit = |bands: &[usize]| -> f64 {
         let objective = |s: f64| -> f64 { bands.iter().map(|&b| left(b, s)).sum() };
         let starts = bands.iter().filter_map(|&b| {
-            let (p1, c1) = (prev[b].first()?, cur[b].first()?);
+            let (p1, c1) = (prev[b].get(1)?, cur[b].get(1)?);
             let dphase = (c1.1 * p1.0 - c1.0 * p1.1).atan2(c1.0 * p1.0 + c1.1 * p1.1);
             Some(-dphase * w / (2.0 * PI))
         });
@@ -183,15 +201,15 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
         held.len()
     };
     let count = held.iter().filter(|&&b| explained(b, s)).count();
-    let no_worse = held.iter().all(|&b| left(b, s) <= left(b, 0.0));
-    if s.is_finite() && s.abs() > 1e-3 && count >= need && no_worse {
+    if s.is_finite() && s.abs() > 1e-3 && count >= need {
         s
     } else {
         0.0
     }
 }
 
-/// One band of rows' azimuthal harmonics: (real, imaginary) for k = 1…[`HARMONICS`].
+/// One band of rows' azimuthal harmonics: (real, imaginary) for k = 0…[`HARMONICS`] at
+/// index k.
 pub type Harmonics = Vec<(f64, f64)>;
 
 /// The seam of a first frame, from its content: opposite the azimuth of the energy's first
@@ -201,7 +219,7 @@ pub type Harmonics = Vec<(f64, f64)>;
 pub(super) fn content_seam(harmonics: &[Harmonics], width: usize) -> f64 {
     let (re, im) = harmonics
         .iter()
-        .filter_map(|band| band.first())
+        .filter_map(|band| band.get(1))
         .fold((0.0, 0.0), |(a, b), &(re, im)| (a + re, b + im));
     if re == 0.0 && im == 0.0 || !(re.is_finite() && im.is_finite()) {
         return 0.0;
