@@ -1,8 +1,8 @@
 //! The count-budget study: `--max-error` on sequences. Each sequence kind of
 //! `tests/common/motions.rs` named below (a turn, a lamp switching on, the same lamp switching
-//! off, an exposure drift) is
-//! made from both shipped probes (1024×512, 24 frames) and cut at a diffuse error bound E
-//! (default 1%) two ways: the per-frame adaptive cut (each frame's smallest count, the
+//! off, an exposure drift, noise; 24 frames) and every combined shot (`motions::SHOTS`, 32
+//! frames) is made from the ten probes of `sequences/probes/` and `more/` and cut at a
+//! diffuse error bound E (default 1%) two ways: the per-frame adaptive cut (each frame's smallest count, the
 //! variance split) and the coherent adaptive cut ([`CoherentCut::adaptive`]). Both are
 //! tracked and measured against exact integration of every frame.
 //!
@@ -10,8 +10,9 @@
 //!
 //! It prints, for the coherent cut against the per-frame one: the worst frame's measured
 //! error over E, the largest per-frame ratio of light counts, the counts' range, the
-//! diffuse excess flicker of both and its ratio, and the churn (tracks ended + begun) at
-//! the frames where the coherent cut's count changed (frame:±n→churn).
+//! diffuse excess flicker of both and its ratio, the coherent cut's excess flicker over
+//! that of the fixed-count coherent cut at its median count, how many times the count
+//! changed, and the churn (tracks ended + begun) at those frames (frame:±n→churn).
 //!
 //! `cargo run --release --example budget_study -- --min-share S` does the same for a
 //! minimum share S of each frame's energy per light at 64 lights: the per-frame variance
@@ -21,7 +22,7 @@
 //! errors of both.
 mod common;
 
-use common::{motions, tracked};
+use common::{motions, tracked, PROBES};
 
 use probecut::cut::adaptive::Budget;
 use probecut::cut::coherent::{CoherentCut, CountBudget};
@@ -57,9 +58,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Study::MaxError(e) => (Some(e), None),
         Study::MinShare(s) => (None, Some(s)),
     };
-    let jobs: Vec<(&str, &str)> = ["courtyard", "sunrise"]
+    let kinds = [
+        "turn",
+        "lamp",
+        "lamp-off",
+        "drift",
+        "noise",
+        "turn+drift",
+        "turn+drift+shadow+noise",
+        "lamp+turn",
+        "sun+drift",
+        "turn+tilt",
+    ];
+    let jobs: Vec<(&str, &str)> = PROBES
         .iter()
-        .flat_map(|p| ["turn", "lamp", "lamp-off", "drift", "noise"].map(move |k| (*p, k)))
+        .flat_map(|p| kinds.map(move |k| (*p, k)))
         .collect();
     let rows: Vec<String> =
         jobs.par_iter()
@@ -69,14 +82,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let mut base = read_frame(&path, &Default::default()).expect("reads");
                 base.sanitize(NonFinite::Error).expect("finite");
                 // "lamp-off" is the lamp sequence backwards: the lamp switches off.
+                let length = if motions::SHOTS.contains(&kind) {
+                    motions::SHOT_FRAMES
+                } else {
+                    FRAMES
+                };
                 let order: Vec<i64> = match kind {
-                    "lamp-off" => (0..FRAMES).rev().collect(),
-                    _ => (0..FRAMES).collect(),
+                    "lamp-off" => (0..length).rev().collect(),
+                    _ => (0..length).collect(),
                 };
                 let made = if kind == "lamp-off" { "lamp" } else { kind };
                 let frames: Vec<_> = order
                     .iter()
-                    .map(|&f| motions::frame(made, &base, f).expect("kind"))
+                    .map(|&f| motions::shot(made, &base, f).expect("kind"))
                     .collect();
                 let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
                 let settings = CutSettings::new(64, Placement::Centroid, Split::Variance).unwrap();
@@ -102,6 +120,19 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     cc = cc.with_min_share(s).expect("a share");
                 }
                 let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p)).collect();
+                // The fixed-count coherent cut at the budgeted run's median count.
+                let fixed_count = {
+                    let mut n: Vec<usize> = coherent.iter().map(|c| c.lights.len()).collect();
+                    n.sort_unstable();
+                    n[n.len() / 2].max(1)
+                };
+                let mut fixed_cut = CoherentCut::new(fixed_count, Split::Variance);
+                let fixed: Vec<Vec<probecut::cut::Light>> =
+                    frames.iter().map(|p| fixed_cut.cut(p).lights).collect();
+                let fixed_flicker = measure(&tracked(fixed), Some(&exact))
+                    .summary
+                    .diffuse_excess_flicker
+                    .unwrap_or(f64::NAN);
                 // Error bound: the worst frame's error over E. Minimum share: the smallest
                 // light's share of its frame over S.
                 let worst = match study {
@@ -165,11 +196,13 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     100.0 * b.summary.diffuse_error.unwrap_or(f64::NAN)
                 );
                 format!(
-                "| {probe} | {kind} | {worst:.3} | {errors} | {:.2} | {} → {} | {fa:.2e} → {fb:.2e} ({:.1}) | {} |",
+                "| {probe} | {kind} | {worst:.3} | {errors} | {:.2} | {} → {} | {fa:.2e} → {fb:.2e} ({:.1}) | {:.2} ({fixed_count}) | {} | {} |",
                 ratio,
                 range(&np),
                 range(&nc),
                 fa / fb,
+                fb / fixed_flicker,
+                births.len(),
                 if births.is_empty() { "none".into() } else { births.join(", ") },
             )
             })
@@ -179,9 +212,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         Study::MinShare(_) => "least share / S",
     };
     println!(
-        "| probe | kind | {first} | mean error per-frame → coherent | count ratio (max) | lights per-frame → coherent | excess flicker per-frame → coherent (÷) | count changes: frame:±n→churn |"
+        "| probe | kind | {first} | mean error per-frame → coherent | count ratio (max) | lights per-frame → coherent | excess flicker per-frame → coherent (÷) | excess flicker over the fixed-count coherent cut's (its count) | count changes | frame:±n→churn |"
     );
-    println!("|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for r in rows {
         println!("{r}");
     }

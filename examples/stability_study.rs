@@ -19,7 +19,7 @@
 //! with the probe) on the turn, error at the lamp's switch-on frame, and the light counts.
 mod common;
 
-use common::{motions, tracked};
+use common::{motions, tracked, PROBES};
 use probecut::measure::tracks::{handovers, share_step, track_turns, TrackTurns};
 
 use probecut::cut::coherent::CoherentCut;
@@ -33,20 +33,6 @@ use rayon::prelude::*;
 
 const LIGHTS: usize = 64;
 const FRAMES: i64 = 24;
-
-/// The ten probes: the two shipped at 1024×512, and the eight of `more/` at 512×256.
-const PROBES: [&str; 10] = [
-    "courtyard",
-    "sunrise",
-    "more/apartment",
-    "more/bridge",
-    "more/dawn",
-    "more/hall",
-    "more/lobby",
-    "more/park",
-    "more/sunrise",
-    "more/workshop",
-];
 
 /// How one cut's tracks follow the shot.
 struct Following {
@@ -95,6 +81,82 @@ struct Row {
     counts: (usize, usize),
     per_frame_following: Following,
     coherent_following: Following,
+    /// Farm chunks of a combined shot ([`farm`]).
+    farm: Option<Farm>,
+}
+
+/// Frames per farm chunk of a combined shot: chunks [0, 10), [10, 20), [20, 32).
+const CHUNK: i64 = 10;
+/// Frames each chunk after the first cuts before its own and does not write.
+const WARMUP: i64 = 8;
+
+/// Farm chunks of a shot, each cut coherently on its own after a warm-up, merged, against
+/// the whole run.
+struct Farm {
+    /// Each boundary pair's diffuse excess flicker over the whole run's median pair's.
+    steps: Vec<f64>,
+    /// The largest over the chunks' written frames (after the first chunk) of the
+    /// energy-weighted mean angle from each chunk light to the nearest whole-run light, in
+    /// degrees.
+    offset_deg: f64,
+}
+
+fn farm(
+    frames: &[probecut::probe::Probe],
+    exact: &[ExactFrame],
+    split: Split,
+    whole: &[Vec<Light>],
+    whole_measures: &Measures,
+) -> Farm {
+    let n = frames.len() as i64;
+    let starts: Vec<i64> = (0..n)
+        .step_by(CHUNK as usize)
+        .filter(|&s| n - s >= CHUNK)
+        .collect();
+    let mut merged: Vec<Vec<Light>> = Vec::new();
+    for (i, &start) in starts.iter().enumerate() {
+        let end = starts.get(i + 1).copied().unwrap_or(n);
+        let mut cut = CoherentCut::new(LIGHTS, split);
+        for f in (start - WARMUP).max(0)..end {
+            let lights = cut.cut(&frames[f as usize]).lights;
+            if f >= start {
+                merged.push(lights);
+            }
+        }
+    }
+    let m = measure(&tracked(merged.clone()), Some(exact));
+    let mut pairs: Vec<f64> = whole_measures
+        .pairs
+        .iter()
+        .filter_map(|p| p.diffuse_excess_flicker)
+        .collect();
+    pairs.sort_by(f64::total_cmp);
+    let median = pairs.get(pairs.len() / 2).copied().unwrap_or(f64::NAN);
+    let steps = starts[1..]
+        .iter()
+        .map(|&b| {
+            m.pairs[b as usize - 1]
+                .diffuse_excess_flicker
+                .unwrap_or(f64::NAN)
+                / median
+        })
+        .collect();
+    let offset_deg = (starts[1]..n)
+        .map(|f| {
+            let (chunk, run) = (&merged[f as usize], &whole[f as usize]);
+            let (mut sum, mut weight) = (0.0, 0.0);
+            for l in chunk {
+                let nearest = run
+                    .iter()
+                    .map(|r| probecut::sphere::angle_between(l.direction, r.direction))
+                    .fold(f64::INFINITY, f64::min);
+                sum += l.energy() * nearest;
+                weight += l.energy();
+            }
+            (sum / weight).to_degrees()
+        })
+        .fold(0.0, f64::max);
+    Farm { steps, offset_deg }
 }
 
 fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
@@ -145,6 +207,7 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
             measure(&tracked(turned), Some(&exact))
         });
         let per_frame = tracked(per_frame);
+        let whole = coherent.clone();
         let coherent = tracked(coherent);
         let (per_frame_measures, coherent_measures) = (
             measure(&per_frame, Some(&exact)),
@@ -163,7 +226,9 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
                 e.pair + 1
             )
         })?;
+        let farm = shot.then(|| farm(&frames, &exact, split, &whole, &coherent_measures));
         rows.push(Row {
+            farm,
             split,
             smoothed: measure(&smoothed, Some(&exact)),
             per_frame_following: following(&per_frame, &per_frame_measures),
@@ -320,7 +385,33 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!();
-    println!("Targets missed (error ≤ 1.10×, excess flicker ≥ 3× lower, exactly {LIGHTS} lights, tracks within 10% of the turn, share step ≤ 0.02 under a turn with a drift, worst pair ≤ 5× the median): {} of {} rows", misses.len(), 2 * results.len());
+    println!("Farm chunks of the combined shots (coherent cut; chunks of {CHUNK} frames, the last 12, each after {WARMUP} warm-up frames, merged): each boundary step's diffuse excess flicker over the whole run's median step, and the largest energy-weighted mean angle of a chunk's lights from the whole run's:");
+    println!();
+    println!("| probe | kind | split | boundary steps (× median) | lights from the whole run's |");
+    println!("|---|---|---|---|---|");
+    for (probe, kind, rows) in &results {
+        for r in rows {
+            let Some(f) = &r.farm else { continue };
+            let steps: Vec<String> = f.steps.iter().map(|s| format!("{s:.2}")).collect();
+            println!(
+                "| {probe} | {kind} | {:?} | {} | {:.3}° |",
+                r.split,
+                steps.join(", "),
+                f.offset_deg
+            );
+            let worst = f.steps.iter().copied().fold(0.0, f64::max);
+            if !at_most(worst, 2.0) || !at_most(f.offset_deg, 0.5) {
+                misses.push(format!(
+                    "| {probe} | {kind} | {:?} | farm: steps {}, lights {:.2}° from the whole run's |",
+                    r.split,
+                    steps.join("/"),
+                    f.offset_deg
+                ));
+            }
+        }
+    }
+    println!();
+    println!("Targets missed (error ≤ 1.10×, excess flicker ≥ 3× lower, exactly {LIGHTS} lights, tracks within 10% of the turn, share step ≤ 0.02 under a turn with a drift, worst pair ≤ 5× the median; farm boundary steps ≤ 2× the median step and chunk lights within 0.5° of the whole run's): {} lines for {} rows", misses.len(), 2 * results.len());
     println!();
     println!("| probe | kind | split | missed |");
     println!("|---|---|---|---|");
