@@ -50,14 +50,20 @@ fn at_most(v: f64, limit: f64) -> bool {
     v <= limit
 }
 
-fn following(tracked: &[probecut::measure::flicker::TrackedFrame], m: &Measures) -> Following {
-    let gate = MatchSettings::default().gate(LIGHTS);
+/// The pairs' diffuse excess flicker, sorted.
+fn pair_excess(m: &Measures) -> Vec<f64> {
     let mut pairs: Vec<f64> = m
         .pairs
         .iter()
         .filter_map(|p| p.diffuse_excess_flicker)
         .collect();
     pairs.sort_by(f64::total_cmp);
+    pairs
+}
+
+fn following(tracked: &[probecut::measure::flicker::TrackedFrame], m: &Measures) -> Following {
+    let gate = MatchSettings::default().gate(LIGHTS);
+    let pairs = pair_excess(m);
     let spike = match (pairs.last(), pairs.get(pairs.len() / 2)) {
         (Some(max), Some(med)) if *med > 0.0 => max / med,
         _ => f64::NAN,
@@ -125,12 +131,7 @@ fn farm(
         }
     }
     let m = measure(&tracked(merged.clone()), Some(exact));
-    let mut pairs: Vec<f64> = whole_measures
-        .pairs
-        .iter()
-        .filter_map(|p| p.diffuse_excess_flicker)
-        .collect();
-    pairs.sort_by(f64::total_cmp);
+    let pairs = pair_excess(whole_measures);
     let median = pairs.get(pairs.len() / 2).copied().unwrap_or(f64::NAN);
     let steps = starts[1..]
         .iter()
