@@ -67,18 +67,19 @@ fn band_harmonics(t: &Energy, h: usize, trig: &[Vec<(f64, f64)>]) -> Vec<Vec<(f6
 }
 
 /// Re⟨T_s p, c⟩ and |p|² for one band: T_s p is `prev` turned by s columns (harmonic k
-/// times e^(−2πiks/W)), c is `cur`.
+/// times e^(−2πiks/W), the k-th power of harmonic 1's factor), c is `cur`.
 fn turned_dot(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> (f64, f64) {
-    prev.iter()
-        .zip(cur)
-        .enumerate()
-        .skip(1)
-        .fold((0.0, 0.0), |(dot, pp), (k, (p, c))| {
-            let a = -2.0 * PI * k as f64 * s / w;
-            let (ca, sa) = (a.cos(), a.sin());
-            let (tr, ti) = (p.0 * ca - p.1 * sa, p.0 * sa + p.1 * ca);
-            (dot + c.0 * tr + c.1 * ti, pp + p.0 * p.0 + p.1 * p.1)
-        })
+    let a = -2.0 * PI * s / w;
+    let (c1, s1) = (a.cos(), a.sin());
+    let (mut ck, mut sk) = (1.0, 0.0);
+    let (mut dot, mut pp) = (0.0, 0.0);
+    for (p, c) in prev.iter().zip(cur).skip(1) {
+        (ck, sk) = (ck * c1 - sk * s1, ck * s1 + sk * c1);
+        let (tr, ti) = (p.0 * ck - p.1 * sk, p.0 * sk + p.1 * ck);
+        dot += c.0 * tr + c.1 * ti;
+        pp += p.0 * p.0 + p.1 * p.1;
+    }
+    (dot, pp)
 }
 
 /// What a turn by s columns leaves unexplained of one band's change, as a fraction of the
