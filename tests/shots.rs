@@ -114,46 +114,53 @@ fn exposure_is_not_a_decision() {
     }
 }
 
-/// Under a turn with a ±15% exposure drift (32 frames, the study's shot), the coherent
-/// cut's tracks turn with the probe: the energy-weighted median whole-shot track and the
-/// brightest within 10% of its 9.3°, no track's share steps by more than 0.02, and no
-/// energy is handed from one track to another. Both splits, both shipped probes (before
-/// the seam's turn fit was made gain-invariant the tracks turned 1–3° of 9.3°).
+/// The coherent cut's tracks turn with the probe when motions come together: under a turn
+/// with a ±15% exposure drift, the same with a soft shadow crossing the brightest spot and
+/// 2% noise, and a turn while the camera pitches and rolls (32 frames, the study's shots),
+/// the energy-weighted median whole-shot track and the brightest turn within 10% of the
+/// probe's 9.3°. Under the turn with the drift no track's share steps by more than 0.02
+/// and no energy is handed from one track to another. Both splits, both shipped probes
+/// (before the seam's turn fit was made gain-invariant the tracks turned 1–3° of 9.3°).
 #[test]
-fn tracks_follow_a_turn_under_an_exposure_drift() {
+fn tracks_follow_a_turn_when_motions_come_together() {
     for name in ["probes/courtyard.exr", "probes/sunrise.exr"] {
         let base = common::load(name);
-        let frames: Vec<Probe> = (0..motions::SHOT_FRAMES)
-            .map(|f| motions::shot("turn+drift", &base, f).unwrap())
-            .collect();
-        let turn = motions::yaw("turn+drift", motions::SHOT_FRAMES - 1);
-        for split in [Split::Median, Split::Variance] {
-            let options = ExtractOptions {
-                cut: CutSettings::new(64, Placement::Centroid, split).unwrap(),
-                mode: CutMode::Coherent,
-                ..ExtractOptions::default()
-            };
-            let lights: Vec<Vec<Light>> = cut_all(&frames, &options)
-                .into_iter()
-                .map(|c| c.lights)
+        for kind in ["turn+drift", "turn+drift+shadow+noise", "turn+tilt"] {
+            let frames: Vec<Probe> = (0..motions::SHOT_FRAMES)
+                .map(|f| motions::shot(kind, &base, f).unwrap())
                 .collect();
-            assert!(
-                lights.iter().all(|l| l.len() == 64),
-                "{name} {split:?}: not 64 lights"
-            );
-            let tracked = common::tracked(lights, &MatchSettings::default());
-            let turns = track_turns(&tracked).expect("whole-shot tracks");
-            for got in [turns.median_deg, turns.brightest_deg] {
+            let turn = motions::yaw(kind, motions::SHOT_FRAMES - 1);
+            for split in [Split::Median, Split::Variance] {
+                let options = ExtractOptions {
+                    cut: CutSettings::new(64, Placement::Centroid, split).unwrap(),
+                    mode: CutMode::Coherent,
+                    ..ExtractOptions::default()
+                };
+                let lights: Vec<Vec<Light>> = cut_all(&frames, &options)
+                    .into_iter()
+                    .map(|c| c.lights)
+                    .collect();
                 assert!(
-                    (got - turn).abs() <= 0.1 * turn,
-                    "{name} {split:?}: tracks turn {turns:?}, the probe {turn}°"
+                    lights.iter().all(|l| l.len() == 64),
+                    "{name} {kind} {split:?}: not 64 lights"
                 );
+                let tracked = common::tracked(lights, &MatchSettings::default());
+                let turns = track_turns(&tracked).expect("whole-shot tracks");
+                for got in [turns.median_deg, turns.brightest_deg] {
+                    assert!(
+                        (got - turn).abs() <= 0.1 * turn,
+                        "{name} {kind} {split:?}: tracks turn {turns:?}, the probe {turn}°"
+                    );
+                }
+                if kind != "turn+drift" {
+                    continue;
+                }
+                let step = share_step(&tracked).expect("tracks").0;
+                assert!(step <= 0.02, "{name} {split:?}: a share steps by {step}");
+                let gate = MatchSettings::default().gate(64);
+                let h = handovers(&tracked, gate);
+                assert!(h.is_empty(), "{name} {split:?}: {h:?}");
             }
-            let step = share_step(&tracked).expect("tracks").0;
-            assert!(step <= 0.02, "{name} {split:?}: a share steps by {step}");
-            let gate = MatchSettings::default().gate(64);
-            let h = handovers(&tracked, gate);
-            assert!(h.is_empty(), "{name} {split:?}: {h:?}");
         }
     }
 }
