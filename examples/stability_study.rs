@@ -20,7 +20,7 @@
 mod common;
 
 use common::{motions, tracked, PROBES};
-use probecut::measure::tracks::{handovers, share_step, track_turns, TrackTurns};
+use probecut::measure::tracks::{track_turns, TrackTurns};
 
 use probecut::cut::coherent::CoherentCut;
 use probecut::cut::{CutSettings, Light, Placement, Split, Workspace};
@@ -62,7 +62,6 @@ fn pair_excess(m: &Measures) -> Vec<f64> {
 }
 
 fn following(tracked: &[probecut::measure::flicker::TrackedFrame], m: &Measures) -> Following {
-    let gate = MatchSettings::default().gate(LIGHTS);
     let pairs = pair_excess(m);
     let spike = match (pairs.last(), pairs.get(pairs.len() / 2)) {
         (Some(max), Some(med)) if *med > 0.0 => max / med,
@@ -70,8 +69,8 @@ fn following(tracked: &[probecut::measure::flicker::TrackedFrame], m: &Measures)
     };
     Following {
         turns: track_turns(tracked),
-        share_step: share_step(tracked).map_or(0.0, |s| s.0),
-        handovers: handovers(tracked, gate).len(),
+        share_step: m.summary.share_step.unwrap_or(0.0),
+        handovers: m.handovers.len(),
         spike,
     }
 }

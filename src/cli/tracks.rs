@@ -66,7 +66,6 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         exact.is_some(),
         measures,
         probecut::report::timelines(&tracked),
-        probecut::measure::tracks::handovers(&tracked, flicker::handover_gate(&tracked)),
     );
     let page = report.save(&args.output)?;
     eprintln!("probecut: wrote {}", page.display());

@@ -120,6 +120,9 @@ pub struct Measures {
     pub frames: Vec<FrameMeasures>,
     pub pairs: Vec<PairMeasures>,
     pub summary: Summary,
+    /// Every energy hand-over between tracks, in frame order ([`Summary::handovers`]
+    /// counts them).
+    pub handovers: Vec<crate::measure::tracks::Handover>,
 }
 
 /// A move: (θ in degrees, |Δ ln E|, weight w).
@@ -319,6 +322,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
         let v: Vec<f64> = frame_measures.iter().filter_map(k).collect();
         (!v.is_empty()).then(|| mean_of(v))
     };
+    let handovers = crate::measure::tracks::handovers(frames, handover_gate(frames));
     let summary = Summary {
         frames: frames.len(),
         pairs: pairs.len(),
@@ -335,20 +339,20 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
         glossy_excess_flicker: g_mean.and_then(|m| g_against.excess(m)),
         diffuse_error: errors(|f| f.diffuse_error),
         glossy_error: errors(|f| f.glossy_error),
-        handovers: Some(crate::measure::tracks::handovers(frames, handover_gate(frames)).len()),
+        handovers: Some(handovers.len()),
         share_step: crate::measure::tracks::share_step(frames).map(|s| s.0),
     };
     Measures {
         frames: frame_measures,
         pairs,
         summary,
+        handovers,
     }
 }
 
 /// The gate within which a track gaining energy counts as taking a hand-over: the default
 /// tracking gate of the frames' largest light count.
-#[must_use]
-pub fn handover_gate(frames: &[TrackedFrame]) -> f64 {
+fn handover_gate(frames: &[TrackedFrame]) -> f64 {
     let n = frames.iter().map(|f| f.lights.len()).max().unwrap_or(1);
     crate::temporal::track::MatchSettings::default().gate(n.max(1))
 }

@@ -122,10 +122,8 @@ pub fn share_step(frames: &[TrackedFrame]) -> Option<(f64, i64)> {
                 .into_iter()
                 .map(move |(_, sa, sb, _)| ((sb - sa).abs(), p[0].frame))
         })
-        .fold(None, |best: Option<(f64, i64)>, s| match best {
-            Some(b) if b.0 >= s.0 => Some(b),
-            _ => Some(s),
-        })
+        // The largest step (the earliest pair on ties).
+        .max_by(|a, b| a.0.total_cmp(&b.0).then(b.1.cmp(&a.1)))
 }
 
 /// How far a shot's whole-shot tracks turn.
@@ -162,12 +160,10 @@ pub fn track_turns(frames: &[TrackedFrame]) -> Option<TrackTurns> {
         .map(|(t, v)| (t, v.1, v.2))
         .collect();
     whole.sort_by_key(|w| w.0);
+    // The most energy (the lower id on ties).
     let brightest = whole
         .iter()
-        .fold(None, |best: Option<&(u64, f64, f64)>, w| match best {
-            Some(b) if b.1 >= w.1 => Some(b),
-            _ => Some(w),
-        })?
+        .max_by(|a, b| a.1.total_cmp(&b.1).then(b.0.cmp(&a.0)))?
         .2;
     let mut by_turn: Vec<(f64, f64)> = whole.iter().map(|w| (w.2, w.1)).collect();
     by_turn.sort_by(|a, b| a.0.total_cmp(&b.0));

@@ -247,11 +247,13 @@ fn timeline(r: &Report) -> String {
                 })
                 .collect()
         };
-    for (title, unit, pick, angle) in [
+    // (title, unit, value, whether the axis fits the data, whether to unwrap it)
+    for (title, unit, pick, angle, unwrap) in [
         (
             "Energy of the brightest tracks",
             "Y of rgb",
             (|p: &super::TrackPoint| p.energy) as fn(&super::TrackPoint) -> f64,
+            false,
             false,
         ),
         (
@@ -259,15 +261,17 @@ fn timeline(r: &Report) -> String {
             "degrees",
             |p| p.longitude_deg,
             true,
+            true,
         ),
         (
             "Elevation (latitude) of the brightest tracks",
             "degrees",
             |p| p.latitude_deg,
             true,
+            false,
         ),
     ] {
-        let owned = series(pick, title.starts_with("Azimuth"));
+        let owned = series(pick, unwrap);
         let refs: Vec<(&str, Vec<f64>, &str)> = owned
             .iter()
             .map(|(n, v, c)| (n.as_str(), v.clone(), *c))

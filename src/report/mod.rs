@@ -104,7 +104,7 @@ pub fn timelines(frames: &[crate::measure::flicker::TrackedFrame]) -> Vec<TrackT
 
 impl Report {
     /// The report of measures `m` of the tracks file `tracks`, cut with `cut`, following
-    /// the brightest of `timeline`'s tracks, listing `handovers`.
+    /// the brightest of `timeline`'s tracks.
     #[must_use]
     pub fn new(
         tracks: &str,
@@ -112,7 +112,6 @@ impl Report {
         exact: bool,
         m: Measures,
         timeline: Vec<TrackTimeline>,
-        handovers: Vec<crate::measure::tracks::Handover>,
     ) -> Self {
         Report {
             format: FORMAT.into(),
@@ -135,7 +134,7 @@ impl Report {
             frames: m.frames,
             pairs: m.pairs,
             tracks: timeline,
-            handovers,
+            handovers: m.handovers,
             definitions: definitions()
                 .into_iter()
                 .map(|(k, v)| (k.to_string(), v.to_string()))
