@@ -49,6 +49,7 @@ fn turned(lights: &[Light], degrees: f64) -> Vec<Light> {
     lights
         .iter()
         .map(|l| Light {
+            spread: 0.0,
             direction: q * l.direction,
             ..*l
         })

@@ -106,6 +106,22 @@ pub fn pixel_solid_angle(y: usize, width: usize, height: usize) -> f64 {
     (2.0 * PI / width as f64) * (PI / height as f64) * row_theta(y, height).sin()
 }
 
+/// Angular diameter (radians) of the spherical cap whose uniformly spread energy has mean
+/// resultant length `r` (the length of the mean of its unit directions): a cap of
+/// half-angle α has R = (1 + cos α) / 2, so the diameter is 2·acos(2R − 1), from 0 (a
+/// point, R = 1) to 2π (R = 0).
+#[must_use]
+pub fn cap_diameter(r: f64) -> f64 {
+    2.0 * (2.0 * r - 1.0).clamp(-1.0, 1.0).acos()
+}
+
+/// Mean resultant length of a uniform cap of angular diameter `diameter` (radians): the
+/// inverse of [`cap_diameter`].
+#[must_use]
+pub fn cap_resultant(diameter: f64) -> f64 {
+    (1.0 + (0.5 * diameter).cos()) * 0.5
+}
+
 /// Solid angle (sr) of every row's pixels, top to bottom.
 #[must_use]
 pub fn row_solid_angles(width: usize, height: usize) -> Vec<f64> {

@@ -228,13 +228,26 @@ pub(crate) fn assign(
     cells
 }
 
+/// What [`voronoi_cells`] gives of one cell.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellSums {
+    /// Σ L·dΩ per channel.
+    pub rgb: [f64; 3],
+    /// The direction of its energy centroid (None without energy).
+    pub centroid: Option<DVec3>,
+    /// |Σ e·d|, e = Y·dΩ.
+    pub resultant: f64,
+    /// Σ e.
+    pub energy: f64,
+}
+
 /// One Lloyd step from `seeds` on every pixel of a sanitised probe: each pixel goes to
 /// its nearest seed (largest d·s, the first on ties), and seed i gets its cell's
-/// rgb_i = Σ L·dΩ and the direction of its energy centroid (None for a cell without
-/// energy). What `smooth --frames` gives its smoothed directions
+/// rgb_i = Σ L·dΩ, the direction of its energy centroid (None for a cell without
+/// energy) and the sums its lobe comes from. What `smooth --frames` gives its smoothed directions
 /// ([`crate::temporal::smooth::reintegrate`]).
 #[must_use]
-pub fn voronoi_cells(probe: &Probe, seeds: &[DVec3]) -> Vec<([f64; 3], Option<DVec3>)> {
+pub fn voronoi_cells(probe: &Probe, seeds: &[DVec3]) -> Vec<CellSums> {
     if seeds.is_empty() {
         return Vec::new();
     }
@@ -243,7 +256,12 @@ pub fn voronoi_cells(probe: &Probe, seeds: &[DVec3]) -> Vec<([f64; 3], Option<DV
     let blocks = Blocks::cached(&angles, w, h);
     assign(probe, &angles, &blocks, seeds)
         .into_iter()
-        .map(|c| (c.rgb, c.moment.try_normalize()))
+        .map(|c| CellSums {
+            rgb: c.rgb,
+            centroid: c.moment.try_normalize(),
+            resultant: c.moment.length(),
+            energy: c.energy,
+        })
         .collect()
 }
 
@@ -290,11 +308,13 @@ mod tests {
             }
             let cells = voronoi_cells(&probe, &seeds);
             assert_eq!(cells.len(), n);
-            for (i, (got, centroid)) in cells.iter().enumerate() {
+            for (i, cell) in cells.iter().enumerate() {
                 for c in 0..3 {
-                    assert!((got[c] - rgb[i][c]).abs() <= 1e-12 * rgb[i][c].max(1e-300));
+                    assert!((cell.rgb[c] - rgb[i][c]).abs() <= 1e-12 * rgb[i][c].max(1e-300));
                 }
-                match (centroid, moment[i].try_normalize()) {
+                let r = moment[i].length();
+                assert!((cell.resultant - r).abs() <= 1e-12 * r.max(1e-300));
+                match (cell.centroid, moment[i].try_normalize()) {
                     (Some(a), Some(b)) => assert!(a.dot(b) > 1.0 - 1e-12, "{w}×{h}, seed {i}"),
                     (None, None) => {}
                     other => panic!("{w}×{h}, seed {i}: {other:?}"),

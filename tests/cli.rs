@@ -880,7 +880,7 @@ fn report_sees_an_energy_handover_and_check_fails_on_it() {
     let mut file = LightsFile::load(&d.join("t.json")).unwrap();
     // In frame 1004: the brightest light gives 90% of its energy to its nearest light.
     let f = &mut file.frames[3];
-    let energy = |r: &probecut::io::lights_file::LightRecord| r.light().energy();
+    let energy = |r: &probecut::io::lights_file::LightRecord| r.light(1, 1).energy();
     let a = (0..f.lights.len())
         .max_by(|&i, &j| energy(&f.lights[i]).total_cmp(&energy(&f.lights[j])))
         .unwrap();

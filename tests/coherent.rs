@@ -716,6 +716,7 @@ fn study_measures(
                 .map(|l| {
                     let [u, v] = l.uv();
                     Light {
+                        spread: 0.0,
                         direction: probecut::sphere::direction_from_uv(
                             (u - 0.25 * f as f64 / 360.0).rem_euclid(1.0),
                             v,

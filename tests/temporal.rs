@@ -73,6 +73,7 @@ fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
             .map(|l| {
                 let axis = l.direction.any_orthonormal_vector();
                 Light {
+                    spread: 0.0,
                     direction: DQuat::from_axis_angle(axis, degrees.to_radians()) * l.direction,
                     ..*l
                 }
@@ -94,6 +95,7 @@ fn rotating_every_light_by_a_known_angle_gives_that_jitter() {
         let c: Vec<Light> = a
             .iter()
             .map(|l| Light {
+                spread: 0.0,
                 direction: q * l.direction,
                 ..*l
             })
@@ -120,6 +122,7 @@ fn like_lights_moving_together_are_matched_as_the_motion() {
         (0..3)
             .flat_map(|dy| (0..3).map(move |dx| (x0 + dx, 42 + dy)))
             .map(|(x, y)| Light {
+                spread: 0.0,
                 direction: probecut::sphere::direction_from_uv(
                     (x as f64 + 0.5) / w as f64,
                     (y as f64 + 0.5) / h as f64,
@@ -223,6 +226,7 @@ fn a_step_is_followed_without_lag() {
     // smoothed energy must be the old value before k and the new value from k on (the
     // issue asks for k + 1; a median gives it at k).
     let mk = |e: f64, dir: DVec3, x: u32| Light {
+        spread: 0.0,
         direction: dir,
         rgb: [e / 1.0; 3],
         region: probecut::cut::Region::new(x, 0, x + 1, 1),
@@ -261,6 +265,7 @@ fn per_pair_jitter_is_each_pairs_own_moves() {
     let at = |deg: f64| {
         let t = deg.to_radians();
         probecut::cut::Light {
+            spread: 0.0,
             direction: glam::DVec3::new(t.sin(), 0.0, t.cos()),
             rgb: [1.0; 3],
             region: probecut::cut::Region::new(0, 0, 1, 1),
@@ -293,6 +298,7 @@ fn smoothing_a_track_with_a_gap_does_not_snap_back() {
     let at = |deg: f64| {
         let t = deg.to_radians();
         Light {
+            spread: 0.0,
             direction: DVec3::new(t.sin(), 0.0, t.cos()),
             rgb: [1.0; 3],
             region: probecut::cut::Region::new(0, 0, 1, 1),
@@ -337,6 +343,7 @@ fn smoothing_fits_constant_motion_without_lag_and_smooths_the_track_ends() {
     let at = |azimuth: f64, elevation: f64| {
         let (a, e) = (azimuth.to_radians(), elevation.to_radians());
         Light {
+            spread: 0.0,
             direction: DVec3::new(e.cos() * a.sin(), e.sin(), e.cos() * a.cos()),
             rgb: [1.0; 3],
             region: probecut::cut::Region::new(0, 0, 1, 1),

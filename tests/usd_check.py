@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Opens a probecut .usda with Pixar's own USD library (pip install usd-core) and checks it
 against the lights JSON it was written beside: light count, orientation, colour x intensity,
-angle, time samples. Exit 0 when everything matches; otherwise prints what differs, exit 1.
+angle (the light's lobe), time samples. Exit 0 when everything matches; otherwise prints what differs, exit 1.
 
     python3 tests/usd_check.py lights.usda lights.json [FPS]
 
@@ -9,7 +9,6 @@ Also: the layer's defaultPrim composes the lights when another stage references 
 with no prim path, and an animated layer runs at FPS (default 24) frames per second.
 """
 import json
-import math
 import sys
 
 from pxr import Gf, Usd, UsdGeom, UsdLux
@@ -24,14 +23,6 @@ def fail(msg):
 
 def close(a, b, tol):
     return all(abs(x - y) <= tol * max(1.0, abs(y)) for x, y in zip(a, b))
-
-
-def angle_of(region, w, h):
-    x0, y0, x1, y1 = region
-    dphi = 2 * math.pi * (x1 - x0) / w
-    omega = dphi * (math.cos(math.pi * y0 / h) - math.cos(math.pi * y1 / h))
-    c = max(-1.0, min(1.0, 1 - omega / (2 * math.pi)))
-    return min(math.degrees(2 * math.acos(c)), 359.9)
 
 
 def check_reference(usda, want):
@@ -98,8 +89,8 @@ def main(usda, lights_json, fps=24.0):
             if abs(intensity - y) > 1e-5 * max(1.0, y):
                 fail(f"{prim.GetPath()}: intensity {intensity}, luminance {y}")
             a = light.GetAngleAttr().Get(t)
-            if abs(a - angle_of(l["region"], f["width"], f["height"])) > 1e-3:
-                fail(f"{prim.GetPath()}: angle {a}")
+            if abs(a - l["spread_degrees"]) > 1e-3 * max(1.0, l["spread_degrees"]) or a > 180:
+                fail(f"{prim.GetPath()}: angle {a}, lobe {l['spread_degrees']}")
             checked += 1
     check_reference(usda, len(lights))
     if animated:

@@ -154,7 +154,11 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
                         ))
                     })?;
                 record.check_source(&f.path, &loaded.probe)?;
-                let lights: Vec<_> = record.lights.iter().map(|l| l.light()).collect();
+                let lights: Vec<_> = record
+                    .lights
+                    .iter()
+                    .map(|l| l.light(record.width, record.height))
+                    .collect();
                 let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
                 (lights, ids)
             }

@@ -238,6 +238,10 @@ pub fn merge_below(
         };
         let receiver = &mut live[j].1;
         let (ea, eb) = (energy(receiver), energy(&small));
+        receiver.spread = crate::light::merged_spread(&[
+            (ea, receiver.direction, receiver.spread),
+            (eb, small.direction, small.spread),
+        ]);
         let d = receiver.direction * ea + small.direction * eb;
         if d.length() > 1e-12 * (ea + eb) && d.is_finite() {
             receiver.direction = d.normalize();

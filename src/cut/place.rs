@@ -378,6 +378,13 @@ pub fn place_lights(
                 direction,
                 rgb: sums.rgb,
                 region,
+                spread: crate::light::lobe(
+                    sums.weighted_direction.length(),
+                    sums.energy,
+                    direction,
+                    probe.width,
+                    probe.height,
+                ),
             }
         })
         .collect()

@@ -175,8 +175,10 @@ fn refine_with(probe: &Probe, coarse: &Probe, lights: &[Light], iterations: usiz
         .filter(|(_, c)| c.energy > 0.0)
         .map(|(s, c)| {
             let (x0, y0, x1, y1) = c.bounds.unwrap_or((0, 0, w as u32, h as u32));
+            let direction = c.moment.try_normalize().unwrap_or(*s);
             Light {
-                direction: c.moment.try_normalize().unwrap_or(*s),
+                direction,
+                spread: crate::light::lobe(c.moment.length(), c.energy, direction, w, h),
                 rgb: c.rgb,
                 region: Region::new(x0, y0, x1, y1),
             }

@@ -101,8 +101,10 @@ pub fn sampled_lights(probe: &Probe, cdf: &EnergyCdf, n: usize, seed: u64) -> Ve
             let e = probe.y(p) * d_omega[y];
             // e > 0: a pixel without energy has an empty interval and is never drawn.
             let scale = d_omega[y] * total / (n as f64 * e);
+            let direction = angles.direction(x, y);
             Light {
-                direction: angles.direction(x, y),
+                direction,
+                spread: crate::light::lobe(e, e, direction, cdf.width, probe.height),
                 rgb: [
                     p[0] as f64 * scale,
                     p[1] as f64 * scale,

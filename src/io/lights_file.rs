@@ -95,6 +95,11 @@ pub struct LightRecord {
     pub rgb: [f64; 3],
     /// Pixel rectangle [x0, y0, x1, y1), half-open.
     pub region: Region,
+    /// Angular diameter (degrees, at most 180) of the light's lobe: the uniform disc with
+    /// the same mean resultant length as its energy ([`crate::light::lobe`]). Absent in
+    /// files written before it was recorded; then the disc of the region's solid angle.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub spread_degrees: Option<f64>,
     /// Track id (after `track`): the same id in two frames is the same light.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub track: Option<u64>,
@@ -107,19 +112,42 @@ impl From<&Light> for LightRecord {
             uv: l.uv(),
             rgb: l.rgb,
             region: l.region,
+            spread_degrees: Some(spread_degrees(l.spread)),
             track: None,
         }
     }
 }
 
+/// A lobe diameter (radians) as the file records it: degrees, at most 180 (renderers take
+/// no wider distant light; the lobe of a light wider than a hemisphere is that wide).
+#[must_use]
+pub fn spread_degrees(spread: f64) -> f64 {
+    spread.to_degrees().clamp(0.0, 180.0)
+}
+
 impl LightRecord {
+    /// The light, in a frame of `width`×`height` (which gives the lobe of a record
+    /// written before lobes were recorded: the disc of its region's solid angle).
     #[must_use]
-    pub fn light(&self) -> Light {
+    pub fn light(&self, width: usize, height: usize) -> Light {
         Light {
             direction: DVec3::from_array(self.direction),
             rgb: self.rgb,
             region: self.region,
+            spread: self.spread_degrees.map_or_else(
+                || crate::light::region_disc(self.region, width, height),
+                f64::to_radians,
+            ),
         }
+    }
+
+    /// The lobe diameter in degrees, at most 180: as recorded, or for a record without one
+    /// the disc of its region's solid angle in a `width`×`height` frame.
+    #[must_use]
+    pub fn spread_degrees_in(&self, width: usize, height: usize) -> f64 {
+        self.spread_degrees.unwrap_or_else(|| {
+            spread_degrees(crate::light::region_disc(self.region, width, height))
+        })
     }
 }
 
@@ -334,7 +362,11 @@ impl LightsFile {
             .iter()
             .map(|f| TrackedFrame {
                 frame: f.frame,
-                lights: f.lights.iter().map(LightRecord::light).collect(),
+                lights: f
+                    .lights
+                    .iter()
+                    .map(|l| l.light(f.width, f.height))
+                    .collect(),
                 tracks: f
                     .lights
                     .iter()

@@ -15,8 +15,9 @@
 //!   luminance Y of rgb (with the frame's luminance weights), and color is rgb / Y
 //!   (luminance 1). A light of zero energy has
 //!   intensity 0 and colour white.
-//! - `inputs:angle`: the angular diameter (degrees) of the disc with the region's solid
-//!   angle Ω = Δφ·(cos θ₀ − cos θ₁): 2·acos(1 − Ω/2π), capped just below 360.
+//! - `inputs:angle`: the angular diameter (degrees) of the light's lobe, as the lights file
+//!   records it (`spread_degrees`: the uniform disc with the same mean resultant length as
+//!   the light's energy, [`crate::light::lobe`]), at most 180.
 //! - Time: time codes are frame numbers; `timeCodesPerSecond` and `framesPerSecond` are
 //!   [`UsdOptions::fps`] (24 by default). A track has time samples only at the frames where
 //!   it has a light, plus an intensity of 0 at the file's frame just before it appears and
@@ -28,27 +29,9 @@
 //! - `probecut:track` (custom int) holds the track id.
 
 use crate::io::lights_file::{FrameRecord, LightRecord, LightsFile};
-use crate::light::Region;
 use glam::{DQuat, DVec3};
 use std::collections::BTreeMap;
-use std::f64::consts::PI;
 use std::io::Write;
-
-/// Angular diameter (degrees) of the disc with the solid angle of `region` in a W×H frame.
-#[must_use]
-pub fn region_angle_degrees(region: Region, width: usize, height: usize) -> f64 {
-    if width == 0 || height == 0 {
-        return 0.0;
-    }
-    let dphi = 2.0 * PI * region.width() as f64 / width as f64;
-    let (t0, t1) = (
-        PI * region.y0 as f64 / height as f64,
-        PI * region.y1 as f64 / height as f64,
-    );
-    let omega = dphi * (t0.cos() - t1.cos());
-    let c = (1.0 - omega / (2.0 * PI)).clamp(-1.0, 1.0);
-    (2.0 * c.acos()).to_degrees().min(359.9)
-}
 
 /// The rotation taking local +Z to `direction`.
 #[must_use]
@@ -86,7 +69,7 @@ fn sample(l: &LightRecord, f: &FrameRecord) -> Sample {
         orient: orientation(DVec3::from_array(l.direction)),
         intensity,
         colour,
-        angle: region_angle_degrees(l.region, f.width, f.height),
+        angle: l.spread_degrees_in(f.width, f.height),
     }
 }
 
@@ -279,14 +262,30 @@ fn write_light(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::light::Region;
     use crate::probe::LUMINANCE;
 
     #[test]
     fn angles_and_orientations() {
-        // The whole frame is the whole sphere: capped below 360°.
-        assert!((region_angle_degrees(Region::new(0, 0, 64, 32), 64, 32) - 359.9).abs() < 1e-9);
-        // The upper half is a hemisphere: a disc of 180°.
-        assert!((region_angle_degrees(Region::new(0, 0, 64, 16), 64, 32) - 180.0).abs() < 1e-9);
+        // A record without a lobe: the disc of its region. The whole frame is the whole
+        // sphere, capped at 180°; the upper half is a hemisphere, a disc of 180°; a
+        // half of that (half the longitudes) 120°: 1 − cos 60° = Ω/2π = ½.
+        let record = |r: Region| LightRecord {
+            direction: [0.0, 1.0, 0.0],
+            uv: [0.5, 0.0],
+            rgb: [1.0; 3],
+            region: r,
+            spread_degrees: None,
+            track: None,
+        };
+        for (r, want) in [
+            (Region::new(0, 0, 64, 32), 180.0),
+            (Region::new(0, 0, 64, 16), 180.0),
+            (Region::new(0, 0, 32, 16), 120.0),
+        ] {
+            let got = record(r).spread_degrees_in(64, 32);
+            assert!((got - want).abs() < 1e-9, "{r:?}: {got}");
+        }
         for d in [
             DVec3::X,
             DVec3::NEG_Z,

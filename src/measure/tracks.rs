@@ -214,6 +214,7 @@ mod tests {
             direction: direction_from_uv(u, v),
             rgb: [e as f64; 3],
             region: crate::light::Region::new(0, 0, 1, 1),
+            spread: 0.0,
         }
     }
 

@@ -186,6 +186,7 @@ pub fn smooth(
                 direction: directions[f][i],
                 rgb: own.rgb.map(|c| c * scale),
                 region: own.region,
+                spread: own.spread,
             };
         }
     }
@@ -291,10 +292,20 @@ pub fn reintegrate(probe: &Probe, lights: &[Light], directions: &[DVec3]) -> Vec
         .iter()
         .zip(directions)
         .zip(crate::voronoi::voronoi_cells(probe, directions))
-        .map(|((l, &direction), (rgb, centroid))| Light {
-            direction: centroid.unwrap_or(direction),
-            rgb,
-            region: l.region,
+        .map(|((l, &direction), cell)| {
+            let direction = cell.centroid.unwrap_or(direction);
+            Light {
+                direction,
+                rgb: cell.rgb,
+                region: l.region,
+                spread: crate::light::lobe(
+                    cell.resultant,
+                    cell.energy,
+                    direction,
+                    probe.width(),
+                    probe.height(),
+                ),
+            }
         })
         .collect()
 }

@@ -118,6 +118,7 @@ fn single(
     Some(Light {
         direction: dir / len,
         rgb,
+        spread: crate::light::lobe(len, energy, dir / len, width, height),
         region: crate::cut::Region::new(x0 as u32, y0 as u32, (x0 + w) as u32, (y0 + h) as u32),
     })
 }
@@ -244,6 +245,7 @@ impl Window {
         Some(Light {
             direction: dir / len,
             rgb,
+            spread: crate::light::lobe(len, energy, dir / len, width, height),
             region: crate::cut::Region::new(
                 (x0 - shift) as u32,
                 (self.y0 as f64 + r.y0.floor()) as u32,

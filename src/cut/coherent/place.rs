@@ -164,6 +164,7 @@ pub(crate) fn place_frac_without(
         out.push(Light {
             direction,
             rgb,
+            spread: crate::light::lobe(len, energy, direction, probe.width, probe.height),
             region: crate::cut::Region::new(
                 (r.x0 - shift).floor() as u32,
                 r.y0.floor() as u32,
