@@ -1,7 +1,9 @@
 //! Checks by independent production tools: Pixar's USD library reads the `.usda` export,
-//! and headless Chromium loads report.html.
+//! headless Chromium loads report.html, and Blender (Cycles) renders the lights through
+//! blender/probecut_lights.py.
 //!
-//! These need tools from outside cargo (`pip install usd-core`; Debian's `chromium`).
+//! These need tools from outside cargo (`pip install usd-core`; Debian's `chromium`;
+//! `pip install bpy` for Python 3.11, found through `PROBECUT_BLENDER_PYTHON`).
 //! `.ci/run` installs them and sets `PROBECUT_EXTERNAL_TESTS=require`, under which a missing
 //! tool fails the test. Without that variable a missing tool is reported on stderr and the
 //! test returns early, so that `cargo test` on a fresh machine still runs everything else.
@@ -250,4 +252,56 @@ fn report_html_loads_in_headless_chromium() {
     }
     // Most of the page is the white background, not an error page or a blank one.
     assert!(share_near(&img, [255, 255, 255]) > 0.5);
+}
+
+/// The Python with Blender's `bpy` module: `PROBECUT_BLENDER_PYTHON` (what `.ci/run` sets,
+/// a venv with `pip install bpy`), else `python3`. None (or a panic when tools are
+/// required) when it cannot import bpy.
+fn blender_python() -> Option<String> {
+    let python = std::env::var("PROBECUT_BLENDER_PYTHON").unwrap_or_else(|_| "python3".into());
+    have(
+        "Blender as a Python module (pip install bpy, for Python 3.11)",
+        &python,
+        &["-c", "import bpy"],
+    )
+    .then_some(python)
+}
+
+/// blender/probecut_lights.py in real Blender (Cycles on the CPU): the sunrise probe's 64
+/// lights render a diffuse sphere within 3% of the probe as the (aligned) world, the
+/// brightest sun within 0.5° of the probe's brightest pixel; a shot with lights born and
+/// dying (per-frame cuts at a 1% error bound, tracked) keys every lamp's strength, colour,
+/// angle and orientation to the file's on every frame, and 0 where its track is absent
+/// (tests/blender_check.py).
+#[test]
+fn blender_lights_match_the_probe_as_the_world_and_follow_the_file() {
+    let Some(python) = blender_python() else {
+        return;
+    };
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let (still, shot) = (s("still.json"), s("shot.json"));
+    let probe = "sequences/probes/sunrise.exr";
+    ok(&probecut(&[
+        "extract", probe, "-n", "64", "-q", "-o", &still,
+    ]));
+    ok(&probecut(&[
+        "extract",
+        "sequences/sun/sun.####.exr",
+        "--max-error",
+        "1%",
+        "--independent",
+        "--track",
+        "-q",
+        "-o",
+        &shot,
+    ]));
+    let o = Command::new(&python)
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/blender_check.py"))
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join(probe))
+        .args([&still, &shot])
+        .output()
+        .expect("the Blender Python runs");
+    ok(&o);
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
 }
