@@ -25,6 +25,9 @@ UsdLux's DomeLight. See docs/outputs.md. This module reads the lights file itsel
 - Time: every file frame is a scene frame. Each track gets one lamp whose energy, colour,
   angle and orientation are keyed on every frame of the file (linear interpolation), with
   Strength 0 where the track has no light, so lamps are born and die at zero.
+- Residual: a file written with `extract --residual dome` holds each frame's key lights
+  and a residual lat-long image per frame (lights + residual = the frame); its images
+  become the world, as an image sequence ([`set_world_residual`]).
 - World: Blender's Environment Texture puts an equirectangular image's centre on +X;
   OpenEXR's convention (and the lights) put it on −Y in Blender's axes. A Mapping node
   rotating the lookup by +90° about Z aligns them ([`align_world`]).
@@ -32,6 +35,7 @@ UsdLux's DomeLight. See docs/outputs.md. This module reads the lights file itsel
 
 import json
 import math
+import os
 
 import bpy
 import mathutils
@@ -99,11 +103,14 @@ def _tracks(frames):
     return tracks
 
 
-def import_lights(path, collection_name="probecut lights", set_frame_range=True):
+def import_lights(path, collection_name="probecut lights", set_frame_range=True, residual_world=True):
     """Brings the lights file at `path` in as one sun lamp per track, in a new collection
-    of the current scene, keyed on every file frame. Returns the lamp objects, brightest
-    track (by its largest strength) first."""
+    of the current scene, keyed on every file frame. A file written with `--residual dome`
+    also makes its residual images the world (`residual_world`, [`set_world_residual`]).
+    Returns the lamp objects, brightest track (by its largest strength) first."""
     data = load(path)
+    if residual_world and any((f.get("residual") or {}).get("dome") for f in data["frames"]):
+        set_world_residual(path, data)
     frames = data["frames"]
     numbers = [int(f["frame"]) for f in frames]
     scene = bpy.context.scene
@@ -170,6 +177,36 @@ def align_world(world=None):
         mapping.inputs["Rotation"].default_value = (0.0, 0.0, math.radians(90.0))
         count += 1
     return count
+
+
+def set_world_residual(path, data=None, world_name="probecut residual"):
+    """Makes the scene's world the residual dome of the lights file at `path` (written by
+    `extract --residual dome`): its image, or for several frames its image sequence, one
+    image per scene frame (frame numbers consecutive), aligned with the lights. Returns the
+    world."""
+    data = data or load(path)
+    frames = [f for f in data["frames"] if (f.get("residual") or {}).get("dome")]
+    if not frames:
+        raise ProbecutError(f"{path}: the lights file has no residual dome (extract --residual dome)")
+    numbers = [int(f["frame"]) for f in frames]
+    if numbers != list(range(numbers[0], numbers[0] + len(numbers))):
+        raise ProbecutError(
+            f"{path}: the residual frames are not consecutive ({numbers[0]}…{numbers[-1]}, "
+            f"{len(numbers)} frames): Blender plays an image sequence frame by frame"
+        )
+    base = os.path.dirname(os.path.abspath(path))
+    first = os.path.join(base, frames[0]["residual"]["dome"])
+    world = set_world_probe(first, world_name=world_name)
+    if len(frames) > 1:
+        tex = next(n for n in world.node_tree.nodes if n.type == "TEX_ENVIRONMENT")
+        tex.image.source = "SEQUENCE"
+        user = tex.image_user
+        user.frame_duration = len(frames)
+        user.frame_start = numbers[0]
+        # Blender shows image number (scene frame − frame_start + 1) + frame_offset.
+        user.frame_offset = numbers[0] - 1
+        user.use_auto_refresh = True
+    return world
 
 
 def set_world_probe(image_path, strength=1.0, world_name="probecut probe"):

@@ -8,7 +8,9 @@ use crate::cut::coherent::CoherentCut;
 use crate::cut::{self, CutSettings, FrameCut, FrameTables, Split, Workspace};
 use crate::error::{Error, Result};
 use crate::io::frame::{read_frame, read_frame_with_header, read_header, Header, ReadOptions};
-use crate::io::lights_file::{FailedFrame, FrameRecord, LightRecord, LightsFile, Settings, FORMAT};
+use crate::io::lights_file::{
+    FailedFrame, FrameRecord, LightRecord, LightsFile, ResidualRecord, Settings, FORMAT,
+};
 use crate::io::memory::Gate;
 use crate::io::sequence::FrameSource;
 use crate::measure::flicker::ExactFrame;
@@ -63,6 +65,29 @@ pub struct ExtractOptions {
     /// Frames cut before the first, in order, and not written: a coherent chunk of a
     /// farm job then starts from the tree the frames before it settle on.
     pub warmup: Vec<FrameSource>,
+    /// Each frame's key lights and a residual instead of a cut ([`cut::keys`]); per frame.
+    pub residual: Option<Residual>,
+}
+
+/// What `extract --residual` keeps of the frame beside its key lights.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Residual {
+    /// A lat-long OpenEXR per frame, `DIR/PREFIX.FRAME.exr` (the frame number as `%04d`),
+    /// named in the record relative to DIR (where the lights file goes).
+    Dome {
+        dir: std::path::PathBuf,
+        prefix: String,
+    },
+    /// Its nine SH irradiance coefficients, in the record.
+    Sh9,
+}
+
+impl Residual {
+    /// The dome file of frame `frame`, relative to the lights file's directory.
+    #[must_use]
+    pub fn dome_name(prefix: &str, frame: i64) -> String {
+        format!("{prefix}.{frame:04}.exr")
+    }
 }
 
 impl Default for ExtractOptions {
@@ -83,6 +108,7 @@ impl Default for ExtractOptions {
             budget: Budget::default(),
             refine: 0,
             warmup: Vec::new(),
+            residual: None,
         }
     }
 }
@@ -177,8 +203,49 @@ fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> F
         zero_energy: cut.energetic_pixels == 0,
         error_estimate: cut.error_estimate,
         luminance: loaded.probe.luminance,
+        residual: None,
         lights: cut.lights.iter().map(LightRecord::from).collect(),
     }
+}
+
+/// The record of one frame's key lights and residual ([`cut::keys`]), writing the dome.
+fn residual_record(
+    source: &FrameSource,
+    loaded: &LoadedFrame,
+    lights: usize,
+    residual: &Residual,
+) -> Result<FrameRecord> {
+    let probe = &loaded.probe;
+    let keys = cut::keys::keys(probe, lights);
+    let cut = FrameCut {
+        lights: keys.lights,
+        energetic_pixels: keys.energetic_pixels,
+        error_estimate: None,
+    };
+    let mut record = frame_record(source, loaded, &cut);
+    let rest = keys.residual.total_rgb();
+    let lit = cut::total_rgb(&cut.lights);
+    record.total_rgb = std::array::from_fn(|c| lit[c] + rest[c]);
+    let mut out = ResidualRecord {
+        dome: None,
+        sh9: None,
+        total_rgb: rest,
+        diffuse_error: None,
+    };
+    match residual {
+        Residual::Dome { dir, prefix } => {
+            let name = Residual::dome_name(prefix, source.frame);
+            crate::io::exr_out::write_exr(&dir.join(&name), &keys.residual)?;
+            out.dome = Some(name);
+        }
+        Residual::Sh9 => {
+            let sh9 = cut::keys::irradiance_sh9(&keys.residual);
+            out.diffuse_error = Some(cut::keys::keys_and_sh9_error(probe, &cut.lights, &sh9));
+            out.sh9 = Some(sh9);
+        }
+    }
+    record.residual = Some(out);
+    Ok(record)
 }
 
 /// Reads and cuts one frame.
@@ -231,6 +298,10 @@ pub fn extract_frame_with(
                 count,
             })
         })?;
+    if let Some(residual) = &options.residual {
+        let loaded = LoadedFrame { probe, counts };
+        return residual_record(source, &loaded, options.cut.lights, residual).map_err(fail);
+    }
     let cut = refined(
         &probe,
         workspace.cut_budgeted(&probe, &options.cut, &options.budget),
@@ -291,6 +362,10 @@ pub fn extract(
             min_share: options.budget.min_share,
             warmup: (!options.warmup.is_empty()).then_some(options.warmup.len()),
             refine: (options.refine > 0).then_some(options.refine),
+            residual: options.residual.as_ref().map(|r| match r {
+                Residual::Dome { .. } => "dome".into(),
+                Residual::Sh9 => "sh9".into(),
+            }),
         },
         frames: done,
         failed,
@@ -417,6 +492,17 @@ fn refined(probe: &Probe, mut cut: FrameCut, k: usize) -> FrameCut {
 
 /// Refuses modes and budgets that cannot go together.
 fn check_mode(options: &ExtractOptions) -> Result<()> {
+    if options.residual.is_some()
+        && (options.mode == CutMode::Coherent
+            || options.refine > 0
+            || options.budget.max_error.is_some()
+            || options.budget.min_share.is_some())
+    {
+        return Err(Error::Settings(
+            "--residual takes each frame's compact sources as key lights and leaves the rest              to the residual: it goes with -n (the share a key must reach), not with a              coherent cut, --refine, --max-error or --min-share"
+                .into(),
+        ));
+    }
     if options.mode == CutMode::Coherent && options.refine > 0 {
         return Err(Error::Settings(
             "Lloyd refinement is for per-frame cuts: refined coherent cuts would move each \

@@ -1,6 +1,6 @@
 """probecut's lights in real Blender (bpy, Cycles on the CPU), through blender/probecut_lights.py.
 
-usage: python blender_check.py PROBE.exr STILL.json SHOT.json
+usage: python blender_check.py PROBE.exr STILL.json SHOT.json KEYS.json KEYS_SHOT.json
 
 - STILL.json, the lights of PROBE.exr, lights a white diffuse sphere (Cycles, 64×48, 32
   samples, no bounces, seen from two opposite sides); the same sphere lit by PROBE.exr as
@@ -13,6 +13,11 @@ usage: python blender_check.py PROBE.exr STILL.json SHOT.json
 - SHOT.json, a tracked shot with lights born and dying: at every frame each lamp's
   strength, colour and angle, as Blender evaluates its animation, are the file's, and 0
   where its track has no light.
+- KEYS.json, PROBE.exr's key lights with a residual dome (`extract --residual dome`):
+  the residual as the world plus the keys render the sphere as the probe does (128
+  samples, seeds of their own), within the reference's own noise (two seeds) plus 1% of
+  the mean; and the residual images of
+  KEYS_SHOT.json (a few frames) are the world's image at each of their frames.
 """
 
 import json
@@ -29,6 +34,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 import probecut_lights  # noqa: E402
 
 W, H, SAMPLES = 64, 48, 32
+# The dome's check compares two noisy renders: more samples, so that what differs is the
+# lights, not the noise.
+DOME_SAMPLES = 128
 
 
 def empty_cycles_scene(width, height, samples, seed):
@@ -52,8 +60,8 @@ def empty_cycles_scene(width, height, samples, seed):
     return scene
 
 
-def fresh_scene():
-    scene = empty_cycles_scene(W, H, SAMPLES, 1)
+def fresh_scene(samples=SAMPLES):
+    scene = empty_cycles_scene(W, H, samples, 1)
     bpy.ops.mesh.primitive_uv_sphere_add(radius=1.0, segments=96, ring_count=48)
     sphere = bpy.context.active_object
     bpy.ops.object.shade_smooth()
@@ -88,13 +96,19 @@ def render(scene, path):
     ):
         scene.camera.location = location
         scene.camera.rotation_euler = rotation
-        scene.render.filepath = f"{path}.{k}.exr"
-        bpy.ops.render.render(write_still=True)
-        image = bpy.data.images.load(scene.render.filepath)
-        px = np.array(image.pixels[:], dtype=np.float64).reshape(H, W, 4)[::-1]
-        bpy.data.images.remove(image)
-        views.append(px)
+        views.append(render_once(scene, f"{path}.{k}"))
     return np.stack(views)
+
+
+def render_once(scene, path):
+    """RGBA pixels of one render of `scene` (top row first)."""
+    scene.render.filepath = f"{path}.exr"
+    bpy.ops.render.render(write_still=True)
+    image = bpy.data.images.load(scene.render.filepath)
+    w, h = image.size
+    px = np.array(image.pixels[:], dtype=np.float64).reshape(h, w, 4)[::-1]
+    bpy.data.images.remove(image)
+    return px
 
 
 def brightest_pixel_direction(probe):
@@ -174,11 +188,69 @@ def check_shot(shot):
     print(f"shot: {len(frames)} frames, {len(tracks)} tracks ({len(born_or_dying)} born or dying), {checked} lights match")
 
 
+def check_residual(probe, keys, keys_shot):
+    tmp = tempfile.mkdtemp()
+    scene = fresh_scene(DOME_SAMPLES)
+    probecut_lights.set_world_probe(probe)
+    reference = render(scene, os.path.join(tmp, "world"))
+    scene.cycles.seed = 2
+    again = render(scene, os.path.join(tmp, "world2"))
+    scene = fresh_scene(DOME_SAMPLES)
+    scene.cycles.seed = 3  # noise of its own, not the reference's
+    lamps = probecut_lights.import_lights(keys)
+    assert scene.world.name.startswith("probecut residual"), "the residual is not the world"
+    dome = render(scene, os.path.join(tmp, "dome"))
+    mask = (reference[..., 3] > 0.999) & (dome[..., 3] > 0.999)
+    rgb = lambda a: a[..., :3][mask]  # noqa: E731
+    scale = rgb(reference).mean()
+    ratio = rgb(dome).mean() / scale
+    diff = np.abs(rgb(dome) - rgb(reference)).mean() / scale
+    noise = np.abs(rgb(again) - rgb(reference)).mean() / scale
+    print(
+        f"dome + {len(lamps)} keys ÷ world {ratio:.4f}; mean |dome + keys − world| {diff:.4f}, "
+        f"the world's own noise {noise:.4f} (of the mean)"
+    )
+    assert diff <= noise + 0.01, f"dome + keys differ by {diff:.4f}, the reference's noise is {noise:.4f}"
+
+    # The residual sequence as Cycles sees it: the world through a panoramic camera at
+    # each frame is the world of that frame's image alone, and not another frame's.
+    with open(keys_shot, encoding="utf-8") as f:
+        data = json.load(f)
+    base = os.path.dirname(os.path.abspath(keys_shot))
+    stills = [os.path.join(base, f["residual"]["dome"]) for f in data["frames"]]
+    numbers = [int(f["frame"]) for f in data["frames"]]
+
+    def panorama(world, frame, name):
+        scene = empty_cycles_scene(256, 128, 4, 1)
+        scene.render.film_transparent = False
+        camera = bpy.data.objects.new("pano", bpy.data.cameras.new("pano"))
+        camera.data.type = "PANO"
+        camera.data.panorama_type = "EQUIRECTANGULAR"
+        camera.rotation_euler = (math.pi / 2, 0, 0)
+        scene.collection.objects.link(camera)
+        scene.camera = camera
+        world()
+        scene.frame_set(frame)
+        return render_once(scene, os.path.join(tmp, name))[..., :3]
+
+    for k in (0, len(numbers) - 1):
+        played = panorama(lambda: probecut_lights.import_lights(keys_shot), numbers[k], f"seq{k}")
+        own = panorama(lambda: probecut_lights.set_world_probe(stills[k]), numbers[k], f"own{k}")
+        other = panorama(
+            lambda: probecut_lights.set_world_probe(stills[len(numbers) - 1 - k]), numbers[k], f"other{k}"
+        )
+        same, apart = np.abs(played - own).max(), np.abs(played - other).max()
+        print(f"residual sequence at frame {numbers[k]}: {same:.3g} from its own image, {apart:.3g} from another's")
+        assert same <= 1e-6 * max(1.0, np.abs(own).max()), f"frame {numbers[k]} shows another image"
+        assert apart > 0, "the residual frames are alike: the check cannot tell them apart"
+
+
 def main():
-    probe, still, shot = sys.argv[1:4]
+    probe, still, shot, keys, keys_shot = sys.argv[1:6]
     print(f"Blender {bpy.app.version_string}")
     check_still(probe, still)
     check_shot(shot)
+    check_residual(probe, keys, keys_shot)
 
 
 if __name__ == "__main__":

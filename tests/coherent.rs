@@ -272,6 +272,7 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
             budget: Default::default(),
             refine: 0,
             warmup: Vec::new(),
+            residual: None,
         };
         let mut file = pipeline::extract(&frames, &options, &pipeline::quietly).unwrap();
         pipeline::track(&mut file, &Default::default()).unwrap();

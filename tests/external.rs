@@ -99,6 +99,35 @@ fn usd_sun_light_points_at_the_sun_pixel_as_openexr_maps_it() {
     }
 }
 
+/// `--residual dome` to USD: the key lights as DistantLights and a DomeLight whose texture,
+/// at every frame, resolves through USD's own resolver to that frame's residual image.
+#[test]
+fn usd_residual_dome_resolves_frame_by_frame() {
+    if !have_usd() {
+        return;
+    }
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    for (out, json, extra) in [
+        (
+            "keys.usda",
+            "keys.json",
+            &["--frames", "1001-1004", "--track"][..],
+        ),
+        ("one.usda", "one.json", &["--frames", "1001"][..]),
+    ] {
+        for o in [s(out), s(json)] {
+            ok(&common::extract_residual(
+                "sequences/sun/sun.####.exr",
+                "dome",
+                &o,
+                extra,
+            ));
+        }
+        usd_check(Path::new(&s(out)), Path::new(&s(json)));
+    }
+}
+
 /// `--fps` sets the layer's rates; the extension of -o picks USD.
 #[test]
 fn usd_fps_and_format_from_the_extension() {
@@ -272,7 +301,9 @@ fn blender_python() -> Option<String> {
 /// brightest sun within 0.5° of the probe's brightest pixel; a shot with lights born and
 /// dying (per-frame cuts at a 1% error bound, tracked) keys every lamp's strength, colour,
 /// angle and orientation to the file's on every frame, and 0 where its track is absent
-/// (tests/blender_check.py).
+/// (tests/blender_check.py). With `--residual dome`, the residual as the world plus the
+/// key lights render as the probe does, within the reference's own noise plus 1%, and a
+/// residual sequence plays frame by frame.
 #[test]
 fn blender_lights_match_the_probe_as_the_world_and_follow_the_file() {
     let Some(python) = blender_python() else {
@@ -281,10 +312,18 @@ fn blender_lights_match_the_probe_as_the_world_and_follow_the_file() {
     let dir = common::tempdir::TempDir::new();
     let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
     let (still, shot) = (s("still.json"), s("shot.json"));
+    let (keys, keys_shot) = (s("keys.json"), s("keys_shot.json"));
     let probe = "sequences/probes/sunrise.exr";
     ok(&probecut(&[
         "extract", probe, "-n", "64", "-q", "-o", &still,
     ]));
+    ok(&common::extract_residual(probe, "dome", &keys, &[]));
+    ok(&common::extract_residual(
+        "sequences/sun/sun.####.exr",
+        "dome",
+        &keys_shot,
+        &["--frames", "1001-1003", "--track"],
+    ));
     ok(&probecut(&[
         "extract",
         "sequences/sun/sun.####.exr",
@@ -299,7 +338,7 @@ fn blender_lights_match_the_probe_as_the_world_and_follow_the_file() {
     let o = Command::new(&python)
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/blender_check.py"))
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join(probe))
-        .args([&still, &shot])
+        .args([&still, &shot, &keys, &keys_shot])
         .output()
         .expect("the Blender Python runs");
     ok(&o);

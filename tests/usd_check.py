@@ -9,6 +9,7 @@ Also: the layer's defaultPrim composes the lights when another stage references 
 with no prim path, and an animated layer runs at FPS (default 24) frames per second.
 """
 import json
+import os
 import sys
 
 from pxr import Gf, Usd, UsdGeom, UsdLux
@@ -23,6 +24,30 @@ def fail(msg):
 
 def close(a, b, tol):
     return all(abs(x - y) <= tol * max(1.0, abs(y)) for x, y in zip(a, b))
+
+
+def check_dome(stage, usda, frames):
+    """With --residual dome: one DomeLight, latlong, intensity 1, whose texture at each
+    frame resolves (through USD's own resolver) to that frame's residual image, which
+    exists; and none without it."""
+    domes = [p for p in stage.Traverse() if p.IsA(UsdLux.DomeLight)]
+    named = [f for f in frames if (f.get("residual") or {}).get("dome")]
+    if not named:
+        if domes:
+            fail("a DomeLight without a residual dome in the JSON")
+        return
+    if len(domes) != 1:
+        fail(f"{len(domes)} DomeLights for the residual dome")
+    dome = UsdLux.DomeLight(domes[0])
+    if dome.GetTextureFormatAttr().Get() != "latlong" or dome.GetIntensityAttr().Get() != 1:
+        fail("the residual DomeLight is not latlong at intensity 1")
+    base = os.path.dirname(os.path.abspath(usda))
+    for f in named:
+        asset = dome.GetTextureFileAttr().Get(Usd.TimeCode(f["frame"]))
+        want = os.path.join(base, f["residual"]["dome"])
+        if os.path.abspath(asset.resolvedPath) != want or not os.path.isfile(want):
+            fail(f"frame {f['frame']}: the dome's texture is {asset.resolvedPath!r}, want {want}")
+    print(f"usd_check: the residual DomeLight resolves to {len(named)} images")
 
 
 def check_reference(usda, want):
@@ -92,6 +117,7 @@ def main(usda, lights_json, fps=24.0):
             if abs(a - l["spread_degrees"]) > 1e-3 * max(1.0, l["spread_degrees"]) or a > 180:
                 fail(f"{prim.GetPath()}: angle {a}, lobe {l['spread_degrees']}")
             checked += 1
+    check_dome(stage, usda, frames)
     check_reference(usda, len(lights))
     if animated:
         if stage.GetStartTimeCode() != frames[0]["frame"] or stage.GetEndTimeCode() != frames[-1]["frame"]:

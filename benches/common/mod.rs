@@ -77,5 +77,6 @@ pub fn options_64(threads: Option<usize>) -> ExtractOptions {
         budget: Default::default(),
         refine: 0,
         warmup: Vec::new(),
+        residual: None,
     }
 }

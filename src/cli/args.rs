@@ -82,6 +82,15 @@ pub(crate) enum PlaceArg {
     Center,
 }
 
+#[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub(crate) enum ResidualArg {
+    /// A lat-long OpenEXR per frame beside the output (OUT.residual.FRAME.exr), and in a
+    /// USD layer a DomeLight textured with it
+    Dome,
+    /// Its nine SH irradiance coefficients per frame, in the lights file
+    Sh9,
+}
+
 #[derive(Clone, Copy, ValueEnum)]
 pub(crate) enum SplitArg {
     /// Equal energy across the longest side (the paper)

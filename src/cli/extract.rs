@@ -89,6 +89,12 @@ pub(crate) struct ExtractArgs {
     /// `probecut smooth --frames`; implies --track)
     #[arg(long)]
     pub(crate) smooth: bool,
+    /// Key lights plus a residual: each frame's compact bright sources (pixels holding about
+    /// a light's share E/N of the energy or more, with their halo) become the lights, and
+    /// the rest of the frame is kept as a residual image (dome) or its SH9 irradiance (sh9);
+    /// lights + residual = the frame. Per frame; -n sets the share
+    #[arg(long, value_enum, value_name = "KIND")]
+    pub(crate) residual: Option<ResidualArg>,
     /// Smoothing window radius in frames
     #[arg(long, default_value_t = probecut::temporal::smooth::DEFAULT_RADIUS, allow_negative_numbers = true, value_parser = radius)]
     pub(crate) radius: usize,
@@ -129,7 +135,39 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     // A sequence is cut coherently unless per-frame cuts are asked for (Lloyd refinement
     // is per frame).
     let sequence = frames.len() > 1 || range.is_some() || args.warmup > 0;
-    let coherent = args.coherent || (sequence && !args.independent && args.refine == 0);
+    let coherent = args.coherent
+        || (sequence && !args.independent && args.refine == 0 && args.residual.is_none());
+    let residual = match args.residual {
+        None => None,
+        Some(ResidualArg::Sh9) => Some(pipeline::Residual::Sh9),
+        Some(ResidualArg::Dome) => {
+            let out = args
+                .out
+                .output
+                .as_deref()
+                .filter(|o| o.as_os_str() != "-")
+                .ok_or_else(|| {
+                    probecut::Error::Settings(
+                        "--residual dome needs -o FILE: the residual images are written beside it"
+                            .into(),
+                    )
+                })?;
+            let dir = out
+                .parent()
+                .filter(|p| !p.as_os_str().is_empty())
+                .unwrap_or(std::path::Path::new("."))
+                .to_path_buf();
+            let stem = out
+                .file_stem()
+                .map_or_else(|| "lights".into(), |s| s.to_string_lossy().into_owned());
+            let prefix = format!("{stem}.residual");
+            for f in &frames {
+                let path = dir.join(pipeline::Residual::dome_name(&prefix, f.frame));
+                probecut::io::check_output(&path, frames.iter().map(|f| f.path.as_path()))?;
+            }
+            Some(pipeline::Residual::Dome { dir, prefix })
+        }
+    };
     if args.warmup > 0 && !coherent {
         eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
     }
@@ -165,6 +203,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
                 .transpose()?,
         )
         .map_err(|e| flagged("--max-error, --max-lights or --min-share", e))?,
+        residual,
     };
     let matching = args.matching.settings()?;
     let pb = progress_bar(frames.len(), args.quiet);

@@ -5,6 +5,7 @@
 pub mod adaptive;
 pub mod coherent;
 pub(crate) mod greedy;
+pub mod keys;
 pub mod median;
 pub(crate) mod moments;
 pub mod place;

@@ -64,6 +64,9 @@ pub struct Settings {
     /// Lloyd iterations after each frame's cut (`--refine`), when there were any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub refine: Option<usize>,
+    /// `--residual dome|sh9`: the lights are each frame's keys, the rest is a residual.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residual: Option<String>,
 }
 
 fn is_zero(v: &f64) -> bool {
@@ -176,7 +179,30 @@ pub struct FrameRecord {
     /// from the file's chromaticities, an override, or the paper's.
     #[serde(default = "paper_luminance")]
     pub luminance: [f64; 3],
+    /// With `--residual`: what the key lights leave of the frame.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residual: Option<ResidualRecord>,
     pub lights: Vec<LightRecord>,
+}
+
+/// What a frame's key lights leave (`extract --residual`), which with them sums to the
+/// frame; `total_rgb` is then the frame's, lights and residual together.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ResidualRecord {
+    /// `--residual dome`: the residual lat-long image (OpenEXR, float RGB, the frame's size
+    /// and convention), relative to the lights file's directory.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub dome: Option<String>,
+    /// `--residual sh9`: the residual's nine SH irradiance coefficients per channel,
+    /// E(n) = Σ E_lm · Y_lm(n) ([`crate::cut::keys::irradiance_sh9`]).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sh9: Option<[[f64; 3]; 9]>,
+    /// ∫ L dΩ of the residual per channel.
+    pub total_rgb: [f64; 3],
+    /// `--residual sh9`: the diffuse RMS error (a fraction) of the key lights plus the SH9
+    /// irradiance against exact integration of the frame, at 256 normals.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_error: Option<f64>,
 }
 
 impl FrameRecord {

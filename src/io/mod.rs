@@ -1,5 +1,6 @@
 //! Everything that touches files: frame readers, sequence patterns, lights files.
 
+pub mod exr_out;
 pub mod frame;
 pub mod lights_file;
 pub mod memory;

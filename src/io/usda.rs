@@ -27,6 +27,8 @@
 //! - The layer's `defaultPrim` is the `ProbeLights` Xform, so a plain reference to the file
 //!   composes the lights.
 //! - `probecut:track` (custom int) holds the track id.
+//! - With `extract --residual dome`, a DomeLight `residual` holds the residual images
+//!   (`inputs:texture:file`, time-sampled per frame), intensity 1, no transform.
 
 use crate::io::lights_file::{FrameRecord, LightRecord, LightsFile};
 use glam::{DQuat, DVec3};
@@ -161,7 +163,44 @@ pub fn write_usda(
             write_light(out, &name, l.track, Values::Still(sample(l, f)))?;
         }
     }
+    let domes: Vec<(i64, &str)> = file
+        .frames
+        .iter()
+        .filter_map(|f| Some((f.frame, f.residual.as_ref()?.dome.as_deref()?)))
+        .collect();
+    if !domes.is_empty() {
+        write_dome(out, &domes, animated)?;
+    }
     writeln!(out, "}}")
+}
+
+/// The residual of `extract --residual dome` as a DomeLight: its lat-long image, frame by
+/// frame, at intensity 1 and exposure 0 (the image's own radiance), with no transform (a
+/// DomeLight's lat-long follows the OpenEXR convention in a Y-up stage, as the lights do).
+/// The images are named relative to the lights file, so the layer must sit beside it (as
+/// `extract -o` writes both).
+fn write_dome(out: &mut dyn Write, domes: &[(i64, &str)], animated: bool) -> std::io::Result<()> {
+    let asset = |name: &str| format!("@./{name}@");
+    writeln!(out, "    def DomeLight \"residual\"")?;
+    writeln!(out, "    {{")?;
+    if animated {
+        writeln!(out, "        asset inputs:texture:file.timeSamples = {{")?;
+        for (frame, name) in domes {
+            writeln!(out, "            {frame}: {},", asset(name))?;
+        }
+        writeln!(out, "        }}")?;
+    } else {
+        writeln!(
+            out,
+            "        asset inputs:texture:file = {}",
+            asset(domes[0].1)
+        )?;
+    }
+    writeln!(out, "        token inputs:texture:format = \"latlong\"")?;
+    writeln!(out, "        float inputs:intensity = 1")?;
+    writeln!(out, "        float inputs:exposure = 0")?;
+    writeln!(out, "        custom string probecut:role = \"residual\"")?;
+    writeln!(out, "    }}")
 }
 
 /// One track's prim: its samples where it has a light, and intensity 0 at the file's

@@ -104,3 +104,25 @@ pub fn median_lights(p: &Probe, n: usize) -> Vec<probecut::cut::Light> {
     )
     .lights
 }
+
+/// `probecut extract INPUT -n 64 --residual KIND -q -o OUT EXTRA…` in the repository's root.
+pub fn extract_residual(
+    input: &str,
+    kind: &str,
+    out: &str,
+    extra: &[&str],
+) -> std::process::Output {
+    let mut args = vec![
+        "extract",
+        input,
+        "-n",
+        "64",
+        "--residual",
+        kind,
+        "-q",
+        "-o",
+        out,
+    ];
+    args.extend_from_slice(extra);
+    probecut(&args)
+}
