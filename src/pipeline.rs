@@ -265,6 +265,10 @@ pub fn extract_frame(
 /// A frame that is large against the budget (a quarter of it per thread) gets tables of
 /// its own, freed when it is done, so that idle threads hold no memory the gate has let go.
 ///
+/// While it waits for room the gate runs other pending rayon work on this thread
+/// ([`Gate::reserve`]): a caller on a rayon worker must not hold a borrow that such work
+/// takes (the per-thread workspace). [`extract`] reserves first, then borrows.
+///
 /// # Errors
 ///
 /// The frame's failure, as a [`FailedFrame`] naming it and its error.
@@ -274,11 +278,22 @@ pub fn extract_frame_with(
     options: &ExtractOptions,
     gate: &Gate,
 ) -> Result<FrameRecord, FailedFrame> {
+    let header =
+        read_header(&source.path, &options.read).map_err(|e| FailedFrame::new(source, &e))?;
+    let _held = gate.reserve(header.memory);
+    extract_reserved(workspace, source, header, options)
+}
+
+/// [`extract_frame_with`] once the frame's header is read and its memory reserved.
+fn extract_reserved(
+    workspace: &mut Workspace,
+    source: &FrameSource,
+    header: Header,
+    options: &ExtractOptions,
+) -> Result<FrameRecord, FailedFrame> {
     let fail = |e: Error| FailedFrame::new(source, &e);
-    let header = read_header(&source.path, &options.read).map_err(fail)?;
     let threads = rayon::current_num_threads().max(1) as u64;
     let large = header.memory.saturating_mul(4 * threads) > options.read.max_memory;
-    let _held = gate.reserve(header.memory);
     let mut own = Workspace::default();
     let workspace = if large {
         *workspace = Workspace::default();
@@ -332,7 +347,14 @@ pub fn extract(
         }
         frames
             .par_iter()
-            .map(|f| WORKSPACE.with_borrow_mut(|ws| extract_frame_with(ws, f, options, &gate)))
+            .map(|f| {
+                // Room first: while it waits, the gate runs other frames on this thread,
+                // and they borrow this thread's workspace.
+                let header =
+                    read_header(&f.path, &options.read).map_err(|e| FailedFrame::new(f, &e))?;
+                let _held = gate.reserve(header.memory);
+                WORKSPACE.with_borrow_mut(|ws| extract_reserved(ws, f, header, options))
+            })
             .inspect(|_| progress())
             .collect()
     };

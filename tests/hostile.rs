@@ -164,6 +164,39 @@ fn max_memory_refuses_a_frame_that_does_not_fit() {
     }
 }
 
+/// Frames that wait for room under a budget wait; they never take a worker's workspace
+/// from under it. A budget of one 256×128 frame (480 KiB) with two threads made the
+/// waiting thread run another frame inside the first one's borrow of the per-thread
+/// workspace ("RefCell already borrowed", exit 101, nothing written: 3 of 3 runs before
+/// the fix). Now every run exits 0 with the bytes of an unlimited run, for plain cuts,
+/// `--refine` and `--max-error`, on the 24-frame sun fixture.
+#[test]
+fn frames_waiting_for_memory_wait_and_give_the_unlimited_bytes() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &(1001..=1024).collect::<Vec<_>>());
+    for extra in [&[][..], &["--refine", "2"], &["--max-error", "2%"]] {
+        let run = |budget: Option<&str>, out: &str| {
+            let mut args = vec!["extract", "p.####.exr", "-n", "16", "--independent"];
+            args.extend_from_slice(&["--threads", "2", "-q", "-o", out]);
+            args.extend_from_slice(extra);
+            if let Some(b) = budget {
+                args.extend_from_slice(&["--max-memory", b]);
+            }
+            let o = probecut(&args, dir.path());
+            assert_eq!(code(&o), Some(0), "{extra:?} {budget:?}: {}", stderr(&o));
+            std::fs::read(dir.path().join(out)).unwrap()
+        };
+        let free = run(None, "free.json");
+        for k in 0..3 {
+            assert_eq!(
+                run(Some("480K"), &format!("tight{k}.json")),
+                free,
+                "{extra:?}"
+            );
+        }
+    }
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.
