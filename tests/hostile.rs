@@ -197,6 +197,36 @@ fn frames_waiting_for_memory_wait_and_give_the_unlimited_bytes() {
     }
 }
 
+/// `--threads` beyond 4 × the cores is capped, with a note, before any thread starts (4096
+/// threads took 26–37 s for 24 small frames, or exited 2), and the bytes are one
+/// thread's.
+#[test]
+fn thousands_of_threads_are_capped_with_a_note() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &(1001..=1024).collect::<Vec<_>>());
+    let run = |threads: &str, out: &str| {
+        let args = [
+            "extract",
+            "p.####.exr",
+            "-n",
+            "16",
+            "--threads",
+            threads,
+            "-q",
+            "-o",
+            out,
+        ];
+        let o = probecut(&args, dir.path());
+        assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+        (std::fs::read(dir.path().join(out)).unwrap(), stderr(&o))
+    };
+    let (many, note) = run("4096", "many.json");
+    assert!(note.contains("--threads 4096: using"), "{note}");
+    let (one, quiet) = run("1", "one.json");
+    assert_eq!(many, one);
+    assert!(quiet.is_empty(), "{quiet}");
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.

@@ -57,7 +57,8 @@ pub(crate) struct ExtractArgs {
     /// Refuse frames whose header declares more pixels than this (checked before decoding)
     #[arg(long, default_value_t = 1 << 28, allow_negative_numbers = true, value_parser = pixels)]
     pub(crate) max_pixels: u64,
-    /// Worker threads (default: one per core); the output is identical for any count
+    /// Worker threads (default: one per core; at most 4 × the cores); the output is identical
+    /// for any count
     #[arg(long, allow_negative_numbers = true, value_parser = threads)]
     pub(crate) threads: Option<usize>,
     /// No progress bar
@@ -98,6 +99,19 @@ pub(crate) struct ExtractArgs {
     /// Smoothing window radius in frames
     #[arg(long, default_value_t = probecut::temporal::smooth::DEFAULT_RADIUS, allow_negative_numbers = true, value_parser = radius)]
     pub(crate) radius: usize,
+}
+
+/// At most 4 × the cores this process may use (`available_parallelism`, which counts a
+/// container's CPU quota): more threads only add memory and start-up time (4096 threads
+/// took 26–37 s for 24 small frames, or failed to start), and the output is the same for
+/// any count. Says so on stderr when it caps.
+fn capped_threads(n: usize) -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, usize::from);
+    let most = 4 * cores;
+    if n > most {
+        eprintln!("probecut: --threads {n}: using {most} (4 × the {cores} cores available)");
+    }
+    n.min(most)
 }
 
 pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
@@ -185,7 +199,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
             ..args.read.options()?
         },
         nonfinite: nonfinite(args.nonfinite),
-        threads: args.threads,
+        threads: args.threads.map(capped_threads),
         mode: if coherent {
             CutMode::Coherent
         } else {
