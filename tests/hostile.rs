@@ -529,25 +529,70 @@ fn option_values_are_checked_with_plain_messages() {
 }
 
 /// A temporary file a killed run left beside an output is removed by the next run that
-/// writes that output; one of a running process is left alone.
+/// writes into its directory; one of a running process is left alone. A temporary of
+/// another machine or PID namespace (another tag), whose writer this run cannot ask, is
+/// removed only once an hour old: before, a run in another container deleted the
+/// temporaries of writers still running (issue 31 item 4), which then failed after all
+/// their work. Untagged names (earlier versions) are foreign.
 #[test]
-fn stale_temporaries_are_removed() {
+fn stale_temporaries_are_removed_and_foreign_ones_only_when_old() {
     let dir = common::tempdir::TempDir::new();
     copy_sun(dir.path(), &[1001]);
+    let tag = probecut::io::run_tag();
+    let other = if tag == "0123456789abcdef" {
+        "fedcba9876543210"
+    } else {
+        "0123456789abcdef"
+    };
+    let name = |tag: &str, pid: u32| {
+        dir.path()
+            .join(format!(".out.json.probecut-{tag}-{pid}-0.tmp"))
+    };
     // No process has pid 2^22 + 1 (above Linux's pid_max by default).
-    let stale = dir.path().join(".out.json.probecut-4194305-0.tmp");
-    let live = dir
+    let dead = 4_194_305;
+    let stale = name(&tag, dead);
+    let live = name(&tag, std::process::id());
+    let foreign = name(other, dead);
+    let foreign_old = name(other, dead + 1);
+    let untagged = dir.path().join(format!(".out.json.probecut-{dead}-0.tmp"));
+    let untagged_old = dir
         .path()
-        .join(format!(".out.json.probecut-{}-0.tmp", std::process::id()));
-    std::fs::write(&stale, b"partial").unwrap();
-    std::fs::write(&live, b"partial").unwrap();
+        .join(format!(".out.json.probecut-{}-0.tmp", dead + 1));
+    let two_hours_ago = std::time::SystemTime::now() - std::time::Duration::from_secs(7200);
+    for p in [
+        &stale,
+        &live,
+        &foreign,
+        &foreign_old,
+        &untagged,
+        &untagged_old,
+    ] {
+        std::fs::write(p, b"partial").unwrap();
+    }
+    for p in [&foreign_old, &untagged_old] {
+        std::fs::File::options()
+            .write(true)
+            .open(p)
+            .unwrap()
+            .set_modified(two_hours_ago)
+            .unwrap();
+    }
     let o = probecut(
         &["extract", "p.1001.exr", "-n", "4", "-o", "out.json"],
         dir.path(),
     );
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
-    assert!(!stale.exists());
-    assert!(live.exists());
+    assert!(!stale.exists(), "a dead run's own temporary stays");
+    assert!(live.exists(), "a running process's temporary was removed");
+    assert!(
+        foreign.exists(),
+        "another namespace's fresh temporary was removed"
+    );
+    assert!(untagged.exists(), "a fresh untagged temporary was removed");
+    assert!(
+        !foreign_old.exists() && !untagged_old.exists(),
+        "old foreign temporaries stay"
+    );
 }
 
 /// `--layer` with a name no part has lists the parts by name, as text.

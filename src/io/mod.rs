@@ -153,7 +153,8 @@ pub fn write_atomic(
         .unwrap_or_default();
     remove_stale_temporaries(dir);
     let tmp = dir.join(format!(
-        ".{name}.probecut-{}-{}.tmp",
+        ".{name}.probecut-{}-{}-{}.tmp",
+        run_tag(),
         std::process::id(),
         NEXT.fetch_add(1, Ordering::Relaxed)
     ));
@@ -171,10 +172,49 @@ pub fn write_atomic(
     result.map_err(err)
 }
 
-/// Removes the temporary files killed runs left in `dir`: those named
-/// `.NAME.probecut-PID-K.tmp` whose process no longer runs (on Unix; elsewhere none is
-/// touched). Each directory is looked at once per run, so writing many outputs into one
-/// directory (a picture per frame) does not list it again for each.
+/// What names this machine's and PID namespace's temporary files: 16 hex digits of a hash
+/// of the host name and the PID namespace (`/proc/self/ns/pid`), so that a run elsewhere
+/// (another farm node on a shared directory, another container) never takes them for its
+/// own.
+#[must_use]
+pub fn run_tag() -> String {
+    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    TAG.get_or_init(|| {
+        let mut id = String::new();
+        #[cfg(unix)]
+        {
+            let mut host = [0u8; 256];
+            // SAFETY: the buffer is valid for its length; gethostname NUL-terminates
+            // within it or truncates.
+            if unsafe { libc::gethostname(host.as_mut_ptr().cast(), host.len()) } == 0 {
+                let end = host.iter().position(|&b| b == 0).unwrap_or(host.len());
+                id.push_str(&String::from_utf8_lossy(&host[..end]));
+            }
+        }
+        if let Ok(ns) = std::fs::read_link("/proc/self/ns/pid") {
+            id.push('/');
+            id.push_str(&ns.to_string_lossy());
+        }
+        // FNV-1a, 64 bits: stable across versions and builds.
+        let hash = id.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+        });
+        format!("{hash:016x}")
+    })
+    .clone()
+}
+
+/// A temporary file of another machine or PID namespace (or of a version before the tag)
+/// is removed only once it is this old: its writer cannot be asked whether it runs, and
+/// a temporary lives only while one output is written, which takes seconds.
+pub const FOREIGN_TEMPORARY_AGE: std::time::Duration = std::time::Duration::from_secs(3600);
+
+/// Removes the temporary files killed runs left in `dir`, those named
+/// `.NAME.probecut-TAG-PID-K.tmp`: with this run's [`run_tag`], when process PID no longer
+/// runs (on Unix; elsewhere none is); with another tag (or none: `.NAME.probecut-PID-K.tmp`
+/// of earlier versions), when older than [`FOREIGN_TEMPORARY_AGE`]. Each directory is
+/// looked at once per run, so writing many outputs into one directory (a picture per
+/// frame) does not list it again for each.
 fn remove_stale_temporaries(dir: &Path) {
     static SEEN: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
     {
@@ -187,19 +227,40 @@ fn remove_stale_temporaries(dir: &Path) {
     let Ok(entries) = std::fs::read_dir(dir) else {
         return;
     };
+    let tag = run_tag();
     for entry in entries.flatten() {
         let file = entry.file_name();
-        let pid = file
-            .to_str()
-            .and_then(|f| f.strip_suffix(".tmp"))
-            .and_then(|f| f.rsplit_once('-'))
-            .and_then(|(rest, _)| rest.rsplit_once('-'))
-            .filter(|(head, _)| head.ends_with(".probecut"))
-            .and_then(|(_, pid)| pid.parse::<u32>().ok());
-        if pid.is_some_and(|pid| pid != std::process::id() && !process_runs(pid)) {
+        let Some(temporary) = file.to_str().and_then(parse_temporary) else {
+            continue;
+        };
+        let stale = match temporary {
+            (Some(t), pid) if t == tag => pid != std::process::id() && !process_runs(pid),
+            _ => entry
+                .metadata()
+                .and_then(|m| m.modified())
+                .ok()
+                .and_then(|t| t.elapsed().ok())
+                .is_some_and(|age| age >= FOREIGN_TEMPORARY_AGE),
+        };
+        if stale {
             let _ = std::fs::remove_file(entry.path());
         }
     }
+}
+
+/// (tag, PID) of a temporary file's name: `.NAME.probecut-TAG-PID-K.tmp`, or `.NAME.probecut-
+/// PID-K.tmp` (no tag) from earlier versions. None for any other name.
+fn parse_temporary(file: &str) -> Option<(Option<&str>, u32)> {
+    let (rest, k) = file.strip_suffix(".tmp")?.rsplit_once('-')?;
+    k.parse::<u64>().ok()?;
+    let (rest, pid) = rest.rsplit_once('-')?;
+    let pid = pid.parse::<u32>().ok()?;
+    if rest.ends_with(".probecut") {
+        return Some((None, pid));
+    }
+    let (head, tag) = rest.rsplit_once('-')?;
+    (head.ends_with(".probecut") && tag.len() == 16 && tag.bytes().all(|b| b.is_ascii_hexdigit()))
+        .then_some((Some(tag), pid))
 }
 
 #[cfg(unix)]
