@@ -227,6 +227,35 @@ fn thousands_of_threads_are_capped_with_a_note() {
     assert!(quiet.is_empty(), "{quiet}");
 }
 
+/// A replaced output keeps its mode (a 0600 file came back 0644), and a read-only output
+/// is refused before the work, unchanged (it was replaced; issue 31 item 6).
+#[cfg(unix)]
+#[test]
+fn replaced_outputs_keep_their_mode_and_read_only_ones_are_refused() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    let out = dir.path().join("out.json");
+    let run = || {
+        probecut(
+            &["extract", "p.1001.exr", "-n", "4", "-o", "out.json"],
+            dir.path(),
+        )
+    };
+    assert_eq!(code(&run()), Some(0));
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o600)).unwrap();
+    assert_eq!(code(&run()), Some(0));
+    assert_eq!(mode(&out), 0o600);
+    std::fs::write(&out, b"keep me").unwrap();
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o444)).unwrap();
+    let o = run();
+    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("read-only"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out).unwrap(), b"keep me");
+    assert_eq!(mode(&out), 0o444);
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.

@@ -39,7 +39,20 @@ pub fn check_output<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path
     check_writable(output)
 }
 
-/// Refuses an output whose directory cannot take a new file.
+/// The refusal of an existing output file `target` (`output` as given) that no one may
+/// write: replacing it would undo what its owner asked for.
+fn read_only(output: &Path, target: &Path) -> Option<Error> {
+    let m = std::fs::metadata(target)
+        .ok()
+        .filter(std::fs::Metadata::is_file)?;
+    m.permissions().readonly().then(|| Error::Output {
+        path: output.to_path_buf(),
+        message: "is read-only; make it writable (chmod u+w) or give another -o".into(),
+    })
+}
+
+/// Refuses an output whose directory cannot take a new file, or an existing output that
+/// is read-only.
 fn check_writable(output: &Path) -> Result<()> {
     if output.as_os_str() == "-"
         || std::fs::metadata(output).is_ok_and(|m| !m.is_file() && !m.is_dir())
@@ -52,6 +65,9 @@ fn check_writable(output: &Path) -> Result<()> {
             path: output.to_path_buf(),
             message: "is a directory; give a file name".into(),
         });
+    }
+    if let Some(e) = read_only(output, &target) {
+        return Err(e);
     }
     let dir = match target.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
@@ -105,6 +121,8 @@ fn check_not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Pa
 /// flushed to disk and renamed over `path` only once complete, so a killed run never
 /// leaves a half-written file. On any error the temporary file is removed.
 ///
+/// An existing output keeps its permissions; a read-only one is refused.
+///
 /// What is not a regular file is written as it is: `-` is stdout; an existing device or
 /// FIFO (`/dev/null`, `/dev/stdout`, a pipe) is opened and written directly, never
 /// replaced; a symlink is followed and its target replaced atomically, so the link stays.
@@ -151,6 +169,14 @@ pub fn write_atomic(
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .unwrap_or_default();
+    if let Some(e) = read_only(path, path) {
+        return Err(e);
+    }
+    // A replaced output keeps its mode (a 0600 file stays 0600).
+    let mode = std::fs::metadata(path)
+        .ok()
+        .filter(std::fs::Metadata::is_file)
+        .map(|m| m.permissions());
     remove_stale_temporaries(dir);
     let tmp = dir.join(format!(
         ".{name}.probecut-{}-{}-{}.tmp",
@@ -163,6 +189,9 @@ pub fn write_atomic(
         let mut buf = std::io::BufWriter::new(file);
         write(&mut buf)?;
         let file = buf.into_inner().map_err(|e| e.into_error())?;
+        if let Some(mode) = mode {
+            file.set_permissions(mode)?;
+        }
         file.sync_all()?;
         std::fs::rename(&tmp, path)
     })();
