@@ -970,7 +970,8 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
             let (t, page) = (format!("{file}.t.json"), format!("{file}.html"));
             run(&["track", file, "-o", &t]);
             run(&["report", &t, "--frames", &pattern, "-q", "-o", &page]);
-            let report = probecut::report::Report::load(&dir.path().join("report.json")).unwrap();
+            let json = format!("{file}.report.json");
+            let report = probecut::report::Report::load(&dir.path().join(json)).unwrap();
             report
                 .pairs
                 .iter()

@@ -514,7 +514,7 @@ fn lights_files_that_lie_are_refused() {
 #[test]
 fn option_values_are_checked_with_plain_messages() {
     let dir = tracked_pair("t.json");
-    let o = probecut(&["report", "t.json", "-o", "r.html"], dir.path());
+    let o = probecut(&["report", "t.json", "-o", "report.html"], dir.path());
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
     let cases: [(&[&str], &str); 9] = [
         (

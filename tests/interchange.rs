@@ -89,7 +89,8 @@ fn report_to_an_html_name_writes_that_page_and_its_json_beside_it() {
     assert!(page.is_file(), "r.html is not a file");
     let html = std::fs::read_to_string(&page).unwrap();
     assert!(html.contains("<html"), "{html:.80}");
-    assert!(dir.path().join("report.json").is_file());
+    assert!(dir.path().join("r.report.json").is_file());
+    assert!(!dir.path().join("report.json").exists());
     // The lights file beside a page of the same stem is left alone.
     let page = dir.path().join("t.html");
     ok(&probecut(&["report", path(&t), "-o", path(&page)]));

@@ -521,7 +521,7 @@ fn the_report_states_the_cut_and_shows_worst_pairs_and_brightest_tracks() {
         "-o",
         &s("r.html"),
     ]);
-    let r = probecut::report::Report::load(&dir.path().join("report.json")).unwrap();
+    let r = probecut::report::Report::load(&dir.path().join("r.report.json")).unwrap();
     assert_eq!(r.settings.cut, "coherent");
     assert_eq!(r.settings.split, probecut::cut::Split::Variance);
     assert_eq!(r.settings.warmup, Some(2));

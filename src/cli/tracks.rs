@@ -40,7 +40,7 @@ pub(crate) struct ReportArgs {
     #[command(flatten)]
     pub(crate) sources: SourceArgs,
     /// Output: a directory for report.html and report.json, or a page `NAME.html` (with
-    /// report.json beside it)
+    /// NAME.report.json beside it)
     #[arg(short = 'o', long, default_value = "report")]
     pub(crate) output: PathBuf,
 }
@@ -67,8 +67,8 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         measures,
         probecut::report::timelines(&tracked),
     );
-    let page = report.save(&args.output)?;
-    eprintln!("probecut: wrote {}", page.display());
+    let (page, json) = report.save(&args.output)?;
+    eprintln!("probecut: wrote {} and {}", page.display(), json.display());
     Ok(ExitCode::SUCCESS)
 }
 

@@ -143,16 +143,26 @@ impl Report {
     }
 
     /// Where [`Report::save`] writes for `-o out`: `out` ending in `.html` is the page
-    /// itself, with report.json beside it (never the page's own stem, which could be the
-    /// lights file: `tracks.html` beside `tracks.json`); anything else is a directory that
-    /// gets report.html and report.json. Returns (html, json).
+    /// itself, with `NAME.report.json` beside it for `NAME.html` (`report.json` for
+    /// `report.html`): never a name another page or a baseline may hold (a fixed
+    /// `report.json` beside `new.html` replaced it), nor the page's own stem, which could be
+    /// the lights file (`tracks.html` beside `tracks.json`). Anything else is a directory
+    /// that gets report.html and report.json. Returns (html, json).
     #[must_use]
     pub fn paths(out: &Path) -> (PathBuf, PathBuf) {
         let is_html = out
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("html") || e.eq_ignore_ascii_case("htm"));
         if is_html {
-            (out.to_path_buf(), out.with_file_name("report.json"))
+            let stem = out
+                .file_stem()
+                .map_or_else(|| "report".into(), |s| s.to_string_lossy().into_owned());
+            let json = if stem == "report" {
+                "report.json".to_string()
+            } else {
+                format!("{stem}.report.json")
+            };
+            (out.to_path_buf(), out.with_file_name(json))
         } else {
             (out.join("report.html"), out.join("report.json"))
         }
@@ -175,12 +185,12 @@ impl Report {
     }
 
     /// Writes the page and the JSON where [`Report::paths`] says (a directory is created if
-    /// needed), each atomically. Returns the page's path.
+    /// needed), each atomically. Returns (the page's path, the JSON's).
     ///
     /// # Errors
     ///
     /// The directory cannot be created or a file cannot be written.
-    pub fn save(&self, out: &Path) -> Result<PathBuf> {
+    pub fn save(&self, out: &Path) -> Result<(PathBuf, PathBuf)> {
         let (html_path, json_path) = Self::make_dir(out)?;
         crate::io::write_atomic(&json_path, |out| {
             serde_json::to_writer_pretty(&mut *out, self)?;
@@ -188,7 +198,7 @@ impl Report {
         })?;
         let page = html::render(self);
         crate::io::write_atomic(&html_path, |out| out.write_all(page.as_bytes()))?;
-        Ok(html_path)
+        Ok((html_path, json_path))
     }
 
     /// Reads a report.json, checking its schema name.
