@@ -256,6 +256,43 @@ fn replaced_outputs_keep_their_mode_and_read_only_ones_are_refused() {
     assert_eq!(mode(&out), 0o444);
 }
 
+/// `--warmup K` on explicit files finds no frames before them: it says so and cuts cold,
+/// where it did nothing silently (issue 31 item 17); with a pattern it warms up quietly.
+#[test]
+fn warmup_without_earlier_frames_says_so() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1004, 1005, 1006]);
+    let files = [
+        "extract",
+        "p.1005.exr",
+        "p.1006.exr",
+        "--warmup",
+        "3",
+        "-q",
+        "-o",
+        "a.json",
+    ];
+    let o = probecut(&files, dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--warmup 3: no frame before 1005"),
+        "{}",
+        stderr(&o)
+    );
+    let pattern = [
+        "extract",
+        "p.####.exr",
+        "--frames",
+        "1005-1006",
+        "--warmup",
+        "3",
+        "-q",
+    ];
+    let o = probecut(&[&pattern[..], &["-o", "b.json"]].concat(), dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.

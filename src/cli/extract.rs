@@ -138,9 +138,17 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
                     step: 1,
                 }],
             };
-            sequence::resolve(&args.inputs, Some(&before))
+            let found = sequence::resolve(&args.inputs, Some(&before))
                 .map(|r| r.frames)
-                .unwrap_or_default()
+                .unwrap_or_default();
+            if found.is_empty() {
+                eprintln!(
+                    "probecut: --warmup {k}: no frame before {} among the inputs (give a \
+                     pattern or a directory, not files, for warm-up frames); cutting cold",
+                    first.frame
+                );
+            }
+            found
         }
     };
     if let Some(out) = &args.out.output {
