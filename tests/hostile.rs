@@ -293,6 +293,40 @@ fn warmup_without_earlier_frames_says_so() {
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
 }
 
+/// An unattainable `--max-error` says so (issue 31 item 16): with one light at most, the
+/// sunrise probe cannot get within 0.5%, and stderr names the frames, the worst error and
+/// the fix; the lights file holds each frame's estimate. A bound that is met says nothing.
+#[test]
+fn an_unattainable_error_bound_says_so() {
+    let dir = common::tempdir::TempDir::new();
+    let probe = fixture("probes/sunrise.exr");
+    let p = probe.to_str().unwrap();
+    let tight = [
+        "extract",
+        p,
+        "--max-error",
+        "0.5%",
+        "--max-lights",
+        "1",
+        "-q",
+        "-o",
+        "a.json",
+    ];
+    let o = probecut(&tight, dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("1 of 1 frames miss --max-error 0.500%"),
+        "{err}"
+    );
+    let file = LightsFile::load(&dir.path().join("a.json")).unwrap();
+    assert!(file.frames[0].error_estimate.unwrap() > 0.005);
+    let met = ["extract", p, "--max-error", "2%", "-q", "-o", "b.json"];
+    let o = probecut(&met, dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.

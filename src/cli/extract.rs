@@ -114,6 +114,30 @@ fn capped_threads(n: usize) -> usize {
     n.min(most)
 }
 
+/// Says on stderr which frames' estimated error is above `--max-error` (they hit
+/// `--max-lights`, or have no more pixels with energy): the bound was not reached there.
+/// Each frame's `error_estimate` in the lights file holds the figure.
+fn warn_missed_bound(file: &probecut::LightsFile, bound: f64, max_lights: usize) {
+    let missed: Vec<(i64, f64)> = file
+        .frames
+        .iter()
+        .filter_map(|f| Some((f.frame, f.error_estimate?)))
+        .filter(|&(_, e)| e > bound)
+        .collect();
+    let Some(&(frame, worst)) = missed.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
+        return;
+    };
+    eprintln!(
+        "probecut: warning: {} of {} frames miss --max-error {:.3}% (at most {max_lights} \
+         lights): the worst, frame {frame}, is at {:.3}%; raise --max-lights or the bound \
+         (each frame's error_estimate is in the output)",
+        missed.len(),
+        file.frames.len(),
+        100.0 * bound,
+        100.0 * worst
+    );
+}
+
 pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let format = args.out.format()?;
     let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
@@ -232,6 +256,9 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let file = pipeline::extract(&frames, &options, &|| pb.inc(1));
     pb.finish_and_clear();
     let mut file = file?;
+    if let Some(bound) = options.budget.max_error {
+        warn_missed_bound(&file, bound, options.budget.max_lights);
+    }
     let usda_needs_tracks = matches!(format, OutputFormat::Usda(_)) && file.frames.len() > 1;
     if usda_needs_tracks && !(args.track || args.smooth) {
         eprintln!("probecut: --format usda on a sequence: tracking the lights (one DistantLight per track)");
