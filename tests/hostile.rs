@@ -327,6 +327,33 @@ fn an_unattainable_error_bound_says_so() {
     assert!(stderr(&o).is_empty(), "{}", stderr(&o));
 }
 
+/// Files named one by one with a `--frames` range: the range's frames without a file are
+/// missing (exit 1, counted in the file), as with a pattern; before, 1003–1005 of
+/// `p.1001.exr p.1002.exr --frames 1001-1005` went uncounted with exit 0 (issue 31 item 12).
+#[test]
+fn explicit_files_with_a_range_count_the_missing_frames() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001, 1002]);
+    let args = [
+        "extract",
+        "p.1001.exr",
+        "p.1002.exr",
+        "--frames",
+        "1001-1005",
+        "-q",
+    ];
+    let o = probecut(&[&args[..], &["-o", "a.json"]].concat(), dir.path());
+    assert_eq!(code(&o), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("3 frames (1003, 1004, 1005)"),
+        "{}",
+        stderr(&o)
+    );
+    let file = LightsFile::load(&dir.path().join("a.json")).unwrap();
+    assert_eq!(file.frames.len(), 2);
+    assert_eq!(file.missing.count, 3);
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.

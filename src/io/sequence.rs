@@ -404,10 +404,7 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> 
             None if Path::new(one).is_dir() => {
                 from_pattern(&directory_pattern(Path::new(one))?, range)?
             }
-            None => Resolved {
-                frames: from_files(inputs, range)?,
-                missing: Missing::default(),
-            },
+            None => from_files(inputs, range)?,
         },
         many => {
             for i in many {
@@ -417,10 +414,7 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> 
                     )));
                 }
             }
-            Resolved {
-                frames: from_files(many, range)?,
-                missing: Missing::default(),
-            }
+            from_files(many, range)?
         }
     };
     if resolved.frames.is_empty() {
@@ -454,23 +448,29 @@ fn from_pattern(p: &Pattern, range: Option<&FrameSet>) -> Result<Resolved> {
             summary(&p.dir)
         )));
     }
+    Ok(within(on_disk, range))
+}
+
+/// The frames of `found` (in frame order) that `range` names, and the range's frames that
+/// none of them is (missing); all of `found` without a range.
+fn within(found: Vec<FrameSource>, range: Option<&FrameSet>) -> Resolved {
     let Some(range) = range else {
-        return Ok(Resolved {
-            frames: on_disk,
+        return Resolved {
+            frames: found,
             missing: Missing::default(),
-        });
+        };
     };
     // Both are in frame order: walk them together.
     let mut resolved = Resolved::default();
-    let mut disk = on_disk.into_iter().peekable();
+    let mut found = found.into_iter().peekable();
     for frame in range.iter() {
-        while disk.next_if(|f| f.frame < frame).is_some() {}
-        match disk.next_if(|f| f.frame == frame) {
-            Some(found) => resolved.frames.push(found),
+        while found.next_if(|f| f.frame < frame).is_some() {}
+        match found.next_if(|f| f.frame == frame) {
+            Some(f) => resolved.frames.push(f),
             None => resolved.missing.add(frame),
         }
     }
-    Ok(resolved)
+    resolved
 }
 
 /// What a directory holds, for an error message: its numbered sequences as patterns with
@@ -588,7 +588,10 @@ fn last_digit_run(name: &str) -> Option<(usize, usize)> {
     Some((start, end))
 }
 
-fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSource>> {
+/// Files named one by one, numbered by their names' last run of digits (by their order
+/// when those are not distinct); with a range, the range's frames without a file among
+/// them are missing, as for a pattern.
+fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Resolved> {
     let numbers: Option<Vec<i64>> = files
         .iter()
         .map(|f| {
@@ -614,10 +617,7 @@ fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Vec<FrameSou
         })
         .collect();
     frames.sort_by_key(|f| f.frame);
-    if let Some(r) = range {
-        frames.retain(|f| r.contains(f.frame));
-    }
-    Ok(frames)
+    Ok(within(frames, range))
 }
 
 /// Frame numbers between the first and last of `frames` that are absent, assuming the
