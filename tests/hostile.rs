@@ -354,6 +354,42 @@ fn explicit_files_with_a_range_count_the_missing_frames() {
     assert_eq!(file.missing.count, 3);
 }
 
+/// Negative values reach each option's own check (clap advised "use '-- -2'", which
+/// failed too; issue 31 item 21), written either way (`--fps -24`, `--fps=-24`).
+#[test]
+fn negative_values_get_the_options_own_message() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    let cases: [(&[&str], &str); 7] = [
+        (
+            &["--fps", "-24", "-o", "x.usda"],
+            "--fps -24: give a positive",
+        ),
+        (&["--fps=-24", "-o", "x.usda"], "--fps -24: give a positive"),
+        (&["--refine", "-1"], "from 0 to 1000"),
+        (&["--warmup", "-3"], "from 0 to 1000000"),
+        (
+            &["--max-error", "-1%"],
+            "--max-error \"-1%\": give a percentage",
+        ),
+        (
+            &["--min-share", "-1%"],
+            "--min-share \"-1%\": give a percentage",
+        ),
+        (&["--luminance-weights", "-1,2,1"], "give three numbers ≥ 0"),
+    ];
+    for (extra, want) in cases {
+        let o = probecut(
+            &[&["extract", "p.1001.exr", "-q"][..], extra].concat(),
+            dir.path(),
+        );
+        let err = stderr(&o);
+        assert_eq!(code(&o), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: {err}");
+        assert!(!err.contains("use '-- "), "{extra:?}: {err}");
+    }
+}
+
 /// Wide --frames ranges cost only the files that exist: a million-frame range over three
 /// files writes three frames and a count of the missing ones, with a few numbers, and one
 /// line on stderr, not a million. Absurd ranges are refused.

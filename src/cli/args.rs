@@ -33,7 +33,7 @@ pub(crate) struct PictureInputs {
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
     pub(crate) place: PlaceArg,
     /// Refine the cut with up to K Lloyd iterations (each light to its cell's energy centroid)
-    #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
+    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = refine_count)]
     pub(crate) refine: usize,
     #[command(flatten)]
     pub(crate) read: ReadArgs,
@@ -123,7 +123,7 @@ pub(crate) struct ReadArgs {
     pub(crate) primaries: Option<PrimariesArg>,
     /// Luminance weights R,G,B, overriding the primaries [default: from the EXR
     /// chromaticities, else the paper's 0.2125,0.7154,0.0721]
-    #[arg(long, value_name = "R,G,B")]
+    #[arg(long, value_name = "R,G,B", allow_hyphen_values = true)]
     pub(crate) luminance_weights: Option<String>,
     /// Memory budget for the frames in flight (e.g. 8G, 512M). A frame whose decoded
     /// pixels and tables would not fit fails alone, before it is decoded; frames that fit
@@ -213,7 +213,7 @@ pub(crate) struct OutputArgs {
     #[arg(long, value_enum)]
     pub(crate) format: Option<FormatArg>,
     /// Frames per second of a USD layer (timeCodesPerSecond and framesPerSecond)
-    #[arg(long, default_value_t = 24.0)]
+    #[arg(long, default_value_t = 24.0, allow_negative_numbers = true)]
     pub(crate) fps: f64,
 }
 
@@ -378,6 +378,11 @@ pub(crate) fn whole(text: &str, low: u64, high: u64) -> Result<u64, String> {
 }
 
 /// Lloyd iterations: 0 to 1000.
+/// Warm-up frames: 0 to 1000000.
+pub(crate) fn warmup_count(text: &str) -> Result<usize, String> {
+    whole(text, 0, 1_000_000).map(|n| n as usize)
+}
+
 pub(crate) fn refine_count(text: &str) -> Result<usize, String> {
     whole(text, 0, 1000).map(|n| n as usize)
 }

@@ -26,7 +26,7 @@ pub(crate) struct EvalArgs {
     )]
     pub(crate) methods: Vec<String>,
     /// Add the variance cut refined by up to K Lloyd iterations (method variance-refined)
-    #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
+    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = refine_count)]
     pub(crate) refine: usize,
     /// Timed runs per measurement (the median is reported)
     #[arg(long, default_value_t = 7, allow_negative_numbers = true, value_parser = small_count)]

@@ -31,13 +31,13 @@ pub(crate) struct ExtractArgs {
     pub(crate) split: Option<SplitArg>,
     /// Refine each frame's cut with up to K Lloyd iterations (each light moved to the energy
     /// centroid of the pixels nearest it), kept where it lowers the error; per-frame cuts only
-    #[arg(long, value_name = "K", default_value_t = 0, value_parser = refine_count)]
+    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = refine_count)]
     pub(crate) refine: usize,
     /// Per frame, the fewest lights whose diffuse RMS error is at most this (1% or 0.01);
     /// --lights is then ignored. On a coherent variance cut (a sequence's default) the
     /// count follows the lighting without popping: a light is born by splitting one region, and dies by
     /// merging two only when the frame meets 0.8 × the bound without it
-    #[arg(long, value_name = "ERROR")]
+    #[arg(long, value_name = "ERROR", allow_hyphen_values = true)]
     pub(crate) max_error: Option<String>,
     /// The most lights --max-error may use per frame
     #[arg(long, default_value_t = 1024, allow_negative_numbers = true, value_parser = count)]
@@ -45,7 +45,7 @@ pub(crate) struct ExtractArgs {
     /// No light holds less than this share of its frame's energy (0.1% or 0.001): such
     /// lights merge into their nearest neighbour. On a coherent cut the tree keeps every
     /// region, and a light merged away in the last frame needs 1.25× the share to return
-    #[arg(long, value_name = "SHARE")]
+    #[arg(long, value_name = "SHARE", allow_hyphen_values = true)]
     pub(crate) min_share: Option<String>,
     #[command(flatten)]
     pub(crate) out: OutputArgs,
@@ -79,7 +79,7 @@ pub(crate) struct ExtractArgs {
     pub(crate) independent: bool,
     /// Cut the K frames before the first (by frame number, those that exist) without
     /// writing them, so that a coherent chunk of a farm job starts from a settled tree
-    #[arg(long, value_name = "K", default_value_t = 0)]
+    #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = warmup_count)]
     pub(crate) warmup: usize,
     /// Also give every light a track id (as `probecut track`)
     #[arg(long)]
