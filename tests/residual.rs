@@ -183,3 +183,54 @@ fn residual_refusals_say_why() {
         assert!(!out.exists());
     }
 }
+
+/// Farm chunks cut into `parts/` with `--residual dome`, merged into the directory above,
+/// then tracked into another directory: every frame's dome still names its image, from
+/// where each file is written (the names are rebased, not copied).
+#[test]
+fn merged_and_tracked_files_still_find_their_domes() {
+    let dir = TempDir::new();
+    let d = dir.path();
+    std::fs::create_dir_all(d.join("parts")).unwrap();
+    std::fs::create_dir_all(d.join("out")).unwrap();
+    let pattern = common::fixture("sun/sun.####.exr");
+    let pattern = pattern.to_str().unwrap();
+    for (frames, out) in [("1001-1002", "parts/a.json"), ("1003-1004", "parts/b.json")] {
+        let out = d.join(out);
+        ok(&common::extract_residual(
+            pattern,
+            "dome",
+            out.to_str().unwrap(),
+            &["--frames", frames],
+        ));
+    }
+    let s = |p: &str| d.join(p).to_str().unwrap().to_string();
+    ok(&probecut(&[
+        "merge",
+        &s("parts/a.json"),
+        &s("parts/b.json"),
+        "-o",
+        &s("shot.json"),
+    ]));
+    ok(&probecut(&[
+        "track",
+        &s("shot.json"),
+        "-o",
+        &s("out/tracks.json"),
+    ]));
+    for (file, base) in [
+        ("shot.json", d.to_path_buf()),
+        ("out/tracks.json", d.join("out")),
+    ] {
+        let f = LightsFile::load(&d.join(file)).unwrap();
+        assert_eq!(f.frames.len(), 4);
+        for fr in &f.frames {
+            let dome = fr.residual.as_ref().and_then(|r| r.dome.as_ref()).unwrap();
+            assert!(
+                base.join(dome).is_file(),
+                "{file}: frame {}: {dome}",
+                fr.frame
+            );
+        }
+    }
+}

@@ -21,6 +21,21 @@ pub(crate) struct TrackArgs {
     pub(crate) out: OutputArgs,
 }
 
+/// The residual domes of the file read from `input`, named from where `output` goes
+/// (stdout: the current directory).
+fn rebase(file: &mut LightsFile, input: &std::path::Path, output: Option<&std::path::Path>) {
+    let dir = |p: &std::path::Path| {
+        p.parent()
+            .filter(|d| !d.as_os_str().is_empty())
+            .unwrap_or(std::path::Path::new("."))
+            .to_path_buf()
+    };
+    let to = output
+        .filter(|o| o.as_os_str() != "-")
+        .map_or_else(|| std::path::PathBuf::from("."), dir);
+    file.rebase_residuals(&dir(input), &to);
+}
+
 pub(crate) fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
     let settings = args.matching.settings()?;
     if let Some(out) = &args.out.output {
@@ -29,6 +44,7 @@ pub(crate) fn track(args: TrackArgs) -> Result<ExitCode, probecut::Error> {
     let mut file = LightsFile::load(&args.lights)?;
     let format = args.out.format()?;
     pipeline::track(&mut file, &settings)?;
+    rebase(&mut file, &args.lights, args.out.output.as_deref());
     file.save(args.out.output.as_deref(), format)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -135,6 +151,7 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
             eprintln!("{name:<24} {:>12} {:>12}", f(b), f(a));
         }
     }
+    rebase(&mut file, &args.tracks, args.out.output.as_deref());
     file.save(args.out.output.as_deref(), format)?;
     Ok(ExitCode::SUCCESS)
 }
@@ -257,7 +274,12 @@ pub(crate) fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
     let files = args
         .parts
         .iter()
-        .map(|p| LightsFile::load(p).map(|f| (p.clone(), f)))
+        .map(|p| {
+            LightsFile::load(p).map(|mut f| {
+                rebase(&mut f, p, args.out.output.as_deref());
+                (p.clone(), f)
+            })
+        })
         .collect::<Result<Vec<_>, _>>()?;
     if files.iter().any(|(_, f)| f.tracking.is_some()) {
         eprintln!(

@@ -449,6 +449,51 @@ pub fn later_chunks_warmup(files: &[(PathBuf, LightsFile)]) -> Option<usize> {
         .filter(|&m| m != usize::MAX)
 }
 
+/// `path` (relative to the current directory, or absolute) relative to directory `dir`,
+/// through `..` where they part; None when either cannot be resolved (a directory that
+/// does not exist) or they share no root.
+#[must_use]
+pub fn relative_to(path: &Path, dir: &Path) -> Option<PathBuf> {
+    let absolute = |p: &Path| -> Option<PathBuf> {
+        let p = if p.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            p
+        };
+        p.canonicalize().ok()
+    };
+    let (file, name) = (path.parent()?, path.file_name()?);
+    let (from, to) = (absolute(file)?.join(name), absolute(dir)?);
+    let (a, b): (Vec<_>, Vec<_>) = (from.components().collect(), to.components().collect());
+    let common = a.iter().zip(&b).take_while(|(x, y)| x == y).count();
+    if common == 0 {
+        return None;
+    }
+    let mut out = PathBuf::new();
+    for _ in common..b.len() {
+        out.push("..");
+    }
+    for c in &a[common..] {
+        out.push(c);
+    }
+    Some(out)
+}
+
+impl LightsFile {
+    /// Renames the residual domes of a file read from directory `from` so that they resolve
+    /// from directory `to`, where it is written (`track`, `smooth` and `merge` may write
+    /// elsewhere than the file they read). A dome that cannot be resolved is left as named.
+    pub fn rebase_residuals(&mut self, from: &Path, to: &Path) {
+        for f in &mut self.frames {
+            if let Some(dome) = f.residual.as_mut().and_then(|r| r.dome.as_mut()) {
+                if let Some(p) = relative_to(&from.join(&*dome), to) {
+                    *dome = p.to_string_lossy().into_owned();
+                }
+            }
+        }
+    }
+}
+
 /// Joins lights files of disjoint frame ranges (cut on several machines) into one, in frame
 /// order. Refuses different settings and any frame (cut or failed) in two files. Track ids
 /// and smoothing are dropped, because ids of separate files are unrelated: track the

@@ -177,10 +177,16 @@ pub fn write_usda(
 /// The residual of `extract --residual dome` as a DomeLight: its lat-long image, frame by
 /// frame, at intensity 1 and exposure 0 (the image's own radiance), with no transform (a
 /// DomeLight's lat-long follows the OpenEXR convention in a Y-up stage, as the lights do).
-/// The images are named relative to the lights file, so the layer must sit beside it (as
-/// `extract -o` writes both).
+/// The images are named relative to the layer (as the lights file names them from where
+/// it is written).
 fn write_dome(out: &mut dyn Write, domes: &[(i64, &str)], animated: bool) -> std::io::Result<()> {
-    let asset = |name: &str| format!("@./{name}@");
+    let asset = |name: &str| {
+        if name.starts_with("../") || name.starts_with('/') {
+            format!("@{name}@")
+        } else {
+            format!("@./{name}@")
+        }
+    };
     writeln!(out, "    def DomeLight \"residual\"")?;
     writeln!(out, "    {{")?;
     if animated {
