@@ -942,3 +942,33 @@ fn report_sees_an_energy_handover_and_check_fails_on_it() {
     );
     assert_eq!(worse.status.code(), Some(1));
 }
+
+/// Every command takes `-q`/`--quiet` (wrappers add it to every call): with it, a run that
+/// succeeds prints no notes on stderr, only what it measures (`render`'s errors).
+#[test]
+fn every_command_takes_quiet() {
+    let dir = common::tempdir::TempDir::new();
+    let d = dir.path();
+    let probe = common::fixture("probes/sunrise.exr");
+    let p = probe.to_str().unwrap();
+    let run = |args: &[&str]| {
+        let o = probecut(args, d);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        stderr(&o)
+    };
+    for args in [
+        &["extract", p, "-n", "4", "-q", "-o", "a.json"][..],
+        &["track", "a.json", "-q", "-o", "t.json"],
+        &["merge", "t.json", "-q", "-o", "m.json"],
+        &["smooth", "t.json", "-q", "-o", "s.json"],
+        &["report", "t.json", "-q", "-o", "rep"],
+        &["check", "rep/report.json", "--max-jitter", "100", "-q"],
+        &["eval", p, "--lights", "4", "-q", "-o", "ev"],
+        &["preview", p, "-n", "4", "-q", "-o", "p.png"],
+    ] {
+        let err = run(args);
+        assert!(err.is_empty(), "{args:?}: {err}");
+    }
+    let err = run(&["render", p, "--lights", "4", "-q", "-o", "r.png"]);
+    assert!(err.lines().all(|l| l.contains("diffuse RMS")), "{err}");
+}

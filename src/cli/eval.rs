@@ -42,6 +42,9 @@ pub(crate) struct EvalArgs {
     /// NaN and infinite pixels: refuse the frame, or count them as black
     #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
     pub(crate) nonfinite: NonFiniteArg,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
 }
 
 pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
@@ -90,7 +93,9 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_else(|| source.path.display().to_string());
-        eprintln!("probecut eval: {name}");
+        if !args.quiet {
+            eprintln!("probecut eval: {name}");
+        }
         let (loaded, decode_ms) =
             pipeline::timed_load(source, &read, nonfinite(args.nonfinite), settings.repeats)?;
         rows.extend(probecut::eval::evaluate(
@@ -101,6 +106,8 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         ));
     }
     probecut::report::eval_outputs::save(&rows, &args.output)?;
-    eprintln!("probecut: wrote {}", args.output.join("eval.md").display());
+    if !args.quiet {
+        eprintln!("probecut: wrote {}", args.output.join("eval.md").display());
+    }
     Ok(ExitCode::SUCCESS)
 }

@@ -31,6 +31,9 @@ pub(crate) struct PreviewArgs {
     /// Output PNG for one frame; a directory for several (preview.FRAME.png)
     #[arg(short = 'o', long, default_value = "preview.png")]
     pub(crate) output: PathBuf,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
 }
 
 #[derive(clap::Args)]
@@ -46,6 +49,9 @@ pub(crate) struct RenderArgs {
     /// Output PNG for one frame; a directory for several (render.FRAME.png)
     #[arg(short = 'o', long, default_value = "render.png")]
     pub(crate) output: PathBuf,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
 }
 
 /// Where each frame's picture goes: `output` itself for one frame, `output/NAME.FRAME.png`
@@ -85,6 +91,7 @@ pub(crate) fn pictures(
     source: &PictureInputs,
     output: &std::path::Path,
     name: &str,
+    quiet: bool,
     mut draw: impl FnMut(
         &sequence::FrameSource,
         &pipeline::LoadedFrame,
@@ -101,6 +108,7 @@ pub(crate) fn pictures(
         let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))
             .and_then(|loaded| draw(f, &loaded, path));
         match result {
+            Ok(()) if quiet => {}
             Ok(()) => eprintln!("probecut: wrote {}", path.display()),
             Err(e) if frames.len() == 1 && resolved.missing.is_empty() => return Err(e),
             Err(e) => errors.push((f.frame, with_hint(&e.to_string(), e.remedy()))),
@@ -136,49 +144,55 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
         None => args.source.refine > 0,
     };
     let mut workspace = probecut::cut::Workspace::default();
-    pictures(&args.source, &args.output, "preview", |f, loaded, path| {
-        let (lights, ids) = match &tracks {
-            Some(file) => {
-                let record = file
-                    .frames
-                    .iter()
-                    .find(|r| r.frame == f.frame)
-                    .ok_or_else(|| {
-                        probecut::Error::Sequence(format!(
-                            "frame {} is not in {}",
-                            f.frame,
-                            args.tracks
-                                .as_deref()
-                                .map(|p| p.display().to_string())
-                                .unwrap_or_default()
-                        ))
-                    })?;
-                record.check_source(&f.path, &loaded.probe)?;
-                let lights: Vec<_> = record
-                    .lights
-                    .iter()
-                    .map(|l| l.light(record.width, record.height))
-                    .collect();
-                let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
-                (lights, ids)
-            }
-            None => {
-                let cut = workspace.cut(&loaded.probe, &settings).lights;
-                (
-                    refine_no_worse(&loaded.probe, cut, args.source.refine),
-                    None,
-                )
-            }
-        };
-        let picture = PreviewSettings {
-            width: args.width.unwrap_or((loaded.probe.width() as u32).max(512)),
-            exposure: args.exposure.map(|ev| 2f64.powf(ev)),
-            axes: args.axes,
-            cells: refine_cells,
-        };
-        let (img, _) = preview(&loaded.probe, &lights, ids.as_deref(), &picture);
-        probecut::picture::save_png(&img, path)
-    })
+    pictures(
+        &args.source,
+        &args.output,
+        "preview",
+        args.quiet,
+        |f, loaded, path| {
+            let (lights, ids) = match &tracks {
+                Some(file) => {
+                    let record =
+                        file.frames
+                            .iter()
+                            .find(|r| r.frame == f.frame)
+                            .ok_or_else(|| {
+                                probecut::Error::Sequence(format!(
+                                    "frame {} is not in {}",
+                                    f.frame,
+                                    args.tracks
+                                        .as_deref()
+                                        .map(|p| p.display().to_string())
+                                        .unwrap_or_default()
+                                ))
+                            })?;
+                    record.check_source(&f.path, &loaded.probe)?;
+                    let lights: Vec<_> = record
+                        .lights
+                        .iter()
+                        .map(|l| l.light(record.width, record.height))
+                        .collect();
+                    let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
+                    (lights, ids)
+                }
+                None => {
+                    let cut = workspace.cut(&loaded.probe, &settings).lights;
+                    (
+                        refine_no_worse(&loaded.probe, cut, args.source.refine),
+                        None,
+                    )
+                }
+            };
+            let picture = PreviewSettings {
+                width: args.width.unwrap_or((loaded.probe.width() as u32).max(512)),
+                exposure: args.exposure.map(|ev| 2f64.powf(ev)),
+                axes: args.axes,
+                cells: refine_cells,
+            };
+            let (img, _) = preview(&loaded.probe, &lights, ids.as_deref(), &picture);
+            probecut::picture::save_png(&img, path)
+        },
+    )
 }
 
 pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
@@ -202,26 +216,32 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
         .map(|&n| cut_settings(n, args.source.place, args.source.split))
         .collect::<Result<_, _>>()?;
     let mut workspace = probecut::cut::Workspace::default();
-    pictures(&args.source, &args.output, "render", |_, loaded, path| {
-        let sets: Vec<(usize, Vec<probecut::cut::Light>)> = settings
-            .iter()
-            .map(|s| {
-                let cut = workspace.cut(&loaded.probe, s).lights;
-                (
-                    s.lights,
-                    refine_no_worse(&loaded.probe, cut, args.source.refine),
-                )
-            })
-            .collect();
-        let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
-        for e in &errors {
-            eprintln!(
-                "probecut: {} lights: diffuse RMS {:.3}%, glossy RMS {:.2}%",
-                e.lights,
-                e.diffuse_rms * 100.0,
-                e.glossy_rms * 100.0
-            );
-        }
-        probecut::picture::save_png(&img, path)
-    })
+    pictures(
+        &args.source,
+        &args.output,
+        "render",
+        args.quiet,
+        |_, loaded, path| {
+            let sets: Vec<(usize, Vec<probecut::cut::Light>)> = settings
+                .iter()
+                .map(|s| {
+                    let cut = workspace.cut(&loaded.probe, s).lights;
+                    (
+                        s.lights,
+                        refine_no_worse(&loaded.probe, cut, args.source.refine),
+                    )
+                })
+                .collect();
+            let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
+            for e in &errors {
+                eprintln!(
+                    "probecut: {} lights: diffuse RMS {:.3}%, glossy RMS {:.2}%",
+                    e.lights,
+                    e.diffuse_rms * 100.0,
+                    e.glossy_rms * 100.0
+                );
+            }
+            probecut::picture::save_png(&img, path)
+        },
+    )
 }

@@ -19,6 +19,9 @@ pub(crate) struct TrackArgs {
     pub(crate) matching: MatchArgs,
     #[command(flatten)]
     pub(crate) out: OutputArgs,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
 }
 
 /// The residual domes of the file read from `input`, named from where `output` goes
@@ -84,7 +87,9 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         probecut::report::timelines(&tracked),
     );
     let (page, json) = report.save(&args.output)?;
-    eprintln!("probecut: wrote {} and {}", page.display(), json.display());
+    if !args.sources.quiet {
+        eprintln!("probecut: wrote {} and {}", page.display(), json.display());
+    }
     Ok(ExitCode::SUCCESS)
 }
 
@@ -195,6 +200,9 @@ pub(crate) struct CheckArgs {
     /// frames, e.g. 0.02
     #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     pub(crate) max_share_step: Option<f64>,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
 }
 
 pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
@@ -264,6 +272,9 @@ pub(crate) struct MergeArgs {
     pub(crate) parts: Vec<PathBuf>,
     #[command(flatten)]
     pub(crate) out: OutputArgs,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
 }
 
 pub(crate) fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
@@ -281,7 +292,7 @@ pub(crate) fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
             })
         })
         .collect::<Result<Vec<_>, _>>()?;
-    if files.iter().any(|(_, f)| f.tracking.is_some()) {
+    if !args.quiet && files.iter().any(|(_, f)| f.tracking.is_some()) {
         eprintln!(
             "probecut: track ids are dropped by merge; run `probecut track` on the merged file"
         );
