@@ -972,3 +972,43 @@ fn every_command_takes_quiet() {
     let err = run(&["render", p, "--lights", "4", "-q", "-o", "r.png"]);
     assert!(err.lines().all(|l| l.contains("diffuse RMS")), "{err}");
 }
+
+/// `report` tracks a lights file without track ids itself (the default matching, as the
+/// USD export does) and says so, where it refused; `smooth` without `--frames` says what
+/// it cannot do, unless `-q`.
+#[test]
+fn report_tracks_an_untracked_file_and_smooth_states_its_caveat() {
+    let dir = common::tempdir::TempDir::new();
+    let d = dir.path();
+    let pattern = fixture("sun/sun.####.exr");
+    let extract = [
+        "extract",
+        pattern.to_str().unwrap(),
+        "--frames",
+        "1001-1004",
+        "-n",
+        "8",
+        "-q",
+        "-o",
+        "u.json",
+    ];
+    assert!(probecut(&extract, d).status.success());
+    let o = probecut(&["report", "u.json", "-o", "rep"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("has no track ids; tracking it"),
+        "{}",
+        stderr(&o)
+    );
+    let report = probecut::report::Report::load(&d.join("rep/report.json")).unwrap();
+    assert!(!report.tracks.is_empty());
+    let o = probecut(&["smooth", "u.json", "-o", "s.json"], d);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("cannot promise anything"),
+        "{}",
+        stderr(&o)
+    );
+    let o = probecut(&["smooth", "u.json", "-q", "-o", "s.json"], d);
+    assert!(!stderr(&o).contains("cannot promise"), "{}", stderr(&o));
+}

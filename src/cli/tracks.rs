@@ -69,12 +69,15 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
     for out in [&page, &json] {
         probecut::io::check_output(out, [args.tracks.as_path()])?;
     }
-    let file = LightsFile::load(&args.tracks)?;
+    let mut file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
-        return Err(probecut::Error::Input {
-            path: args.tracks.clone(),
-            message: "has no track ids; run `probecut track` on it first".into(),
-        });
+        // As the USD export does: the default matching, said on stderr.
+        eprintln!(
+            "probecut: {} has no track ids; tracking it with the default matching (run \
+             `probecut track` to choose the gate)",
+            args.tracks.display()
+        );
+        pipeline::track(&mut file, &MatchSettings::default())?;
     }
     let exact = exact_for(&file, &args.sources)?;
     let tracked = file.tracked_frames();
@@ -132,6 +135,13 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
     // With the source frames, the smoothed directions get each frame's own energy; without
     // them only the file's own lights can be blended.
     let exact = if args.sources.frames.is_empty() {
+        if !args.sources.quiet {
+            eprintln!(
+                "probecut: without --frames only the file's own lights are blended, which \
+                 lowers jitter but cannot promise anything against the true lighting; give \
+                 --frames 'shot/p.####.exr' for energy and positions from each frame"
+            );
+        }
         pipeline::smooth(&mut file, &settings);
         None
     } else {
