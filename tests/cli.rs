@@ -800,11 +800,13 @@ fn merge_joins_disjoint_ranges_and_refuses_overlaps() {
     );
     let settings = probecut(&["merge", "a.json", "d.json", "-o", "x.json"], d);
     assert_eq!(settings.status.code(), Some(2));
+    // The message names the setting that differs and both values, not two JSON blobs.
     assert!(
-        stderr(&settings).contains("settings differ"),
+        stderr(&settings).contains("was cut with other settings than a.json: lights"),
         "{}",
         stderr(&settings)
     );
+    assert!(!stderr(&settings).contains('{'), "{}", stderr(&settings));
     assert!(!d.join("x.json").exists());
 }
 

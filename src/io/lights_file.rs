@@ -449,6 +449,29 @@ pub fn later_chunks_warmup(files: &[(PathBuf, LightsFile)]) -> Option<usize> {
         .filter(|&m| m != usize::MAX)
 }
 
+/// The settings in which `a` and `b` differ, as `name a here, b there` (their recorded
+/// names and values; warm-up aside), comma-separated.
+fn settings_differences(a: &Settings, b: &Settings) -> String {
+    let value = |s: &Settings| serde_json::to_value(s).unwrap_or_default();
+    let (a, b) = (value(a), value(b));
+    let (Some(a), Some(b)) = (a.as_object(), b.as_object()) else {
+        return "their settings differ".into();
+    };
+    let mut keys: Vec<&String> = a
+        .keys()
+        .chain(b.keys())
+        .filter(|k| *k != "warmup")
+        .collect();
+    keys.sort();
+    keys.dedup();
+    let shown = |v: Option<&serde_json::Value>| v.map_or_else(|| "none".into(), |v| v.to_string());
+    keys.into_iter()
+        .filter(|k| a.get(*k) != b.get(*k))
+        .map(|k| format!("{k} {} here, {} there", shown(a.get(k)), shown(b.get(k))))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
 /// `path` (relative to the current directory, or absolute) relative to directory `dir`,
 /// through `..` where they part; None when either cannot be resolved (a directory that
 /// does not exist) or they share no root.
@@ -522,10 +545,9 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
             return Err(Error::Input {
                 path: path.clone(),
                 message: format!(
-                    "settings differ from {}: {} vs {}",
+                    "was cut with other settings than {}: {}; cut every chunk the same way",
                     first_path.display(),
-                    serde_json::to_string(&file.settings).unwrap_or_default(),
-                    serde_json::to_string(&first.settings).unwrap_or_default()
+                    settings_differences(&file.settings, &first.settings)
                 ),
             });
         }
