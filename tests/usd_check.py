@@ -14,7 +14,6 @@ import sys
 
 from pxr import Gf, Usd, UsdGeom, UsdLux
 
-LUM = (0.2125, 0.7154, 0.0721)
 
 
 def fail(msg):
@@ -110,9 +109,9 @@ def main(usda, lights_json, fps=24.0):
             rgb = [c * intensity for c in colour]
             if not close(rgb, l["rgb"], 1e-5):
                 fail(f"{prim.GetPath()} frame {f['frame']}: colour x intensity {rgb}, rgb {l['rgb']}")
-            y = sum(w * c for w, c in zip(f.get("luminance", LUM), l["rgb"]))
-            if abs(intensity - y) > 1e-5 * max(1.0, y):
-                fail(f"{prim.GetPath()}: intensity {intensity}, luminance {y}")
+            m = max(l["rgb"])
+            if abs(intensity - m) > 1e-5 * max(1.0, m) or max(colour) > 1 + 1e-6:
+                fail(f"{prim.GetPath()}: intensity {intensity}, colour {colour}, largest of rgb {m}")
             a = light.GetAngleAttr().Get(t)
             if abs(a - l["spread_degrees"]) > 1e-3 * max(1.0, l["spread_degrees"]) or a > 180:
                 fail(f"{prim.GetPath()}: angle {a}, lobe {l['spread_degrees']}")

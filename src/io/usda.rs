@@ -12,9 +12,9 @@
 //! - Brightness: `inputs:normalize = true`, under which a DistantLight's
 //!   `inputs:intensity × inputs:color` is the irradiance it delivers at normal incidence.
 //!   That is exactly a probecut light's `rgb` (Σ L·dΩ over its region): intensity is the
-//!   luminance Y of rgb (with the frame's luminance weights), and color is rgb / Y
-//!   (luminance 1). A light of zero energy has
-//!   intensity 0 and colour white.
+//!   largest of r, g, b and color is rgb / intensity, so the colour's largest component is
+//!   1 (colour pickers clamp above 1). A light of zero energy has intensity 0 and colour
+//!   white.
 //! - `inputs:angle`: the angular diameter (degrees) of the light's lobe, as the lights file
 //!   records it (`spread_degrees`: the uniform disc with the same mean resultant length as
 //!   the light's energy, [`crate::light::lobe`]), at most 180.
@@ -45,12 +45,15 @@ pub fn orientation(direction: DVec3) -> DQuat {
     DQuat::from_rotation_arc(DVec3::Z, d)
 }
 
-/// Intensity (luminance Y = w·rgb) and colour (rgb / Y) of a light's rgb.
+/// Intensity and colour of a light's rgb: intensity = max(r, g, b) and colour = rgb /
+/// intensity, so the colour's largest component is 1 (colour pickers clamp above 1) and
+/// intensity × colour = rgb. A light of zero (or non-finite) energy has intensity 0 and
+/// colour white.
 #[must_use]
-pub fn intensity_and_colour(rgb: [f64; 3], w: [f64; 3]) -> (f64, [f64; 3]) {
-    let y = w[0] * rgb[0] + w[1] * rgb[1] + w[2] * rgb[2];
-    if y > 0.0 && y.is_finite() {
-        (y, rgb.map(|c| c / y))
+pub fn intensity_and_colour(rgb: [f64; 3]) -> (f64, [f64; 3]) {
+    let m = rgb[0].max(rgb[1]).max(rgb[2]);
+    if m > 0.0 && m.is_finite() {
+        (m, rgb.map(|c| (c / m).max(0.0)))
     } else {
         (0.0, [1.0; 3])
     }
@@ -66,7 +69,7 @@ struct Sample {
 }
 
 fn sample(l: &LightRecord, f: &FrameRecord) -> Sample {
-    let (intensity, colour) = intensity_and_colour(l.rgb, f.luminance);
+    let (intensity, colour) = intensity_and_colour(l.rgb);
     Sample {
         orient: orientation(DVec3::from_array(l.direction)),
         intensity,
@@ -308,7 +311,6 @@ fn write_light(
 mod tests {
     use super::*;
     use crate::light::Region;
-    use crate::probe::LUMINANCE;
 
     #[test]
     fn angles_and_orientations() {
@@ -342,10 +344,8 @@ mod tests {
         }
         // Straight down the −Z axis (the antiparallel case) still maps +Z onto it.
         assert!((orientation(DVec3::NEG_Z) * DVec3::Z - DVec3::NEG_Z).length() < 1e-12);
-        let (i, c) = intensity_and_colour([2.0, 1.0, 0.5], LUMINANCE);
-        assert!(
-            (LUMINANCE[0] * c[0] + LUMINANCE[1] * c[1] + LUMINANCE[2] * c[2] - 1.0).abs() < 1e-12
-        );
-        assert!((c[0] * i - 2.0).abs() < 1e-12);
+        let (i, c) = intensity_and_colour([2.0, 1.0, 0.5]);
+        assert_eq!((i, c), (2.0, [1.0, 0.5, 0.25]));
+        assert_eq!(intensity_and_colour([0.0; 3]), (0.0, [1.0; 3]));
     }
 }
