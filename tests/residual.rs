@@ -3,7 +3,7 @@ mod common;
 
 use common::tempdir::TempDir;
 use common::{load, probecut};
-use probecut::cut::keys::{irradiance_sh9, keys_and_sh9_irradiance};
+use probecut::cut::keys::{irradiance_sh9, sh9_irradiance_at};
 use probecut::io::frame::{read_frame, ReadOptions};
 use probecut::io::lights_file::LightsFile;
 use probecut::measure::irradiance::{exact_irradiance, relative_errors};
@@ -118,7 +118,7 @@ fn keys_plus_sh9_beat_sh9_alone_where_there_is_a_sun() {
     let approx: Vec<[f64; 3]> = normals
         .iter()
         .map(|&n| {
-            let mut e = keys_and_sh9_irradiance(&[], &sh, n);
+            let mut e = sh9_irradiance_at(&sh, n);
             for l in &f.lights {
                 let d = glam::DVec3::from_array(l.direction);
                 (0..3).for_each(|c| e[c] += l.rgb[c] * n.dot(d).max(0.0));
@@ -135,7 +135,7 @@ fn keys_plus_sh9_beat_sh9_alone_where_there_is_a_sun() {
     let whole = irradiance_sh9(&frame);
     let alone: Vec<[f64; 3]> = normals
         .iter()
-        .map(|&n| keys_and_sh9_irradiance(&[], &whole, n))
+        .map(|&n| sh9_irradiance_at(&whole, n))
         .collect();
     let sh9_alone = relative_errors(&alone, &exact).0;
     eprintln!(

@@ -377,12 +377,12 @@ pub(crate) fn whole(text: &str, low: u64, high: u64) -> Result<u64, String> {
     }
 }
 
-/// Lloyd iterations: 0 to 1000.
 /// Warm-up frames: 0 to 1000000.
 pub(crate) fn warmup_count(text: &str) -> Result<usize, String> {
     whole(text, 0, 1_000_000).map(|n| n as usize)
 }
 
+/// Lloyd iterations: 0 to 1000.
 pub(crate) fn refine_count(text: &str) -> Result<usize, String> {
     whole(text, 0, 1000).map(|n| n as usize)
 }

@@ -207,10 +207,12 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
                 .file_stem()
                 .map_or_else(|| "lights".into(), |s| s.to_string_lossy().into_owned());
             let prefix = format!("{stem}.residual");
-            for f in &frames {
-                let path = dir.join(pipeline::Residual::dome_name(&prefix, f.frame));
-                probecut::io::check_output(&path, frames.iter().map(|f| f.path.as_path()))?;
-            }
+            let domes: Vec<std::path::PathBuf> = frames
+                .iter()
+                .map(|f| dir.join(pipeline::Residual::dome_name(&prefix, f.frame)))
+                .collect();
+            let domes: Vec<&std::path::Path> = domes.iter().map(|p| p.as_path()).collect();
+            probecut::io::check_outputs(&domes, frames.iter().map(|f| f.path.as_path()))?;
             Some(pipeline::Residual::Dome { dir, prefix })
         }
     };

@@ -31,7 +31,8 @@ pub struct Keys {
 #[must_use]
 pub fn keys(probe: &Probe, n: usize) -> Keys {
     let table = EnergyTable::new(probe);
-    let found = sources(probe, &table.over(probe), n, &[]);
+    let energy = table.over(probe);
+    let found = sources(probe, &energy, n, &[]);
     let d_omega = sphere::row_solid_angles(probe.width, probe.height);
     let lights: Vec<Light> = found
         .blobs
@@ -49,7 +50,7 @@ pub fn keys(probe: &Probe, n: usize) -> Keys {
     Keys {
         lights,
         residual,
-        energetic_pixels: table.over(probe).count_all(),
+        energetic_pixels: energy.count_all(),
     }
 }
 
@@ -57,13 +58,15 @@ pub fn keys(probe: &Probe, n: usize) -> Keys {
 /// against exact integration of `probe`, at 256 normals (as `eval` measures it).
 #[must_use]
 pub fn keys_and_sh9_error(probe: &Probe, lights: &[Light], sh9: &[[f64; 3]; 9]) -> f64 {
+    use crate::measure::irradiance::{exact_irradiance, lights_irradiance, relative_errors};
     let normals = sphere::fibonacci_sphere(256);
-    let exact = crate::measure::irradiance::exact_irradiance(probe, &normals);
-    let approx: Vec<[f64; 3]> = normals
-        .iter()
-        .map(|&n| keys_and_sh9_irradiance(lights, sh9, n))
-        .collect();
-    crate::measure::irradiance::relative_errors(&approx, &exact).0
+    let exact = exact_irradiance(probe, &normals);
+    let mut approx = lights_irradiance(lights, &normals);
+    for (e, &n) in approx.iter_mut().zip(&normals) {
+        let ambient = sh9_irradiance_at(sh9, n);
+        (0..3).for_each(|c| e[c] += ambient[c]);
+    }
+    relative_errors(&approx, &exact).0
 }
 
 /// The nine spherical-harmonic coefficients of the irradiance of a probe, per channel:
@@ -79,28 +82,12 @@ pub fn irradiance_sh9(probe: &Probe) -> [[f64; 3]; 9] {
     std::array::from_fn(|k| l[k].map(|c| c * a[BAND[k]]))
 }
 
-/// The diffuse irradiance at `normal` of key lights and a residual's SH9 irradiance
-/// coefficients: Σ rgb·max(0, n·d) + Σ E_lm·Y_lm(n).
+/// The diffuse irradiance at `normal` of SH9 irradiance coefficients (as
+/// [`irradiance_sh9`] gives them): Σ E_lm·Y_lm(n).
 #[must_use]
-pub fn keys_and_sh9_irradiance(
-    lights: &[Light],
-    sh9: &[[f64; 3]; 9],
-    normal: glam::DVec3,
-) -> [f64; 3] {
+pub fn sh9_irradiance_at(sh9: &[[f64; 3]; 9], normal: glam::DVec3) -> [f64; 3] {
     let b = crate::measure::sh9::basis(normal);
-    let mut e = [0.0f64; 3];
-    for l in lights {
-        let c = normal.dot(l.direction).max(0.0);
-        for ch in 0..3 {
-            e[ch] += l.rgb[ch] * c;
-        }
-    }
-    for (k, bk) in b.iter().enumerate() {
-        for ch in 0..3 {
-            e[ch] += sh9[k][ch] * bk;
-        }
-    }
-    e
+    std::array::from_fn(|ch| (0..9).map(|k| sh9[k][ch] * b[k]).sum())
 }
 
 #[cfg(test)]
@@ -144,7 +131,7 @@ mod tests {
         let p = Probe::constant(256, 128, [1.0, 2.0, 0.5]);
         let sh = irradiance_sh9(&p);
         for n in sphere::fibonacci_sphere(16) {
-            let e = keys_and_sh9_irradiance(&[], &sh, n);
+            let e = sh9_irradiance_at(&sh, n);
             for (c, want) in [1.0, 2.0, 0.5].into_iter().enumerate() {
                 let want = std::f64::consts::PI * want;
                 assert!((e[c] / want - 1.0).abs() < 1e-3, "{n}: {e:?}");

@@ -35,8 +35,51 @@ fn resolved(path: &Path) -> Option<std::path::PathBuf> {
 ///
 /// The output is one of the inputs, or its directory cannot take a new file.
 pub fn check_output<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
-    check_not_an_input(output, inputs)?;
-    check_writable(output)
+    check_outputs(&[output], inputs)
+}
+
+/// [`check_output`] for several outputs (a residual image per frame): the inputs are
+/// resolved once, and each directory is tried once.
+///
+/// # Errors
+///
+/// The first output that is one of the inputs, or whose directory cannot take a new file.
+pub fn check_outputs<'a>(
+    outputs: &[&Path],
+    inputs: impl IntoIterator<Item = &'a Path>,
+) -> Result<()> {
+    let inputs: Vec<Known<'a>> = inputs.into_iter().map(Known::of).collect();
+    let mut tried = std::collections::HashSet::new();
+    for &output in outputs {
+        check_not_an_input(output, &inputs)?;
+        check_writable(output, &mut tried)?;
+    }
+    Ok(())
+}
+
+/// A file as an output is compared with it: its resolved path and (on Unix) its device
+/// and inode.
+struct Known<'a> {
+    path: &'a Path,
+    resolved: Option<std::path::PathBuf>,
+    id: Option<(u64, u64)>,
+}
+
+impl<'a> Known<'a> {
+    fn of(path: &'a Path) -> Self {
+        #[cfg(unix)]
+        let id = {
+            use std::os::unix::fs::MetadataExt;
+            std::fs::metadata(path).ok().map(|m| (m.dev(), m.ino()))
+        };
+        #[cfg(not(unix))]
+        let id = None;
+        Known {
+            path,
+            resolved: resolved(path),
+            id,
+        }
+    }
 }
 
 /// The refusal of an existing output file `target` (`output` as given) that no one may
@@ -52,8 +95,11 @@ fn read_only(output: &Path, target: &Path) -> Option<Error> {
 }
 
 /// Refuses an output whose directory cannot take a new file, or an existing output that
-/// is read-only.
-fn check_writable(output: &Path) -> Result<()> {
+/// is read-only. A directory already in `tried` took one.
+fn check_writable(
+    output: &Path,
+    tried: &mut std::collections::HashSet<std::path::PathBuf>,
+) -> Result<()> {
     if output.as_os_str() == "-"
         || std::fs::metadata(output).is_ok_and(|m| !m.is_file() && !m.is_dir())
     {
@@ -73,10 +119,14 @@ fn check_writable(output: &Path) -> Result<()> {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
+    if tried.contains(dir) {
+        return Ok(());
+    }
     let probe = dir.join(format!(".probecut-{}-check.tmp", std::process::id()));
     match std::fs::File::create_new(&probe) {
         Ok(_) => {
             let _ = std::fs::remove_file(&probe);
+            tried.insert(dir.to_path_buf());
             Ok(())
         }
         Err(source) => Err(Error::Write {
@@ -86,30 +136,20 @@ fn check_writable(output: &Path) -> Result<()> {
     }
 }
 
-fn check_not_an_input<'a>(output: &Path, inputs: impl IntoIterator<Item = &'a Path>) -> Result<()> {
-    let Some(out) = resolved(output) else {
+fn check_not_an_input(output: &Path, inputs: &[Known<'_>]) -> Result<()> {
+    let out = Known::of(output);
+    if out.resolved.is_none() {
         return Ok(());
-    };
-    #[cfg(unix)]
-    let out_id = {
-        use std::os::unix::fs::MetadataExt;
-        std::fs::metadata(&out).ok().map(|m| (m.dev(), m.ino()))
-    };
+    }
     for input in inputs {
-        let same_path = resolved(input).is_some_and(|p| p == out);
-        #[cfg(unix)]
-        let same_file = {
-            use std::os::unix::fs::MetadataExt;
-            out_id.is_some() && std::fs::metadata(input).ok().map(|m| (m.dev(), m.ino())) == out_id
-        };
-        #[cfg(not(unix))]
-        let same_file = false;
+        let same_path = input.resolved.is_some() && input.resolved == out.resolved;
+        let same_file = out.id.is_some() && input.id == out.id;
         if same_path || same_file {
             return Err(Error::Output {
                 path: output.to_path_buf(),
                 message: format!(
                     "is the input {}; writing it would replace the input (give another -o)",
-                    input.display()
+                    input.path.display()
                 ),
             });
         }
