@@ -5,10 +5,14 @@ every console message, uncaught exception, log entry of level error or warning (
 resource load is one), failed request and request that left the machine; the number of
 <svg> elements the page has once loaded; and a full-page screenshot as PNG.
 
-    python3 tests/browser_check.py page.html screenshot.png [--expect-svg N]
+    python3 tests/browser_check.py page.html screenshot.png [--expect-svg N] [--check-plots]
 
-Exit 0 when the page loaded with no error and at least N svg elements; 1 otherwise, with
-what went wrong printed.
+With --check-plots it also reads each chart from the laid-out DOM: every point of every
+plotted series (polyline.series) must lie inside its chart's plot area (rect.plot), and no
+two texts of a chart (title, legend, tick labels) may overlap, by their rendered boxes.
+
+Exit 0 when the page loaded with no error, at least N svg elements and (when asked) every
+chart passes; 1 otherwise, with what went wrong printed.
 """
 import base64
 import json
@@ -32,6 +36,46 @@ FLAGS = [
     "--disable-extensions",
     "--remote-debugging-pipe",
 ]
+
+
+# Runs in the page: what is wrong with its charts, and how many points were checked.
+PLOT_CHECK = r"""
+(() => {
+  const problems = [];
+  let points = 0, charts = 0;
+  for (const svg of document.querySelectorAll('svg')) {
+    const plot = svg.querySelector('rect.plot');
+    if (!plot) continue;
+    charts++;
+    const name = svg.getAttribute('aria-label');
+    const b = plot.getBBox();
+    for (const line of svg.querySelectorAll('polyline.series')) {
+      for (const p of line.points) {
+        points++;
+        if (p.x < b.x - 0.5 || p.x > b.x + b.width + 0.5 || p.y < b.y - 0.5 || p.y > b.y + b.height + 0.5) {
+          problems.push(`${name}: series ${line.dataset.name} point (${p.x}, ${p.y}) outside the plot ${b.x},${b.y} ${b.width}x${b.height}`);
+        }
+      }
+    }
+    const texts = [...svg.querySelectorAll('text')].map(t => [t.textContent, t.getBBox()]);
+    const w = svg.viewBox.baseVal.width, h = svg.viewBox.baseVal.height;
+    for (const [t, r] of texts) {
+      if (r.x < -0.5 || r.y < -0.5 || r.x + r.width > w + 0.5 || r.y + r.height > h + 0.5) {
+        problems.push(`${name}: text "${t}" outside the chart`);
+      }
+    }
+    for (let i = 0; i < texts.length; i++) {
+      for (let j = i + 1; j < texts.length; j++) {
+        const [ta, a] = texts[i], [tb, c] = texts[j];
+        const dx = Math.min(a.x + a.width, c.x + c.width) - Math.max(a.x, c.x);
+        const dy = Math.min(a.y + a.height, c.y + c.height) - Math.max(a.y, c.y);
+        if (dx > 1 && dy > 1) problems.push(`${name}: texts "${ta}" and "${tb}" overlap`);
+      }
+    }
+  }
+  return {charts, points, problems};
+})()
+"""
 
 
 class Browser:
@@ -111,6 +155,8 @@ class Browser:
 def main():
     page, shot = sys.argv[1], sys.argv[2]
     expect_svg = int(sys.argv[sys.argv.index("--expect-svg") + 1]) if "--expect-svg" in sys.argv else 0
+    check_plots = "--check-plots" in sys.argv
+    plots = None
     binary = shutil.which("chromium") or shutil.which("chromium-browser")
     if binary is None:
         print("browser_check: no chromium on PATH")
@@ -131,6 +177,8 @@ def main():
         svg = b.call("Runtime.evaluate", {"expression": "document.querySelectorAll('svg').length", "returnByValue": True}, session=session)["result"]["value"]
         width = b.call("Runtime.evaluate", {"expression": "Math.ceil(document.documentElement.scrollWidth)", "returnByValue": True}, session=session)["result"]["value"]
         height = b.call("Runtime.evaluate", {"expression": "Math.ceil(document.documentElement.scrollHeight)", "returnByValue": True}, session=session)["result"]["value"]
+        if check_plots:
+            plots = b.call("Runtime.evaluate", {"expression": PLOT_CHECK, "returnByValue": True}, session=session)["result"]["value"]
         b.call("Emulation.setDeviceMetricsOverride", {"width": max(width, 800), "height": max(height, 600), "deviceScaleFactor": 1, "mobile": False}, session=session)
         png = b.call("Page.captureScreenshot", {"format": "png"}, session=session)["data"]
         open(shot, "wb").write(base64.b64decode(png))
@@ -157,6 +205,11 @@ def main():
             problems.append(f"request left the file: {p['request']['url']}")
     if svg < expect_svg:
         problems.append(f"{svg} svg elements, expected at least {expect_svg}")
+    if plots is not None:
+        if plots["charts"] < expect_svg:
+            problems.append(f"{plots['charts']} charts with a plot area, expected at least {expect_svg}")
+        problems.extend(plots["problems"])
+        print(f"browser_check: {plots['charts']} charts, {plots['points']} plotted points checked")
     print(f"browser_check: {page}: {svg} svg elements, page {width}x{height}, screenshot {shot}")
     for p in problems:
         print("browser_check: problem:", p)

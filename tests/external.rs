@@ -209,6 +209,35 @@ fn usd_library_reads_the_export() {
     );
 }
 
+/// Cuts `sequence` into 16 tracked lights (in `dir`/t.json), reports it against its
+/// frames with the `limits` given (in `dir`/report/), and loads the page in headless
+/// Chromium with the chart checks of `tests/browser_check.py`, which must pass: ten charts
+/// (jitter, energy flicker, irradiance flicker, churn, light count, diffuse and glossy
+/// error, and the brightest tracks' energy, azimuth and elevation). Returns the screenshot.
+fn report_in_chromium(dir: &Path, sequence: &str, limits: &[&str]) -> std::path::PathBuf {
+    let s = |n: &str| dir.join(n).to_str().unwrap().to_string();
+    let tracks = s("t.json");
+    ok(&probecut(&[
+        "extract", sequence, "-n", "16", "--track", "-q", "-o", &tracks,
+    ]));
+    let mut report = vec!["report", &tracks, "--frames", sequence, "-q"];
+    report.extend(limits);
+    let out = s("report");
+    report.extend(["-o", &out]);
+    ok(&probecut(&report));
+    let shot = dir.join("report.png");
+    let o = Command::new("python3")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser_check.py"))
+        .arg(dir.join("report/report.html"))
+        .arg(&shot)
+        .args(["--expect-svg", "10", "--check-plots"])
+        .output()
+        .expect("python3 runs");
+    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+    ok(&o);
+    shot
+}
+
 /// Share of a screenshot's pixels close to an sRGB colour.
 fn share_near(img: &image::RgbImage, colour: [u8; 3]) -> f64 {
     let near = img
@@ -229,38 +258,7 @@ fn report_html_loads_in_headless_chromium() {
         return;
     }
     let dir = common::tempdir::TempDir::new();
-    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
-    ok(&probecut(&[
-        "extract",
-        "sequences/sun/sun.####.exr",
-        "--lights",
-        "16",
-        "--track",
-        "-q",
-        "-o",
-        &s("t.json"),
-    ]));
-    ok(&probecut(&[
-        "report",
-        &s("t.json"),
-        "--frames",
-        "sequences/sun/sun.####.exr",
-        "-q",
-        "-o",
-        &s("report"),
-    ]));
-    let shot = dir.path().join("report.png");
-    // Ten charts: jitter, energy flicker, irradiance flicker, churn, light count, diffuse
-    // and glossy error, and the brightest tracks' energy, azimuth and elevation.
-    let o = Command::new("python3")
-        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/browser_check.py"))
-        .arg(dir.path().join("report/report.html"))
-        .arg(&shot)
-        .args(["--expect-svg", "10"])
-        .output()
-        .expect("python3 runs");
-    ok(&o);
-    eprintln!("{}", String::from_utf8_lossy(&o.stdout));
+    let shot = report_in_chromium(dir.path(), "sequences/sun/sun.####.exr", &[]);
     // The screenshot shows the plots: the series colours are on it.
     let img = image::open(&shot)
         .expect("the screenshot is a PNG")
@@ -281,6 +279,67 @@ fn report_html_loads_in_headless_chromium() {
     }
     // Most of the page is the white background, not an error page or a blank one.
     assert!(share_near(&img, [255, 255, 255]) > 0.5);
+}
+
+/// A report of a turning shot whose brightest light crosses longitude ±180° (−170° to
+/// −214°, unwrapped) and whose lights lie at negative longitudes and latitudes: laid out by
+/// Chromium, every plotted point is inside its plot area and no chart's texts overlap; the
+/// verdict box at the top names each limit given, passed or failed.
+#[test]
+fn report_charts_fit_a_shot_crossing_the_seam() {
+    if !have(
+        "Chromium (apt-get install chromium)",
+        "chromium",
+        &["--version"],
+    ) {
+        return;
+    }
+    use probecut::io::frame::{read_frame, ReadOptions};
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let base = Path::new(env!("CARGO_MANIFEST_DIR")).join("sequences/probes/more/sunrise.exr");
+    let base = read_frame(&base, &ReadOptions::default()).expect("the probe reads");
+    // The brightest pixel's longitude, then turns that bring it to −170° − 4° a frame.
+    let (w, h) = (base.width(), base.height());
+    let brightest = (0..w * h)
+        .max_by(|&a, &b| {
+            let y = |i: usize| base.rgb()[i].iter().sum::<f32>();
+            y(a).total_cmp(&y(b))
+        })
+        .unwrap();
+    let d = probecut::sphere::pixel_direction(brightest % w, brightest / w, w, h);
+    let lon = d.x.atan2(d.z).to_degrees();
+    std::fs::create_dir(dir.path().join("shot")).unwrap();
+    for f in 0..12 {
+        let frame = base.turned(-170.0 - lon - 4.0 * f as f64);
+        let path = dir.path().join(format!("shot/turn.{:04}.exr", 1001 + f));
+        probecut::io::exr_out::write_exr(&path, &frame).expect("the frame writes");
+    }
+    let seq = s("shot/turn.####.exr");
+    report_in_chromium(
+        dir.path(),
+        &seq,
+        &["--max-handovers", "0", "--max-jitter", "0.001"],
+    );
+    // The shot is what the test says: the brightest track crosses ±180°.
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("report/report.json")).unwrap(),
+    )
+    .unwrap();
+    let lons: Vec<f64> = json["tracks"][0]["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["longitude_deg"].as_f64().unwrap())
+        .collect();
+    assert!(
+        lons.iter().any(|&l| l > 170.0) && lons.iter().any(|&l| l < -170.0),
+        "{lons:?}"
+    );
+    let page = std::fs::read_to_string(dir.path().join("report/report.html")).unwrap();
+    // The verdict: the hand-overs pass, a jitter of at most 0.001° does not.
+    assert!(page.contains("FAIL: 1 of 2 comparisons"), "{page}");
+    assert!(page.contains("<td>handovers</td>") && page.contains("FAILED"));
 }
 
 /// The Python with Blender's `bpy` module: `PROBECUT_BLENDER_PYTHON` (what `.ci/run` sets,

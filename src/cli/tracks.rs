@@ -62,13 +62,17 @@ pub(crate) struct ReportArgs {
     /// NAME.report.json beside it)
     #[arg(short = 'o', long, default_value = "report")]
     pub(crate) output: PathBuf,
+    /// The verdict at the top of the page: these limits (as `check` takes them), each
+    /// passed or failed
+    #[command(flatten)]
+    pub(crate) limits: LimitArgs,
 }
 
 pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
     let (page, json) = Report::make_dir(&args.output)?;
-    for out in [&page, &json] {
-        probecut::io::check_output(out, [args.tracks.as_path()])?;
-    }
+    let mut inputs = vec![args.tracks.as_path()];
+    inputs.extend(args.limits.baseline.as_deref());
+    probecut::io::check_outputs(&[page.as_path(), json.as_path()], inputs)?;
     let mut file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
         // As the USD export does: the default matching, said on stderr.
@@ -82,13 +86,14 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
     let exact = exact_for(&file, &args.sources)?;
     let tracked = file.tracked_frames();
     let measures = flicker::measure(&tracked, exact.as_deref());
-    let report = Report::new(
+    let mut report = Report::new(
         &args.tracks.display().to_string(),
         &file.settings,
         exact.is_some(),
         measures,
         probecut::report::timelines(&tracked),
     );
+    report.verdict = args.limits.findings(&args.tracks, &report.summary)?;
     let (page, json) = report.save(&args.output)?;
     if !args.sources.quiet {
         eprintln!("probecut: wrote {} and {}", page.display(), json.display());
@@ -175,6 +180,17 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
 pub(crate) struct CheckArgs {
     /// The report.json to check
     pub(crate) report: PathBuf,
+    #[command(flatten)]
+    pub(crate) limits: LimitArgs,
+    /// No notes on stderr (errors and warnings still print); taken by every command
+    #[arg(short, long)]
+    pub(crate) quiet: bool,
+}
+
+/// What a report is held to: a baseline report and absolute limits (`check`, and the
+/// verdict at the top of `report`'s page).
+#[derive(clap::Args)]
+pub(crate) struct LimitArgs {
     /// A baseline report.json to compare with
     #[arg(long)]
     pub(crate) baseline: Option<PathBuf>,
@@ -210,63 +226,68 @@ pub(crate) struct CheckArgs {
     /// frames, e.g. 0.02
     #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     pub(crate) max_share_step: Option<f64>,
-    /// No notes on stderr (errors and warnings still print); taken by every command
-    #[arg(short, long)]
-    pub(crate) quiet: bool,
+}
+
+impl LimitArgs {
+    /// Every comparison of `now` (the summary of the report at `path`) with the baseline
+    /// and the limits; None when neither is given.
+    fn findings(
+        &self,
+        path: &std::path::Path,
+        now: &probecut::measure::flicker::Summary,
+    ) -> Result<Option<Vec<check::Finding>>, probecut::Error> {
+        let tolerance = parse_fraction("--tolerance", &self.tolerance)?;
+        let limits: Vec<(&'static str, f64)> = [
+            ("jitter_deg", self.max_jitter),
+            ("energy_flicker", self.max_energy_flicker),
+            ("churn", self.max_churn),
+            ("diffuse_tv_ratio", self.max_diffuse_tv),
+            ("glossy_tv_ratio", self.max_glossy_tv),
+            ("diffuse_excess_flicker", self.max_diffuse_excess),
+            ("glossy_excess_flicker", self.max_glossy_excess),
+            ("handovers", self.max_handovers.map(f64::from)),
+            ("share_step", self.max_share_step),
+        ]
+        .into_iter()
+        .filter_map(|(n, v)| v.map(|v| (n, v)))
+        .collect();
+        if self.baseline.is_none() && limits.is_empty() {
+            return Ok(None);
+        }
+        let mut found = Vec::new();
+        if let Some(b) = &self.baseline {
+            let baseline = Report::load(b)?;
+            found.extend(check::against_baseline(&baseline.summary, now, tolerance));
+        }
+        found.extend(check::against_limits(now, &limits).map_err(|name| {
+            probecut::Error::Input {
+                path: path.to_path_buf(),
+                message: if matches!(name, "handovers" | "share_step") {
+                    format!("has no {name} (it was made by an older probecut: make it again)")
+                } else {
+                    format!(
+                        "has no {name} (make the report with --frames for the exact comparisons)"
+                    )
+                },
+            }
+        })?);
+        Ok(Some(found))
+    }
 }
 
 pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
-    let tolerance = parse_fraction("--tolerance", &args.tolerance)?;
-    let limits: Vec<(&'static str, f64)> = [
-        ("jitter_deg", args.max_jitter),
-        ("energy_flicker", args.max_energy_flicker),
-        ("churn", args.max_churn),
-        ("diffuse_tv_ratio", args.max_diffuse_tv),
-        ("glossy_tv_ratio", args.max_glossy_tv),
-        ("diffuse_excess_flicker", args.max_diffuse_excess),
-        ("glossy_excess_flicker", args.max_glossy_excess),
-        ("handovers", args.max_handovers.map(f64::from)),
-        ("share_step", args.max_share_step),
-    ]
-    .into_iter()
-    .filter_map(|(n, v)| v.map(|v| (n, v)))
-    .collect();
-    if args.baseline.is_none() && limits.is_empty() {
+    let now = Report::load(&args.report)?;
+    let Some(found) = args.limits.findings(&args.report, &now.summary)? else {
         return Err(probecut::Error::Settings(
             "check needs --baseline or at least one --max-… limit".into(),
         ));
-    }
-    let now = Report::load(&args.report)?;
-    let mut found = Vec::new();
-    if let Some(b) = &args.baseline {
-        let baseline = Report::load(b)?;
-        found.extend(check::against_baseline(
-            &baseline.summary,
-            &now.summary,
-            tolerance,
-        ));
-    }
-    found.extend(
-        check::against_limits(&now.summary, &limits).map_err(|name| probecut::Error::Input {
-            path: args.report.clone(),
-            message: if matches!(name, "handovers" | "share_step") {
-                format!("has no {name} (it was made by an older probecut: make it again)")
-            } else {
-                format!("has no {name} (make the report with --frames for the exact comparisons)")
-            },
-        })?,
-    );
-    if found.is_empty() {
-        println!(
-            "probecut check: ok ({} measures compared)",
-            check::measures(&now.summary)
-                .iter()
-                .filter(|m| m.1.is_some())
-                .count()
-        );
+    };
+    let failed: Vec<&check::Finding> = found.iter().filter(|f| !f.passed).collect();
+    if failed.is_empty() {
+        println!("probecut check: ok ({} comparisons)", found.len());
         return Ok(ExitCode::SUCCESS);
     }
-    for r in &found {
+    for r in failed {
         println!(
             "regressed: {}: {} → {} ({})",
             r.measure, r.baseline, r.now, r.bound

@@ -3,14 +3,17 @@
 
 use crate::measure::flicker::Summary;
 
-/// One summary measure that got worse.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Regression {
-    pub measure: &'static str,
+/// One summary measure compared with a baseline's or with a limit.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Finding {
+    pub measure: String,
+    /// The baseline's value, or the limit.
     pub baseline: f64,
     pub now: f64,
-    /// What was exceeded, for the message ("+5% of baseline" or "limit 1.0").
+    /// What the measure is held to, for the message ("+5% of baseline" or "limit 1.0").
     pub bound: String,
+    /// Whether the measure is within its bound.
+    pub passed: bool,
 }
 
 /// The measures `check` compares, and how "worse" reads for each: for the total-variation
@@ -37,11 +40,11 @@ pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
     ]
 }
 
-/// Measures of `now` worse than `baseline` by more than `tolerance` (a fraction: 0.05 =
-/// 5%). A measure only one of them has is not compared. A tiny absolute slack (1e-9) keeps
-/// a zero baseline from failing on rounding.
+/// Every measure of `now` compared with `baseline`: it fails when worse by more than
+/// `tolerance` (a fraction: 0.05 = 5%). A measure only one of them has is not compared. A
+/// tiny absolute slack (1e-9) keeps a zero baseline from failing on rounding.
 #[must_use]
-pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Vec<Regression> {
+pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Vec<Finding> {
     let mut out = Vec::new();
     for ((name, b, ratio), (_, n, _)) in measures(baseline).into_iter().zip(measures(now)) {
         let (Some(b), Some(n)) = (b, n) else { continue };
@@ -50,25 +53,27 @@ pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Ve
         } else {
             (b, n)
         };
-        if nn > bb * (1.0 + tolerance) + 1e-9 {
-            out.push(Regression {
-                measure: name,
-                baseline: b,
-                now: n,
-                bound: if ratio {
-                    format!("distance from 1 grew more than {}%", tolerance * 100.0)
-                } else {
-                    format!("more than +{}% of baseline", tolerance * 100.0)
-                },
-            });
-        }
+        out.push(Finding {
+            measure: name.into(),
+            baseline: b,
+            now: n,
+            bound: if ratio {
+                format!(
+                    "distance from 1 at most +{}% of baseline's",
+                    tolerance * 100.0
+                )
+            } else {
+                format!("at most +{}% of baseline", tolerance * 100.0)
+            },
+            passed: nn <= bb * (1.0 + tolerance) + 1e-9,
+        });
     }
     out
 }
 
-/// Measures above an absolute limit (`limits` pairs a measure name with its largest
-/// allowed value). Err(name) for a limit on a measure the report does not have (the
-/// exact comparisons need the source frames).
+/// Every limited measure compared with its absolute limit (`limits` pairs a measure name
+/// with its largest allowed value). Err(name) for a limit on a measure the report does not
+/// have (the exact comparisons need the source frames).
 ///
 /// # Errors
 ///
@@ -76,7 +81,7 @@ pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Ve
 pub fn against_limits(
     now: &Summary,
     limits: &[(&'static str, f64)],
-) -> Result<Vec<Regression>, &'static str> {
+) -> Result<Vec<Finding>, &'static str> {
     let all = measures(now);
     let mut out = Vec::new();
     for &(name, limit) in limits {
@@ -85,14 +90,13 @@ pub fn against_limits(
             .find(|m| m.0 == name)
             .and_then(|m| m.1)
             .ok_or(name)?;
-        if value > limit {
-            out.push(Regression {
-                measure: name,
-                baseline: limit,
-                now: value,
-                bound: format!("limit {limit}"),
-            });
-        }
+        out.push(Finding {
+            measure: name.into(),
+            baseline: limit,
+            now: value,
+            bound: format!("limit {limit}"),
+            passed: value <= limit,
+        });
     }
     Ok(out)
 }

@@ -53,6 +53,10 @@ pub struct Report {
     /// ([`crate::measure::tracks::handovers`]).
     #[serde(default)]
     pub handovers: Vec<crate::measure::tracks::Handover>,
+    /// The report against the limits it was made with (`report --baseline` or `--max-…`),
+    /// each comparison passed or failed; None when none were given.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verdict: Option<Vec<check::Finding>>,
     pub definitions: BTreeMap<String, String>,
 }
 
@@ -135,6 +139,7 @@ impl Report {
             pairs: m.pairs,
             tracks: timeline,
             handovers: m.handovers,
+            verdict: None,
             definitions: definitions()
                 .into_iter()
                 .map(|(k, v)| (k.to_string(), v.to_string()))
