@@ -141,27 +141,33 @@ fn coherent_sun(args: &[&str]) -> probecut::io::lights_file::LightsFile {
     probecut::io::lights_file::LightsFile::load(&out).unwrap()
 }
 
-/// A sequence is cut coherently with the variance split by default; a single frame,
-/// `--independent` and `--refine` cut per frame with the median split; `--split` and
-/// `--coherent` override.
+/// A sequence is cut coherently by default; a single frame, `--independent` and `--refine`
+/// cut per frame; every mode takes the variance split unless `--split` says otherwise;
+/// `--coherent` overrides.
 #[test]
 fn a_sequence_is_cut_coherently_by_default() {
     let dir = common::tempdir::TempDir::new();
-    let cases: [(&[&str], bool, &str); 7] = [
+    let cases: [(&[&str], bool, &str); 8] = [
         (&["sequences/sun/sun.####.exr"], true, "variance"),
         (
             &["sequences/sun/sun.####.exr", "--frames", "1001"],
             true,
             "variance",
         ),
-        (&["sequences/sun/sun.1001.exr"], false, "median"),
+        // One split default: a frame alone is cut as in its shot.
+        (&["sequences/sun/sun.1001.exr"], false, "variance"),
         (
             &["sequences/sun/sun.####.exr", "--independent"],
             false,
-            "median",
+            "variance",
         ),
         (
             &["sequences/sun/sun.####.exr", "--refine", "2"],
+            false,
+            "variance",
+        ),
+        (
+            &["sequences/sun/sun.1001.exr", "--split", "median"],
             false,
             "median",
         ),
@@ -393,6 +399,12 @@ fn missing_and_broken_frames_are_listed_and_the_rest_written() {
         "{err}"
     );
     assert!(err.contains("1 of 6 frames failed: 1005"), "{err}");
+    // The last line says what the run did.
+    let last = err.lines().last().unwrap_or_default();
+    assert!(
+        last.starts_with("probecut: cut 3 frames (1 failed, 2 missing) into 8 lights each, coherent cut, variance split, in "),
+        "{err}"
+    );
     let file = LightsFile::load(&dir.path().join("out.json")).unwrap();
     assert_eq!(
         file.frames.iter().map(|f| f.frame).collect::<Vec<_>>(),
@@ -1013,4 +1025,49 @@ fn report_tracks_an_untracked_file_and_smooth_states_its_caveat() {
     );
     let o = probecut(&["smooth", "u.json", "-q", "-o", "s.json"], d);
     assert!(!stderr(&o).contains("cannot promise"), "{}", stderr(&o));
+}
+
+/// `extract` ends with one line on stderr saying what it did (frames, counts, the cut, the
+/// worst error under a bound, the time); stdout holds only the data, and `-q` silences the
+/// line.
+#[test]
+fn extract_says_what_it_did_on_stderr_only() {
+    let args = [
+        "extract",
+        "sequences/sun/sun.####.exr",
+        "--frames",
+        "1001-1006",
+        "--max-error",
+        "2%",
+        "-o",
+        "-",
+    ];
+    let o = probecut(&args, repo());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let data: serde_json::Value =
+        serde_json::from_slice(&o.stdout).expect("stdout is the lights file alone");
+    assert_eq!(data["frames"].as_array().map(Vec::len), Some(6));
+    let err = stderr(&o);
+    let line = err.lines().last().unwrap_or_default();
+    assert!(
+        line.starts_with("probecut: cut 6 frames (0 failed, 0 missing) into ")
+            && line.contains(" lights ")
+            && line.contains("coherent cut, variance split, worst error ")
+            && line.contains("(bound 2%), in "),
+        "{err}"
+    );
+    let worst: f64 = line
+        .split("worst error ")
+        .nth(1)
+        .and_then(|s| s.split('%').next())
+        .and_then(|v| v.parse().ok())
+        .expect("a number");
+    assert!(worst > 0.0 && worst <= 2.0, "{line}");
+    let quiet = probecut(&[&args[..], &["-q"]].concat(), repo());
+    assert!(
+        quiet.status.success() && quiet.stderr.is_empty(),
+        "{}",
+        stderr(&quiet)
+    );
+    assert_eq!(quiet.stdout, o.stdout);
 }

@@ -26,8 +26,8 @@ pub(crate) struct PictureInputs {
     /// Frames of a sequence: A-B, A-B:step or A-Bxstep, comma-separated (1-10,20)
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub(crate) frames: Option<String>,
-    /// How regions are cut
-    #[arg(long, value_enum, default_value_t = SplitArg::Median)]
+    /// How regions are cut (variance minimisation, or Debevec's median cut), as `extract`
+    #[arg(long, value_enum, default_value_t = SplitArg::Variance)]
     pub(crate) split: SplitArg,
     /// Where each light sits in its region
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]

@@ -24,11 +24,11 @@ pub(crate) struct ExtractArgs {
     /// Where each light sits in its region
     #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
     pub(crate) place: PlaceArg,
-    /// How regions are cut: Debevec's median cut, or variance minimisation (more accurate
-    /// for the same count, about 3× slower per frame). Default: variance for coherent cuts
-    /// (a sequence), median for per-frame cuts (a single frame, --independent, --refine)
-    #[arg(long, value_enum)]
-    pub(crate) split: Option<SplitArg>,
+    /// How regions are cut: variance minimisation (more accurate for the same count on 28
+    /// of 30 probe × count cases measured), or Debevec's median cut (the paper's, 2–9× faster
+    /// to cut); the same for a frame alone and in its shot
+    #[arg(long, value_enum, default_value_t = SplitArg::Variance)]
+    pub(crate) split: SplitArg,
     /// Refine each frame's cut with up to K Lloyd iterations (each light moved to the energy
     /// centroid of the pixels nearest it), kept where it lowers the error; per-frame cuts only
     #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = refine_count)]
@@ -74,7 +74,7 @@ pub(crate) struct ExtractArgs {
     #[arg(long, conflicts_with = "independent")]
     pub(crate) coherent: bool,
     /// Cut every frame on its own, in parallel (the default for a single frame and with
-    /// --refine): the paper's cut, with no state from frame to frame
+    /// --refine): each frame cut alone, with no state from frame to frame
     #[arg(long)]
     pub(crate) independent: bool,
     /// Cut the K frames before the first (by frame number, those that exist) without
@@ -219,11 +219,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if args.warmup > 0 && !coherent {
         eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
     }
-    let split = args.split.unwrap_or(if coherent {
-        SplitArg::Variance
-    } else {
-        SplitArg::Median
-    });
+    let split = args.split;
     let options = ExtractOptions {
         warmup,
         cut: cut_settings(args.lights, args.place, split)?,
@@ -254,6 +250,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         residual,
     };
     let matching = args.matching.settings()?;
+    let started = std::time::Instant::now();
     let pb = progress_bar(frames.len(), args.quiet);
     let file = pipeline::extract(&frames, &options, &|| pb.inc(1));
     pb.finish_and_clear();
@@ -304,5 +301,55 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         )));
     }
     file.save(args.out.output.as_deref(), format)?;
-    Ok(print_failures(&failed, &file.missing, named))
+    let code = print_failures(&failed, &file.missing, named);
+    if !args.quiet {
+        eprintln!(
+            "probecut: {}",
+            summary(&file, options.budget.max_error, started.elapsed())
+        );
+    }
+    Ok(code)
+}
+
+/// What a run did, in one line: frames cut, failed and missing; lights per frame (min–max);
+/// the cut; under an error bound the worst error reached; the time taken.
+fn summary(
+    file: &probecut::io::lights_file::LightsFile,
+    bound: Option<f64>,
+    took: std::time::Duration,
+) -> String {
+    let counts = file.frames.iter().map(|f| f.lights.len());
+    let (least, most) = (counts.clone().min().unwrap_or(0), counts.max().unwrap_or(0));
+    let lights = if file.frames.len() == 1 {
+        format!("{most} lights")
+    } else if least == most {
+        format!("{most} lights each")
+    } else {
+        format!("{least}–{most} lights a frame")
+    };
+    let s = &file.settings;
+    let cut = format!(
+        "{} cut, {} split",
+        if s.coherent { "coherent" } else { "per-frame" },
+        format!("{:?}", s.split).to_lowercase()
+    );
+    let error = match bound {
+        Some(b) => {
+            let worst = file
+                .frames
+                .iter()
+                .filter_map(|f| f.error_estimate)
+                .fold(0.0f64, f64::max);
+            format!(", worst error {:.3}% (bound {}%)", 100.0 * worst, 100.0 * b)
+        }
+        None => String::new(),
+    };
+    format!(
+        "cut {} frame{} ({} failed, {} missing) into {lights}, {cut}{error}, in {:.2} s",
+        file.frames.len(),
+        if file.frames.len() == 1 { "" } else { "s" },
+        file.failed.len(),
+        file.missing.count,
+        took.as_secs_f64()
+    )
 }

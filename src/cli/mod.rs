@@ -20,7 +20,7 @@ use clap::{Parser, Subcommand};
     name = "probecut",
     version,
     about = "Median-cut point lights for HDR light-probe sequences, stable over time",
-    after_help = "Examples:\n  probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json\n  probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  probecut extract probe.hdr --split variance --max-error 1% -o lights.json\n  probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n  probecut eval probe.exr --lights 4,16,64,256,1024 -o eval/\n  probecut preview probe.exr --lights 64 -o preview.png\n  probecut render probe.exr --lights 16,64,256 -o render.png"
+    after_help = "Examples:\n  probecut extract 'shot/probe.####.exr' --lights 64 -o lights.json\n  probecut extract shot/ --frames 1001-1100 --lights 128 --format csv -o lights.csv\n  probecut extract probe.hdr --max-error 1% -o lights.json\n  probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n  probecut eval probe.exr --lights 4,16,64,256,1024 -o eval/\n  probecut preview probe.exr --lights 64 -o preview.png\n  probecut render probe.exr --lights 16,64,256 -o render.png"
 )]
 pub(crate) struct Cli {
     #[command(subcommand)]
@@ -38,9 +38,9 @@ pub(crate) enum Command {
         probecut extract a.exr b.exr c.exr --layer diffuse --threads 2 -o lights.json\n  \
         probecut extract 'shot/probe.####.exr' --track -o tracks.json   # stable over time, with track ids\n  \
         probecut extract 'shot/probe.####.exr' --independent -o lights.json   # every frame on its own\n  \
-        probecut extract probe.exr --split variance --max-error 1% --max-lights 256 -o lights.json\n  \
+        probecut extract probe.exr --max-error 1% --max-lights 256 -o lights.json\n  \
         probecut extract 'shot/probe.####.exr' --max-error 1% -o lights.json   # fewest lights, no popping\n  \
-        probecut extract probe.exr --split variance --refine 10 -o lights.json   # Lloyd refinement\n  \
+        probecut extract probe.exr --refine 10 -o lights.json   # Lloyd refinement\n  \
         probecut extract 'shot/probe.####.exr' --track --format usda -o lights.usda\n\n\
         Frames that cannot be read are listed under \"failed\" in the output and on stderr;\n\
         the others are still written, and the exit status is 1.")]

@@ -287,12 +287,26 @@ pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error
         println!("probecut check: ok ({} comparisons)", found.len());
         return Ok(ExitCode::SUCCESS);
     }
-    for r in failed {
+    let sig = probecut::report::significant;
+    for r in &failed {
+        let ratio = if r.baseline != 0.0 {
+            format!("×{}", sig(r.now / r.baseline))
+        } else {
+            "from 0".into()
+        };
         println!(
-            "regressed: {}: {} → {} ({})",
-            r.measure, r.baseline, r.now, r.bound
+            "regressed: {}: {} → {} ({ratio}; {})",
+            r.measure,
+            sig(r.baseline),
+            sig(r.now),
+            r.bound
         );
     }
+    println!(
+        "probecut check: {} of {} comparisons failed",
+        failed.len(),
+        found.len()
+    );
     Ok(ExitCode::from(1))
 }
 

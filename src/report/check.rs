@@ -40,8 +40,13 @@ pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
     ]
 }
 
+/// The distance from 1 a total-variation ratio may always reach against a baseline: a
+/// relative tolerance on a distance near zero (1.00006 → 0.99974) would trip on noise.
+pub const TV_FLOOR: f64 = 0.01;
+
 /// Every measure of `now` compared with `baseline`: it fails when worse by more than
-/// `tolerance` (a fraction: 0.05 = 5%). A measure only one of them has is not compared. A
+/// `tolerance` (a fraction: 0.05 = 5%); a TV ratio's distance from 1 passes up to
+/// [`TV_FLOOR`] whatever the baseline's. A measure only one of them has is not compared. A
 /// tiny absolute slack (1e-9) keeps a zero baseline from failing on rounding.
 #[must_use]
 pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Vec<Finding> {
@@ -59,13 +64,13 @@ pub fn against_baseline(baseline: &Summary, now: &Summary, tolerance: f64) -> Ve
             now: n,
             bound: if ratio {
                 format!(
-                    "distance from 1 at most +{}% of baseline's",
+                    "distance from 1 at most +{}% of baseline's, or {TV_FLOOR}",
                     tolerance * 100.0
                 )
             } else {
                 format!("at most +{}% of baseline", tolerance * 100.0)
             },
-            passed: nn <= bb * (1.0 + tolerance) + 1e-9,
+            passed: nn <= bb * (1.0 + tolerance) + 1e-9 || (ratio && nn <= TV_FLOOR),
         });
     }
     out
@@ -99,4 +104,56 @@ pub fn against_limits(
         });
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn summary(tv: f64, jitter: f64) -> Summary {
+        Summary {
+            frames: 2,
+            pairs: 1,
+            jitter_deg: jitter,
+            jitter_p95_deg: jitter,
+            jitter_max_deg: jitter,
+            energy_flicker: 0.0,
+            churn: 0.0,
+            diffuse_flicker: 0.0,
+            glossy_flicker: 0.0,
+            diffuse_tv_ratio: Some(tv),
+            glossy_tv_ratio: None,
+            diffuse_excess_flicker: None,
+            glossy_excess_flicker: None,
+            diffuse_error: None,
+            glossy_error: None,
+            handovers: None,
+            share_step: None,
+        }
+    }
+
+    fn failed(baseline: &Summary, now: &Summary) -> Vec<String> {
+        against_baseline(baseline, now, 0.05)
+            .into_iter()
+            .filter(|f| !f.passed)
+            .map(|f| f.measure)
+            .collect()
+    }
+
+    /// A TV ratio's distance from 1 near zero is noise up to the floor: 1.00006 → 0.99974
+    /// passes (it grew ×4.3), 1.00006 → 1.05 fails; other measures keep the tolerance.
+    #[test]
+    fn tv_ratios_near_one_have_an_absolute_floor() {
+        let base = summary(1.000_06, 1.0);
+        assert!(failed(&base, &summary(0.999_74, 1.0)).is_empty());
+        assert!(failed(&base, &summary(1.0 + 0.99 * TV_FLOOR, 1.0)).is_empty());
+        assert_eq!(failed(&base, &summary(1.05, 1.0)), ["diffuse_tv_ratio"]);
+        assert_eq!(
+            failed(&base, &summary(1.0, 1.06)).len(),
+            3,
+            "the three jitters"
+        );
+        let all = against_baseline(&base, &summary(1.0, 1.0), 0.05);
+        assert_eq!(all.len(), 8, "every measure both have is compared: {all:?}");
+    }
 }

@@ -12,29 +12,7 @@ pub(crate) fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-/// A value in 3 significant digits: fixed point from 0.001 to 99999, scientific outside;
-/// whole numbers below 100000 as they are.
-fn sig(v: f64) -> String {
-    if !v.is_finite() {
-        return "—".into();
-    }
-    if v == v.round() && v.abs() < 1e5 {
-        return format!("{v:.0}");
-    }
-    let a = v.abs();
-    if !(1e-3..1e5).contains(&a) {
-        let t = format!("{v:.2e}");
-        // 2.50e-4 → 2.5e-4; 3.00e-5 → 3e-5
-        return match t.split_once('e') {
-            Some((m, e)) if m.contains('.') => {
-                format!("{}e{e}", m.trim_end_matches('0').trim_end_matches('.'))
-            }
-            _ => t,
-        };
-    }
-    let decimals = (2 - a.log10().floor() as i32).max(0) as usize;
-    format!("{v:.decimals$}")
-}
+use super::significant as sig;
 
 fn fmt(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), sig)
