@@ -129,29 +129,61 @@ pub fn invert(m: &[[f64; 3]; 3]) -> Option<[[f64; 3]; 3]> {
     }))
 }
 
-/// Parses `--luminance-weights R,G,B`: three finite weights ≥ 0 with a positive sum.
+/// What luminance weights must be: three finite numbers ≥ 0 with a positive sum.
+const WEIGHTS_RULE: &str = "give three numbers ≥ 0 with a positive sum, e.g. 0.2126,0.7152,0.0722";
+
+/// Weights `w` scaled by a power of two to sum within [1/√2, √2], or None when they are not
+/// finite and ≥ 0 with a positive largest. Only their ratios decide anything (a gain on Y
+/// decides no cut), so the scale is free; a power of two is exact, so weights that already
+/// sum to about 1 are kept bit for bit, and a sum near 1 keeps Y within the range of the
+/// radiance (weights of 1e200 would overflow the spread's moments and move lights).
+#[must_use]
+pub fn normalised_weights(w: [f64; 3]) -> Option<[f64; 3]> {
+    let largest = w.iter().fold(0.0f64, |a, &v| a.max(v));
+    if !(w.iter().all(|v| v.is_finite() && *v >= 0.0) && largest > 0.0) {
+        return None;
+    }
+    // Σ w / largest is in [1, 3]: its log₂ never overflows.
+    let sum: f64 = w.iter().map(|v| v / largest).sum();
+    let k = (sum.log2() + largest.log2()).round() as i32;
+    let scale = |v: f64| {
+        // 2^−k in two steps, so that neither factor leaves f64's range.
+        let (a, b) = (-k / 2, -k - (-k / 2));
+        v * 2f64.powi(a) * 2f64.powi(b)
+    };
+    Some(w.map(scale))
+}
+
+/// Parses `--luminance-weights R,G,B`: three finite weights ≥ 0 with a positive sum,
+/// scaled to sum 1 ([`normalised_weights`]).
 ///
 /// # Errors
 ///
 /// Text that is not three finite numbers ≥ 0 separated by commas, or whose sum is 0.
 pub fn parse_weights(text: &str) -> Result<[f64; 3]> {
-    let bad = || {
-        Error::Settings(format!(
-            "luminance weights {text:?}: give three numbers ≥ 0 with a positive sum, e.g. \
-             0.2126,0.7152,0.0722"
-        ))
-    };
+    let bad = || Error::Settings(format!("luminance weights {text:?}: {WEIGHTS_RULE}"));
     let parts: Vec<f64> = text
         .split(',')
         .map(|p| p.trim().parse::<f64>().map_err(|_| bad()))
         .collect::<Result<_>>()?;
-    let [r, g, b]: [f64; 3] = parts.try_into().map_err(|_| bad())?;
-    let ok = [r, g, b].iter().all(|w| w.is_finite() && *w >= 0.0) && r + g + b > 0.0;
-    if ok {
-        Ok([r, g, b])
-    } else {
-        Err(bad())
-    }
+    let w: [f64; 3] = parts.try_into().map_err(|_| bad())?;
+    normalised_weights(w).ok_or_else(bad)
+}
+
+/// The luminance weights of primaries `p` ([`Primaries::luminance_weights`]), refused as
+/// `--luminance-weights` refuses weights when degenerate or when a weight is negative
+/// (a white point outside the primaries' triangle, or primaries nearly on one line).
+fn weights_of(p: Primaries) -> std::result::Result<[f64; 3], String> {
+    let w = p
+        .luminance_weights()
+        .ok_or_else(|| format!("degenerate chromaticities {p:?}"))?;
+    normalised_weights(w).ok_or_else(|| {
+        format!(
+            "chromaticities {p:?} give luminance weights [{:.4}, {:.4}, {:.4}]: {WEIGHTS_RULE} \
+             (give --primaries or --luminance-weights)",
+            w[0], w[1], w[2]
+        )
+    })
 }
 
 /// How a frame's luminance weights are chosen.
@@ -172,14 +204,13 @@ impl Weights {
     ///
     /// # Errors
     ///
-    /// Degenerate chromaticities (declared or given) with nothing that overrides them.
+    /// Degenerate chromaticities (declared or given), or ones that give a negative weight,
+    /// with nothing that overrides them; fixed weights that are not finite and ≥ 0.
     pub fn resolve(&self, declared: Option<Primaries>) -> std::result::Result<[f64; 3], String> {
-        let from = |p: Primaries| {
-            p.luminance_weights()
-                .ok_or_else(|| format!("degenerate chromaticities {p:?}"))
-        };
+        let from = weights_of;
         match *self {
-            Weights::Fixed(w) => Ok(w),
+            Weights::Fixed(w) => normalised_weights(w)
+                .ok_or_else(|| format!("luminance weights {w:?}: {WEIGHTS_RULE}")),
             Weights::Primaries(p) => from(p),
             Weights::FromFile => match declared {
                 Some(p) => from(p),
@@ -268,5 +299,39 @@ mod tests {
                 .unwrap(),
             [1.0, 0.0, 0.0]
         );
+    }
+
+    /// Extreme weights are scaled by a power of two (ratios kept exactly), weights that sum
+    /// to about 1 are kept bit for bit, and chromaticities that imply a negative weight are
+    /// refused with the rule `--luminance-weights` states.
+    #[test]
+    fn weights_are_scaled_exactly_and_negative_ones_refused() {
+        assert_eq!(
+            normalised_weights(crate::probe::LUMINANCE),
+            Some(crate::probe::LUMINANCE)
+        );
+        for big in [1e200, 1e300, f64::MAX] {
+            let w = normalised_weights([big, big, big]).unwrap();
+            let sum: f64 = w.iter().sum();
+            assert!(
+                (0.7..1.42).contains(&sum) && w[0] == w[1] && w[1] == w[2],
+                "{w:?}"
+            );
+        }
+        let w = normalised_weights([3e-310, 0.0, 1e-310]).unwrap();
+        assert!(w[1] == 0.0 && (w[0] / w[2] - 3.0).abs() < 1e-9, "{w:?}");
+        assert_eq!(normalised_weights([f64::INFINITY, 1.0, 1.0]), None);
+        assert_eq!(normalised_weights([0.0; 3]), None);
+        let outside = Primaries {
+            white: [0.05, 0.9],
+            ..REC709
+        };
+        let e = Weights::Primaries(outside).resolve(None).unwrap_err();
+        assert!(
+            e.contains("give three numbers ≥ 0") && e.contains("-0.29"),
+            "{e}"
+        );
+        let e = Weights::FromFile.resolve(Some(outside)).unwrap_err();
+        assert!(e.contains("--luminance-weights"), "{e}");
     }
 }

@@ -964,3 +964,92 @@ fn seeded_fuzz_of_frames_and_lights_files_ends_cleanly() {
         }
     }
 }
+
+/// A frame one chunk missed (its file came later) and another cut is not missing from the
+/// merge, which exits 0; a frame no chunk has is listed on stderr with exit 1 (issue 31
+/// item 13: it stayed under `missing`, exit 1, with nothing printed).
+#[test]
+fn merge_counts_only_frames_no_chunk_has() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001, 1002, 1004]);
+    let cut = |frames: &str, out: &str| {
+        let args = [
+            "extract",
+            "p.####.exr",
+            "--frames",
+            frames,
+            "--independent",
+            "-n",
+            "4",
+            "-q",
+            "-o",
+            out,
+        ];
+        probecut(&args, dir.path())
+    };
+    assert_eq!(code(&cut("1001-1003", "a.json")), Some(1));
+    copy_sun(dir.path(), &[1003]);
+    assert_eq!(code(&cut("1003-1005", "b.json")), Some(1));
+    let o = probecut(&["merge", "a.json", "b.json", "-o", "all.json"], dir.path());
+    assert_eq!(code(&o), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("1 frame (1005) of the 5 named have no file"),
+        "{}",
+        stderr(&o)
+    );
+    let all = LightsFile::load(&dir.path().join("all.json")).unwrap();
+    assert_eq!(all.frames.len(), 4);
+    assert_eq!(
+        (all.missing.count, all.missing.first.clone()),
+        (1, vec![1005])
+    );
+    assert_eq!(code(&cut("1005", "c.json")), Some(2), "no file at all");
+}
+
+/// Luminance weights decide only by their ratios: 1e200 each gives the lights 1,1,1 gives
+/// (they moved up to 46°: Y overflowed the spread's moments; issue 31 item 14).
+#[test]
+fn extreme_luminance_weights_decide_as_their_ratios_do() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    let lights = |w: &str, out: &str| {
+        let args = [
+            "extract",
+            "p.1001.exr",
+            "-n",
+            "16",
+            "--luminance-weights",
+            w,
+            "-q",
+            "-o",
+            out,
+        ];
+        let o = probecut(&args, dir.path());
+        assert_eq!(code(&o), Some(0), "{w}: {}", stderr(&o));
+        LightsFile::load(&dir.path().join(out)).unwrap().frames[0]
+            .lights
+            .clone()
+    };
+    // The same regions and rgb; directions to rounding (weights of equal ratios are not
+    // the same doubles).
+    let by_region = |mut l: Vec<probecut::io::lights_file::LightRecord>| {
+        l.sort_by_key(|l| (l.region.x0, l.region.y0));
+        l
+    };
+    let one = by_region(lights("1,1,1", "a.json"));
+    for w in [
+        "1e200,1e200,1e200",
+        "1e300,1e300,1e300",
+        "3e-310,3e-310,3e-310",
+    ] {
+        let other = by_region(lights(w, "b.json"));
+        assert_eq!(other.len(), one.len(), "{w}");
+        for (a, b) in one.iter().zip(&other) {
+            assert_eq!((a.region, a.rgb), (b.region, b.rgb), "{w}");
+            let d: f64 = (0..3)
+                .map(|i| (a.direction[i] - b.direction[i]).powi(2))
+                .sum();
+            assert!(d.sqrt() < 1e-9, "{w}: {a:?} {b:?}");
+        }
+    }
+}

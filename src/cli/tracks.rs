@@ -351,9 +351,11 @@ pub(crate) fn merge(args: MergeArgs) -> Result<ExitCode, probecut::Error> {
         );
     }
     merged.save(args.out.output.as_deref(), format)?;
-    Ok(if merged.failed.is_empty() && merged.missing.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::from(1)
-    })
+    let failed: Vec<(i64, String)> = merged
+        .failed
+        .iter()
+        .map(|f| (f.frame, f.error.clone()))
+        .collect();
+    let named = (merged.frames.len() + merged.failed.len()) as u64 + merged.missing.count;
+    Ok(print_failures(&failed, &merged.missing, named))
 }

@@ -578,6 +578,10 @@ pub fn merge(files: &[(PathBuf, LightsFile)]) -> Result<LightsFile> {
     }
     frames.sort_by_key(|f| f.frame);
     failed.sort_by_key(|f| f.frame);
+    // A frame one chunk missed and another cut (its file came later) is not missing.
+    let before = missing.first.len();
+    missing.first.retain(|n| !owner.contains_key(n));
+    missing.count -= (before - missing.first.len()) as u64;
     Ok(LightsFile {
         format: FORMAT.into(),
         settings: Settings {
