@@ -24,7 +24,8 @@ pub enum Method {
     Variance,
     /// Order-2 spherical harmonics (9 coefficients; the light count does not apply).
     Sh9,
-    /// N lights importance-sampled from the energy (errors are the mean over the seeds).
+    /// N lights importance-sampled from the energy (errors are the mean over the seeds); at
+    /// most one draw per pixel of the frame.
     Sampled,
     /// The variance cut refined by Lloyd iterations (`--refine K`; see
     /// [`crate::cut::refine`]), kept where they lower its error.
@@ -82,7 +83,10 @@ pub fn run(
     let (placement, split) = match method {
         Method::Sh9 => return Output::Sh9(Sh9::project(probe)),
         Method::Sampled => {
-            return Output::Lights(sampled_lights(probe, &EnergyCdf::new(probe), lights, seed))
+            // No more draws than the frame has pixels, the most any cut can have: past
+            // that, draws only repeat pixels, and 4M lights on a 2×1 frame took minutes.
+            let draws = lights.min(probe.width * probe.height).max(1);
+            return Output::Lights(sampled_lights(probe, &EnergyCdf::new(probe), draws, seed));
         }
         Method::MedianCentroid => (Placement::Centroid, Split::Median),
         Method::MedianCenter => (Placement::Center, Split::Median),

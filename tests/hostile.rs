@@ -435,6 +435,43 @@ fn wide_ranges_are_counted_not_expanded() {
         assert_eq!(code(&o), Some(2), "{}", stderr(&o));
         assert!(stderr(&o).contains("more than"), "{}", stderr(&o));
     }
+    // Repeated frames count once (this was refused as 12M frames), and a list of 4000
+    // spans is walked span by span (it took 190 s): 9.6M frames named, three with files.
+    let spans: Vec<String> = (0..4000)
+        .map(|i| format!("{}-{}", 2400 * i, 2400 * i + 2399))
+        .collect();
+    for (list, named) in [
+        ("1-6000000,1-6000000".to_string(), "6000000"),
+        (spans.join(","), "9600000"),
+    ] {
+        let o = probecut_bounded(
+            &[
+                "extract",
+                "p.####.exr",
+                "--frames",
+                &list,
+                "-n",
+                "4",
+                "-q",
+                "-o",
+                "x.json",
+            ],
+            dir.path(),
+        );
+        assert_eq!(code(&o), Some(1), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains(&format!("of the {named} named have no file")),
+            "{}",
+            stderr(&o)
+        );
+        assert_eq!(
+            LightsFile::load(&dir.path().join("x.json"))
+                .unwrap()
+                .frames
+                .len(),
+            3
+        );
+    }
     // A range none of whose frames exists is unusable input.
     let o = probecut(
         &["extract", "p.####.exr", "--frames", "1-100", "-o", "x.json"],
@@ -1052,4 +1089,55 @@ fn extreme_luminance_weights_decide_as_their_ratios_do() {
             assert!(d.sqrt() < 1e-9, "{w}: {a:?} {b:?}");
         }
     }
+}
+
+/// `eval --lights 4194304` (the largest count) on a 2×1 frame ends: the sampled baseline
+/// draws at most one light per pixel (it ran past 60 s; issue 31 item 9).
+#[test]
+fn eval_at_the_largest_count_on_a_tiny_frame_ends() {
+    let dir = common::tempdir::TempDir::new();
+    std::fs::copy(fixture("hard/tiny_2x1.exr"), dir.path().join("t.exr")).unwrap();
+    let o = probecut_bounded(
+        &["eval", "t.exr", "--lights", "4194304", "-q", "-o", "ev"],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(dir.path().join("ev/eval.csv")).unwrap();
+    let sampled = csv
+        .lines()
+        .find(|l| l.contains(",sampled,"))
+        .expect("a sampled row");
+    assert!(sampled.contains(",sampled,4194304,2,"), "{sampled}");
+}
+
+/// An input that names an existing file is that file, whatever placeholders its name seems
+/// to hold ('probe #1.exr' was read as a pattern and refused; issue 31 item 18).
+#[test]
+fn existing_files_with_placeholder_characters_are_read() {
+    let dir = common::tempdir::TempDir::new();
+    let names = ["probe #1.exr", "sun 50%.exr", "a$F4.exr", "b@@.exr"];
+    for n in names {
+        std::fs::copy(fixture("sun/sun.1001.exr"), dir.path().join(n)).unwrap();
+    }
+    for n in names {
+        let o = probecut(&["extract", n, "-n", "4", "-q", "-o", "o.json"], dir.path());
+        assert_eq!(code(&o), Some(0), "{n}: {}", stderr(&o));
+        let file = LightsFile::load(&dir.path().join("o.json")).unwrap();
+        assert!(
+            file.frames[0].file.ends_with(n),
+            "{n}: {}",
+            file.frames[0].file
+        );
+    }
+    let o = probecut(
+        &[
+            "extract", names[0], names[1], "-n", "4", "-q", "-o", "o.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    // A pattern that names no file is still a pattern.
+    let o = probecut(&["extract", "p.####.exr", "-q", "-o", "o.json"], dir.path());
+    assert_eq!(code(&o), Some(2));
+    assert!(stderr(&o).contains("matches no file"), "{}", stderr(&o));
 }

@@ -102,11 +102,11 @@ impl FrameSet {
             spans.push(Span { first, last, step });
         }
         let set = FrameSet { spans };
-        let count: u128 = set.spans.iter().map(Span::len).sum();
-        if count > MAX_FRAMES {
+        if set.distinct_up_to(MAX_FRAMES) > MAX_FRAMES {
+            let count: u128 = set.spans.iter().map(Span::len).sum();
             return Err(Error::Sequence(format!(
-                "frame range {text:?} names {count} frames, more than the {MAX_FRAMES} probecut \
-                 reads in one run; cut a long shot in chunks"
+                "frame range {text:?} names more than the {MAX_FRAMES} frames probecut reads in \
+                 one run ({count} with repeats); cut a long shot in chunks"
             )));
         }
         Ok(set)
@@ -124,18 +124,43 @@ impl FrameSet {
     }
 
     /// Every frame named, in increasing order, each once, produced lazily: a merge of the
-    /// spans, each of which is already in order.
+    /// spans, each of which is already in order, through a heap of each span's next frame
+    /// (log of the spans per frame: 4000 spans took 190 s when each frame scanned them all).
     pub fn iter(&self) -> impl Iterator<Item = i64> + '_ {
-        let mut next: Vec<Option<i64>> = self.spans.iter().map(|s| Some(s.first)).collect();
+        use std::cmp::Reverse;
+        let mut next: std::collections::BinaryHeap<Reverse<(i64, usize)>> = self
+            .spans
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Reverse((s.first, i)))
+            .collect();
         std::iter::from_fn(move || {
-            let least = next.iter().flatten().min().copied()?;
-            for (n, s) in next.iter_mut().zip(&self.spans) {
-                if *n == Some(least) {
-                    *n = least.checked_add(s.step).filter(|&f| f <= s.last);
+            let Reverse((least, _)) = *next.peek()?;
+            while let Some(&Reverse((frame, i))) = next.peek() {
+                if frame != least {
+                    break;
+                }
+                next.pop();
+                let s = &self.spans[i];
+                if let Some(f) = frame.checked_add(s.step).filter(|&f| f <= s.last) {
+                    next.push(Reverse((f, i)));
                 }
             }
             Some(least)
         })
+    }
+
+    /// How many distinct frames the set names, counted up to `most` + 1 (spans may
+    /// overlap: 1-6000000,1-6000000 names 6000000).
+    fn distinct_up_to(&self, most: u128) -> u128 {
+        let sum: u128 = self.spans.iter().map(Span::len).sum();
+        if sum <= most {
+            // Overlaps only lower the count, which is already within the bound.
+            return sum;
+        }
+        self.iter()
+            .take(usize::try_from(most + 1).unwrap_or(usize::MAX))
+            .count() as u128
     }
 }
 
@@ -399,6 +424,8 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> 
                 "no input: give a pattern, a directory or files".into(),
             ))
         }
+        // An existing file is that file, whatever its name holds ('probe #1.exr').
+        [one] if Path::new(one).is_file() => from_files(inputs, range)?,
         [one] => match Pattern::parse(one)? {
             Some(p) => from_pattern(&p, range)?,
             None if Path::new(one).is_dir() => {
@@ -407,7 +434,7 @@ pub fn resolve(inputs: &[String], range: Option<&FrameSet>) -> Result<Resolved> 
             None => from_files(inputs, range)?,
         },
         many => {
-            for i in many {
+            for i in many.iter().filter(|i| !Path::new(i.as_str()).is_file()) {
                 if Pattern::parse(i)?.is_some() || Path::new(i).is_dir() {
                     return Err(Error::Sequence(format!(
                         "{i:?}: a pattern or a directory must be the only input"
@@ -645,6 +672,27 @@ pub fn gaps(frames: &[FrameSource]) -> Missing {
 
 #[cfg(test)]
 mod tests {
+
+    /// Overlapping spans with steps give each frame once, in order.
+    #[test]
+    fn overlapping_spans_give_each_frame_once_in_order() {
+        let set = FrameSet::parse("10-20:5,1-12,11-11,18-22x2,-3--1").unwrap();
+        assert_eq!(
+            set.frames(),
+            vec![-3, -2, -1, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 15, 18, 20, 22]
+        );
+        assert_eq!(
+            set.distinct_up_to(100),
+            22,
+            "within the bound: the sum of the spans"
+        );
+        assert_eq!(
+            set.distinct_up_to(10),
+            11,
+            "past it: counted, up to the bound + 1"
+        );
+    }
+
     use super::*;
 
     fn frames(text: &str) -> Vec<i64> {
