@@ -84,6 +84,8 @@ fn usd_sun_light_points_at_the_sun_pixel_as_openexr_maps_it() {
     }
     let dir = common::tempdir::TempDir::new();
     let probe = Path::new(env!("CARGO_MANIFEST_DIR")).join("sequences/probes/sunrise.exr");
+    // The median cut: its regions of equal energy put a light on the sun pixel itself
+    // (the variance split's sun region also holds sky, so its light is at their centroid).
     for n in ["16", "64"] {
         let usda = dir.path().join(format!("sun{n}.usda"));
         ok(&probecut(&[
@@ -91,6 +93,8 @@ fn usd_sun_light_points_at_the_sun_pixel_as_openexr_maps_it() {
             probe.to_str().unwrap(),
             "-n",
             n,
+            "--split",
+            "median",
             "-q",
             "-o",
             usda.to_str().unwrap(),

@@ -55,11 +55,17 @@ fn probecut_limited(kib: u64, args: &[&str], dir: &Path) -> Output {
 /// A directory holding sun frames 1001 and 1002 and their tracked 8-light cut `out`.
 fn tracked_pair(out: &str) -> common::tempdir::TempDir {
     let dir = common::tempdir::TempDir::new();
-    copy_sun(dir.path(), &[1001, 1002]);
-    let args = ["extract", "p.####.exr", "-n", "8", "--track", "-o", out];
-    let o = probecut(&args, dir.path());
-    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    tracked_in(dir.path(), &[1001, 1002], out, &[]);
     dir
+}
+
+/// Sun frames `frames` as p.####.exr in `dir`, cut into 8 tracked lights per frame (with
+/// the `extra` options) into `out`.
+fn tracked_in(dir: &Path, frames: &[i64], out: &str, extra: &[&str]) {
+    copy_sun(dir, frames);
+    let args = ["extract", "p.####.exr", "-n", "8", "--track", "-o", out];
+    let o = probecut(&[&args[..], extra].concat(), dir);
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
 }
 
 fn copy_sun(dir: &Path, frames: &[i64]) {
@@ -1140,4 +1146,97 @@ fn existing_files_with_placeholder_characters_are_read() {
     let o = probecut(&["extract", "p.####.exr", "-q", "-o", "o.json"], dir.path());
     assert_eq!(code(&o), Some(2));
     assert!(stderr(&o).contains("matches no file"), "{}", stderr(&o));
+}
+
+/// `report --frames` and `smooth --frames` read the frames as the lights file records
+/// (yaw, luminance weights, mapping, layer): without the flags they give what they give
+/// with them, and a flag that contradicts the record is refused (report gave a diffuse
+/// error of 1.34 instead of 0.0117 after `extract --yaw 90`; issue 31 item 10).
+#[test]
+fn report_and_smooth_read_frames_as_the_lights_file_records() {
+    let dir = common::tempdir::TempDir::new();
+    let recorded = ["--yaw", "90", "--luminance-weights", "0.3,0.6,0.1"];
+    tracked_in(dir.path(), &[1001, 1002, 1003], "t.json", &recorded);
+    let report = |extra: &[&str], out: &str| {
+        let args = [
+            &[
+                "report",
+                "t.json",
+                "--frames",
+                "p.####.exr",
+                "-q",
+                "-o",
+                out,
+            ][..],
+            extra,
+        ]
+        .concat();
+        probecut(&args, dir.path())
+    };
+    assert_eq!(code(&report(&[], "bare")), Some(0));
+    assert_eq!(code(&report(&recorded, "flagged")), Some(0));
+    let summary = |d: &str| -> serde_json::Value {
+        let text = std::fs::read_to_string(dir.path().join(d).join("report.json")).unwrap();
+        serde_json::from_str::<serde_json::Value>(&text).unwrap()["summary"].clone()
+    };
+    assert_eq!(summary("bare"), summary("flagged"));
+    let error = summary("bare")["diffuse_error"].as_f64().unwrap();
+    assert!(
+        error < 0.1,
+        "the frames were read as they were cut: {error}"
+    );
+    for (flag, value) in [
+        ("--yaw", "0"),
+        ("--luminance-weights", "1,1,1"),
+        ("--mapping", "angular"),
+    ] {
+        let o = report(&[flag, value], "bad");
+        assert_eq!(code(&o), Some(2), "{flag}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("was cut with") && stderr(&o).contains(flag),
+            "{}",
+            stderr(&o)
+        );
+        let args = [
+            "smooth",
+            "t.json",
+            "--frames",
+            "p.####.exr",
+            flag,
+            value,
+            "-q",
+            "-o",
+            "s.json",
+        ];
+        let o = probecut(&args, dir.path());
+        assert_eq!(code(&o), Some(2), "smooth {flag}: {}", stderr(&o));
+    }
+    let o = probecut(
+        &[
+            "smooth",
+            "t.json",
+            "--frames",
+            "p.####.exr",
+            "-q",
+            "-o",
+            "s.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let smoothed = LightsFile::load(&dir.path().join("s.json")).unwrap();
+    let cut = LightsFile::load(&dir.path().join("t.json")).unwrap();
+    // Smoothing moves lights a little, never by the 90° the yaw would.
+    for (a, b) in cut.frames.iter().zip(&smoothed.frames) {
+        let brightest = |f: &probecut::io::lights_file::FrameRecord| {
+            f.lights
+                .iter()
+                .max_by(|x, y| x.rgb[1].total_cmp(&y.rgb[1]))
+                .unwrap()
+                .direction
+        };
+        let (da, db) = (brightest(a), brightest(b));
+        let cos: f64 = (0..3).map(|i| da[i] * db[i]).sum();
+        assert!(cos > 0.9, "{da:?} {db:?}");
+    }
 }

@@ -110,13 +110,9 @@ pub(crate) struct ReadArgs {
     #[arg(long, value_enum)]
     pub(crate) mapping: Option<MappingArg>,
     /// Turn the input by this many degrees about +Y (positive turns +Z towards +X)
-    #[arg(
-        long,
-        value_name = "DEG",
-        default_value_t = 0.0,
-        allow_negative_numbers = true
-    )]
-    pub(crate) yaw: f64,
+    /// [default: 0, or what the lights file records where one is given]
+    #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
+    pub(crate) yaw: Option<f64>,
     /// RGB primaries of the input, overriding an EXR chromaticities attribute: the
     /// luminance weights are the Y row of their RGB→XYZ matrix
     #[arg(long, value_enum, conflicts_with = "luminance_weights")]
@@ -134,10 +130,10 @@ pub(crate) struct ReadArgs {
 
 impl ReadArgs {
     pub(crate) fn options(&self) -> Result<ReadOptions, probecut::Error> {
-        if !self.yaw.is_finite() {
+        let yaw = self.yaw.unwrap_or(0.0);
+        if !yaw.is_finite() {
             return Err(probecut::Error::Settings(format!(
-                "--yaw {}: give a finite angle in degrees",
-                self.yaw
+                "--yaw {yaw}: give a finite angle in degrees"
             )));
         }
         let weights = match (&self.luminance_weights, self.primaries) {
@@ -157,11 +153,104 @@ impl ReadArgs {
         Ok(ReadOptions {
             layer: self.layer.clone(),
             mapping: self.mapping.map(MappingArg::mapping),
-            yaw_degrees: self.yaw,
+            yaw_degrees: yaw,
             weights,
             max_memory,
             ..defaults
         })
+    }
+}
+
+impl ReadArgs {
+    /// The read options for the source frames of the lights file at `path`: the layer,
+    /// mapping, yaw and luminance weights it records, unless a flag gives the same; a flag
+    /// that contradicts the record is refused (the frames would be read otherwise than
+    /// they were cut, and every comparison would be wrong).
+    pub(crate) fn options_for(
+        &self,
+        file: &LightsFile,
+        path: &std::path::Path,
+    ) -> Result<ReadOptions, probecut::Error> {
+        let mut read = self.options()?;
+        let s = &file.settings;
+        let refuse = |flag: &str, given: String, recorded: String| probecut::Error::Input {
+            path: path.to_path_buf(),
+            message: format!(
+                "was cut with {recorded}, but {flag} {given} was given: the frames would be read \
+                 otherwise than they were cut; drop {flag} (the recorded setting is used)"
+            ),
+        };
+        let or_default = |v: Option<String>, default: &str| v.unwrap_or_else(|| default.into());
+        if self.layer.is_some() && self.layer != s.layer {
+            return Err(refuse(
+                "--layer",
+                or_default(self.layer.clone(), ""),
+                or_default(
+                    s.layer.as_ref().map(|l| format!("--layer {l}")),
+                    "the first RGB layer",
+                ),
+            ));
+        }
+        read.layer = s.layer.clone();
+        let named = |m: probecut::mapping::Mapping| format!("{m:?}").to_lowercase();
+        if let Some(m) = self.mapping.map(MappingArg::mapping) {
+            if Some(m) != s.mapping {
+                return Err(refuse(
+                    "--mapping",
+                    named(m),
+                    or_default(
+                        s.mapping.map(|r| format!("--mapping {}", named(r))),
+                        "each file's own mapping",
+                    ),
+                ));
+            }
+        }
+        read.mapping = s.mapping;
+        if let Some(yaw) = self.yaw {
+            if yaw != s.yaw_degrees {
+                return Err(refuse(
+                    "--yaw",
+                    yaw.to_string(),
+                    format!("--yaw {}", s.yaw_degrees),
+                ));
+            }
+        }
+        read.yaw_degrees = s.yaw_degrees;
+        // The weights the frames were cut with, when they all had the same.
+        let recorded = file.frames.first().map(|f| f.luminance);
+        let same = recorded.filter(|w| file.frames.iter().all(|f| f.luminance == *w));
+        let given = self.luminance_weights.is_some() || self.primaries.is_some();
+        match same {
+            Some(w) => {
+                if given {
+                    let g = read
+                        .weights
+                        .resolve(None)
+                        .map_err(probecut::Error::Settings)?;
+                    let close = g
+                        .iter()
+                        .zip(&w)
+                        .all(|(a, b)| (a - b).abs() <= 1e-12 * (a.abs() + b.abs()));
+                    if !close {
+                        return Err(refuse(
+                            "--luminance-weights/--primaries",
+                            format!("{g:?}"),
+                            format!("luminance weights {w:?}"),
+                        ));
+                    }
+                }
+                read.weights = probecut::colour::Weights::Fixed(w);
+            }
+            None if given => {
+                return Err(refuse(
+                    "--luminance-weights/--primaries",
+                    "weights".into(),
+                    "each file's own luminance weights".into(),
+                ))
+            }
+            None => {}
+        }
+        Ok(read)
     }
 }
 
@@ -332,13 +421,14 @@ pub(crate) fn nonfinite(n: NonFiniteArg) -> NonFinite {
 /// The exact values of the lights file's frames, when source frames are given.
 pub(crate) fn exact_for(
     file: &LightsFile,
+    path: &std::path::Path,
     sources: &SourceArgs,
 ) -> Result<Option<Vec<ExactFrame>>, probecut::Error> {
     if sources.frames.is_empty() {
         return Ok(None);
     }
     let found = sequence::resolve(&sources.frames, None)?.frames;
-    let read = sources.read.options()?;
+    let read = sources.read.options_for(file, path)?;
     let pb = progress_bar(file.frames.len(), sources.quiet);
     let exact = pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &|| {
         pb.inc(1)

@@ -87,8 +87,10 @@ pub(crate) fn picture_paths(
 
 /// Draws a picture of every frame with `draw`, which writes the frame's PNG to the path
 /// given; failures are listed and the other frames still drawn (exit 1), as in extract.
+/// Frames of a lights file (`recorded`, with its path) are read as it records.
 pub(crate) fn pictures(
     source: &PictureInputs,
+    recorded: Option<(&LightsFile, &std::path::Path)>,
     output: &std::path::Path,
     name: &str,
     quiet: bool,
@@ -102,7 +104,10 @@ pub(crate) fn pictures(
     let resolved = sequence::resolve(&source.inputs, range.as_ref())?;
     let frames = resolved.frames;
     let paths = picture_paths(output, name, &frames)?;
-    let read = source.read.options()?;
+    let read = match recorded {
+        Some((file, path)) => source.read.options_for(file, path)?,
+        None => source.read.options()?,
+    };
     let mut errors = Vec::new();
     for (f, path) in frames.iter().zip(&paths) {
         let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))
@@ -144,8 +149,10 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
         None => args.source.refine > 0,
     };
     let mut workspace = probecut::cut::Workspace::default();
+    let recorded = tracks.as_ref().zip(args.tracks.as_deref());
     pictures(
         &args.source,
+        recorded,
         &args.output,
         "preview",
         args.quiet,
@@ -218,6 +225,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
     let mut workspace = probecut::cut::Workspace::default();
     pictures(
         &args.source,
+        None,
         &args.output,
         "render",
         args.quiet,

@@ -83,7 +83,7 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         );
         pipeline::track(&mut file, &MatchSettings::default())?;
     }
-    let exact = exact_for(&file, &args.sources)?;
+    let exact = exact_for(&file, &args.tracks, &args.sources)?;
     let tracked = file.tracked_frames();
     let measures = flicker::measure(&tracked, exact.as_deref());
     let mut report = Report::new(
@@ -151,7 +151,7 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
         None
     } else {
         let found = sequence::resolve(&args.sources.frames, None)?.frames;
-        let read = args.sources.read.options()?;
+        let read = args.sources.read.options_for(&file, &args.tracks)?;
         let pb = progress_bar(file.frames.len(), args.sources.quiet);
         let nf = nonfinite(args.sources.nonfinite);
         let exact =
