@@ -1240,3 +1240,53 @@ fn report_and_smooth_read_frames_as_the_lights_file_records() {
         assert!(cos > 0.9, "{da:?} {db:?}");
     }
 }
+
+/// A directory's frames are grouped by printf's widths: p.0001–p.0004 with a stray p.5 are
+/// two sequences, refused with both named (only frame 5 was cut, exit 0; issue 31 item
+/// 11); frames −2 to 2 as %04d writes them (p.-002 … p.0002) are one sequence (refused as
+/// two; item 19); unpadded p.1, p.2, p.10 are one.
+#[test]
+fn a_directory_is_grouped_by_printf_widths() {
+    let dir = common::tempdir::TempDir::new();
+    let make = |sub: &str, names: &[String]| {
+        std::fs::create_dir(dir.path().join(sub)).unwrap();
+        for n in names {
+            std::fs::copy(fixture("sun/sun.1001.exr"), dir.path().join(sub).join(n)).unwrap();
+        }
+    };
+    let names = |frames: &[i64], width: usize| -> Vec<String> {
+        frames
+            .iter()
+            .map(|f| format!("p.{f:0width$}.exr"))
+            .collect()
+    };
+    let frames_of = |sub: &str| {
+        let o = probecut(
+            &["extract", sub, "-n", "4", "-q", "-o", "o.json"],
+            dir.path(),
+        );
+        assert_eq!(code(&o), Some(0), "{sub}: {}", stderr(&o));
+        let file = LightsFile::load(&dir.path().join("o.json")).unwrap();
+        file.frames.iter().map(|f| f.frame).collect::<Vec<_>>()
+    };
+    let mut stray = names(&[1, 2, 3, 4], 4);
+    stray.push("p.5.exr".into());
+    make("stray", &stray);
+    let o = probecut(&["extract", "stray", "-q", "-o", "o.json"], dir.path());
+    assert_eq!(code(&o), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("several sequences") && stderr(&o).contains("p.####.exr"),
+        "{}",
+        stderr(&o)
+    );
+    make("signed", &names(&[-2, -1, 0, 1, 2], 4));
+    assert_eq!(frames_of("signed"), [-2, -1, 0, 1, 2]);
+    make("plain", &names(&[1, 2, 10], 1));
+    assert_eq!(frames_of("plain"), [1, 2, 10]);
+    // A dash after a letter separates, it is no sign.
+    make(
+        "dashed",
+        &["shot-0001.exr".to_string(), "shot-0002.exr".to_string()],
+    );
+    assert_eq!(frames_of("dashed"), [1, 2]);
+}

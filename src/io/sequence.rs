@@ -514,7 +514,7 @@ fn summary(dir: &Path) -> String {
     names.sort();
     let mut groups: Vec<(String, usize)> = Vec::new();
     for name in &names {
-        let key = match last_digit_run(name) {
+        let key = match signed_digit_run(name) {
             Some((start, end)) => format!(
                 "{}{}{}",
                 &name[..start],
@@ -563,26 +563,55 @@ fn directory_pattern(dir: &Path) -> Result<Pattern> {
         })
         .collect();
     names.sort();
-    let mut patterns: Vec<Pattern> = Vec::new();
+    // Names by (prefix, suffix): each one's frame text, sign included.
+    let mut groups: Vec<(String, String, Vec<&str>)> = Vec::new();
     for name in &names {
-        let Some((start, end)) = last_digit_run(name) else {
+        let Some((start, end)) = signed_digit_run(name) else {
             return Err(Error::Sequence(format!(
                 "{}: {name:?} has no frame number; give the files or a pattern instead",
                 dir.display()
             )));
         };
-        let p = Pattern {
+        let (prefix, suffix) = (&name[..start], &name[end..]);
+        match groups.iter_mut().find(|g| g.0 == prefix && g.1 == suffix) {
+            Some(g) => g.2.push(&name[start..end]),
+            None => groups.push((prefix.into(), suffix.into(), vec![&name[start..end]])),
+        }
+    }
+    let mut patterns: Vec<Pattern> = Vec::new();
+    for (prefix, suffix, numbers) in groups {
+        // printf's width: a number written with a leading zero ("0001", "-002") has exactly
+        // the padding's width; one without ("5", "-2", "1001") is at least as wide as it.
+        let digits = |n: &str| n.trim_start_matches('-').to_string();
+        let padded: Vec<usize> = numbers
+            .iter()
+            .filter(|n| digits(n).len() > 1 && digits(n).starts_with('0'))
+            .map(|n| n.len())
+            .collect();
+        let mut widths = padded;
+        widths.sort_unstable();
+        widths.dedup();
+        let pattern = |padding: usize| Pattern {
             dir: dir.to_path_buf(),
-            prefix: name[..start].to_string(),
-            padding: end - start,
-            suffix: name[end..].to_string(),
+            prefix: prefix.clone(),
+            padding,
+            suffix: suffix.clone(),
         };
-        match patterns
-            .iter_mut()
-            .find(|q| q.prefix == p.prefix && q.suffix == p.suffix)
-        {
-            Some(q) => q.padding = q.padding.min(p.padding),
-            None => patterns.push(p),
+        let width = match widths.as_slice() {
+            [] => numbers.iter().map(|n| n.len()).min(),
+            [w] => Some(*w),
+            _ => None,
+        };
+        match width {
+            Some(w) if numbers.iter().all(|n| n.len() >= w) => patterns.push(pattern(w)),
+            // Widths no one padding writes (p.0001 … with p.5, or p.001 with p.0001):
+            // several sequences, one for each width.
+            _ => {
+                let mut seen: Vec<usize> = numbers.iter().map(|n| n.len()).collect();
+                seen.sort_unstable();
+                seen.dedup();
+                patterns.extend(seen.into_iter().map(pattern));
+            }
         }
     }
     match patterns.len() {
@@ -601,6 +630,18 @@ fn directory_pattern(dir: &Path) -> Result<Pattern> {
                 .join(", ")
         ))),
     }
+}
+
+/// Byte range of a file name's frame number: the last run of ASCII digits in its stem,
+/// with a '-' before it when that '-' does not follow a letter or digit ("p.-002.exr" is
+/// frame −2, as printf's %04d writes it; "shot-0001.exr" is frame 1).
+fn signed_digit_run(name: &str) -> Option<(usize, usize)> {
+    let (start, end) = last_digit_run(name)?;
+    let bytes = name.as_bytes();
+    let signed = start > 0
+        && bytes[start - 1] == b'-'
+        && (start == 1 || !bytes[start - 2].is_ascii_alphanumeric());
+    Some((if signed { start - 1 } else { start }, end))
 }
 
 /// Byte range of the last run of ASCII digits in a file name's stem.
@@ -623,7 +664,7 @@ fn from_files(files: &[String], range: Option<&FrameSet>) -> Result<Resolved> {
         .iter()
         .map(|f| {
             let name = Path::new(f).file_name()?.to_str()?;
-            let (s, e) = last_digit_run(name)?;
+            let (s, e) = signed_digit_run(name)?;
             name[s..e].parse().ok()
         })
         .collect();
