@@ -1290,3 +1290,32 @@ fn a_directory_is_grouped_by_printf_widths() {
     );
     assert_eq!(frames_of("dashed"), [1, 2]);
 }
+
+/// `eval -o` checks its directory before the work, as extract checks its output: a
+/// dangling symlink, a loop of symlinks, a file or an uncreatable directory is refused
+/// first, so the message is about the output even when the frame would fail to decode
+/// (they failed only after the work; issue 31 item 20).
+#[cfg(unix)]
+#[test]
+fn eval_checks_its_output_directory_before_the_work() {
+    let dir = common::tempdir::TempDir::new();
+    std::fs::copy(fixture("hard/corrupt.exr"), dir.path().join("bad.exr")).unwrap();
+    std::os::unix::fs::symlink("/nonexistent/x", dir.path().join("dangling")).unwrap();
+    std::os::unix::fs::symlink("loop2", dir.path().join("loop1")).unwrap();
+    std::os::unix::fs::symlink("loop1", dir.path().join("loop2")).unwrap();
+    std::fs::write(dir.path().join("afile"), b"x").unwrap();
+    for (out, says) in [
+        ("dangling", "does not lead to a directory"),
+        ("loop1", "does not lead to a directory"),
+        ("afile", "is a file, not a directory"),
+        ("/proc/probecut-eval", "cannot write"),
+    ] {
+        let o = probecut(
+            &["eval", "bad.exr", "--lights", "4", "-q", "-o", out],
+            dir.path(),
+        );
+        assert_eq!(code(&o), Some(2), "{out}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{out}: {}", stderr(&o));
+        assert!(!stderr(&o).contains("decode"), "{out}: {}", stderr(&o));
+    }
+}

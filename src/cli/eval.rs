@@ -73,6 +73,11 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         eprintln!("probecut: {} have no file", resolved.missing);
     }
     let frames = resolved.frames;
+    // Every output checked before the work, as extract's.
+    probecut::report::eval_outputs::make_dir(&args.output)?;
+    let outputs = probecut::report::eval_outputs::files(&args.output);
+    let outputs: Vec<&std::path::Path> = outputs.iter().map(|p| p.as_path()).collect();
+    probecut::io::check_outputs(&outputs, frames.iter().map(|f| f.path.as_path()))?;
     let mut methods = methods;
     if args.refine > 0 && !methods.contains(&Method::VarianceRefined) {
         methods.push(Method::VarianceRefined);

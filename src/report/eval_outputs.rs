@@ -286,16 +286,53 @@ pub fn svg(rows: &[Row]) -> String {
     s
 }
 
+/// The files [`save`] writes into `dir`.
+#[must_use]
+pub fn files(dir: &Path) -> [std::path::PathBuf; 3] {
+    ["eval.md", "eval.csv", "eval.svg"].map(|n| dir.join(n))
+}
+
+/// Creates `dir` for [`save`] (and its parents) if needed.
+///
+/// # Errors
+///
+/// It cannot be created (a read-only file system; a file, a dangling symlink or a loop of
+/// symlinks in its place).
+pub fn make_dir(dir: &Path) -> Result<()> {
+    if let Ok(meta) = std::fs::symlink_metadata(dir) {
+        let why = if meta.file_type().is_symlink() && !dir.is_dir() {
+            Some(format!(
+                "is a symlink (to {}) that does not lead to a directory",
+                std::fs::read_link(dir).map_or_else(|_| "?".into(), |t| t.display().to_string())
+            ))
+        } else if !dir.is_dir() {
+            Some(
+                "is a file, not a directory: give a directory for eval.md, eval.csv and eval.svg"
+                    .into(),
+            )
+        } else {
+            None
+        };
+        if let Some(message) = why {
+            return Err(Error::Input {
+                path: dir.to_path_buf(),
+                message,
+            });
+        }
+    }
+    std::fs::create_dir_all(dir).map_err(|source| Error::Write {
+        path: dir.to_path_buf(),
+        source,
+    })
+}
+
 /// Writes eval.md, eval.csv and eval.svg into `dir` (created if needed), each atomically.
 ///
 /// # Errors
 ///
 /// A file that cannot be written.
 pub fn save(rows: &[Row], dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|source| Error::Write {
-        path: dir.to_path_buf(),
-        source,
-    })?;
+    make_dir(dir)?;
     for (name, text) in [
         ("eval.md", markdown(rows)),
         ("eval.csv", csv(rows)),
