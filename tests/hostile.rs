@@ -1319,3 +1319,88 @@ fn eval_checks_its_output_directory_before_the_work() {
         assert!(!stderr(&o).contains("decode"), "{out}: {}", stderr(&o));
     }
 }
+
+/// The messages the hostile round found poor say what is wrong (issue 31, "Messages").
+#[test]
+fn poor_messages_say_what_is_wrong() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    std::fs::write(dir.path().join("empty.exr"), b"").unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/render.png"),
+        dir.path().join("picture.png"),
+    )
+    .unwrap();
+    let cases: [(&[&str], &str); 8] = [
+        (
+            &["extract", "p.1001.exr", "--max-memory", "garbage"],
+            "is not a size: write a number with an optional unit",
+        ),
+        (
+            &[
+                "extract",
+                "p.1001.exr",
+                "--max-memory",
+                "99999999999999999999999G",
+            ],
+            "more memory than a 64-bit machine can address",
+        ),
+        (
+            &["extract", "p.1001.exr", "--max-memory", "1"],
+            "the memory budget of 1 byte;",
+        ),
+        (&["extract", "empty.exr"], "empty.exr: is empty (0 bytes)"),
+        (
+            &["extract", "picture.png"],
+            "is a PNG image, not an HDR probe",
+        ),
+        (
+            &["extract", "p.####.%04d.exr"],
+            "two kinds of frame placeholder",
+        ),
+        (
+            &["report", "t.json", "-o", "/dev/full"],
+            "exists and is not a directory",
+        ),
+        (
+            &["report", "t.json", "-o", "p.1001.exr"],
+            "exists and is not a directory",
+        ),
+    ];
+    let o = probecut(
+        &[
+            "extract",
+            "p.1001.exr",
+            "-n",
+            "4",
+            "--track",
+            "-q",
+            "-o",
+            "t.json",
+        ],
+        dir.path(),
+    );
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    for (args, says) in cases {
+        // extract gets an output; report's cases name their own.
+        let output: &[&str] = if args[0] == "extract" {
+            &["-o", "x.json"]
+        } else {
+            &[]
+        };
+        let o = probecut(&[args, &["-q"], output].concat(), dir.path());
+        assert_eq!(code(&o), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+        assert!(
+            !stderr(&o).contains("frame 0 failed"),
+            "{args:?}: {}",
+            stderr(&o)
+        );
+    }
+    // `report -o -` writes the JSON to stdout and makes no directory named "-".
+    let o = probecut(&["report", "t.json", "-q", "-o", "-"], dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let json: serde_json::Value = serde_json::from_slice(&o.stdout).expect("JSON on stdout");
+    assert_eq!(json["format"], "probecut.report/1");
+    assert!(!dir.path().join("-").exists());
+}

@@ -73,11 +73,36 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
         eprintln!("probecut: {} have no file", resolved.missing);
     }
     let frames = resolved.frames;
-    // Every output checked before the work, as extract's.
-    probecut::report::eval_outputs::make_dir(&args.output)?;
-    let outputs = probecut::report::eval_outputs::files(&args.output);
-    let outputs: Vec<&std::path::Path> = outputs.iter().map(|p| p.as_path()).collect();
-    probecut::io::check_outputs(&outputs, frames.iter().map(|f| f.path.as_path()))?;
+    // Every output checked before the work, as extract's: the directory is made now, and
+    // what was made for it is removed again if the run fails.
+    let made: Vec<std::path::PathBuf> = args
+        .output
+        .ancestors()
+        .take_while(|a| !a.as_os_str().is_empty() && std::fs::symlink_metadata(a).is_err())
+        .map(std::path::Path::to_path_buf)
+        .collect();
+    let result = (|| {
+        probecut::report::eval_outputs::make_dir(&args.output)?;
+        let outputs = probecut::report::eval_outputs::files(&args.output);
+        let outputs: Vec<&std::path::Path> = outputs.iter().map(|p| p.as_path()).collect();
+        probecut::io::check_outputs(&outputs, frames.iter().map(|f| f.path.as_path()))?;
+        evaluate(&args, &frames, methods)
+    })();
+    if result.is_err() {
+        for dir in &made {
+            // Only what is still empty: nothing else is touched.
+            let _ = std::fs::remove_dir(dir);
+        }
+    }
+    result
+}
+
+/// Measures every method on `frames` and writes the tables into `args.output`.
+fn evaluate(
+    args: &EvalArgs,
+    frames: &[sequence::FrameSource],
+    methods: Vec<Method>,
+) -> Result<ExitCode, probecut::Error> {
     let mut methods = methods;
     if args.refine > 0 && !methods.contains(&Method::VarianceRefined) {
         methods.push(Method::VarianceRefined);
@@ -85,14 +110,14 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
     let settings = EvalSettings {
         refine: if args.refine > 0 { args.refine } else { 10 },
         methods,
-        counts: args.lights,
+        counts: args.lights.clone(),
         repeats: args.repeats.max(1),
         seeds: args.seeds.max(1),
         ..EvalSettings::default()
     };
     let read = args.read.options()?;
     let mut rows = Vec::new();
-    for source in &frames {
+    for source in frames {
         let name = source
             .path
             .file_name()

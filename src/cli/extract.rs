@@ -290,7 +290,17 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         .collect();
     let named = frames.len() as u64 + file.missing.count;
     if file.frames.is_empty() {
-        // Nothing usable: an old output stays as it was.
+        // Nothing usable: an old output stays as it was. One input that failed is its error,
+        // not "frame 0 failed".
+        if let ([(_, error)], 1) = (failed.as_slice(), named) {
+            return Err(probecut::Error::Sequence(format!(
+                "{error}; nothing was written{}",
+                match &args.out.output {
+                    Some(out) => format!(" to {}", out.display()),
+                    None => String::new(),
+                }
+            )));
+        }
         print_failures(&failed, &file.missing, named);
         return Err(probecut::Error::Sequence(format!(
             "no frame could be cut, so nothing was written{}",

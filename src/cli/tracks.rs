@@ -58,8 +58,8 @@ pub(crate) struct ReportArgs {
     pub(crate) tracks: PathBuf,
     #[command(flatten)]
     pub(crate) sources: SourceArgs,
-    /// Output: a directory for report.html and report.json, or a page `NAME.html` (with
-    /// NAME.report.json beside it)
+    /// Output: a directory for report.html and report.json, a page `NAME.html` (with
+    /// NAME.report.json beside it), or - for the JSON alone on stdout
     #[arg(short = 'o', long, default_value = "report")]
     pub(crate) output: PathBuf,
     /// The verdict at the top of the page: these limits (as `check` takes them), each
@@ -69,10 +69,14 @@ pub(crate) struct ReportArgs {
 }
 
 pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
-    let (page, json) = Report::make_dir(&args.output)?;
-    let mut inputs = vec![args.tracks.as_path()];
-    inputs.extend(args.limits.baseline.as_deref());
-    probecut::io::check_outputs(&[page.as_path(), json.as_path()], inputs)?;
+    // `-o -`: the JSON on stdout, no page.
+    let to_stdout = args.output.as_os_str() == "-";
+    if !to_stdout {
+        let (page, json) = Report::make_dir(&args.output)?;
+        let mut inputs = vec![args.tracks.as_path()];
+        inputs.extend(args.limits.baseline.as_deref());
+        probecut::io::check_outputs(&[page.as_path(), json.as_path()], inputs)?;
+    }
     let mut file = LightsFile::load(&args.tracks)?;
     if !file.is_tracked() {
         // As the USD export does: the default matching, said on stderr.
@@ -94,6 +98,17 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         probecut::report::timelines(&tracked),
     );
     report.verdict = args.limits.findings(&args.tracks, &report.summary)?;
+    if to_stdout {
+        let mut out = std::io::stdout().lock();
+        report
+            .write_json(&mut out)
+            .and_then(|()| std::io::Write::flush(&mut out))
+            .map_err(|source| probecut::Error::Write {
+                path: "-".into(),
+                source,
+            })?;
+        return Ok(ExitCode::SUCCESS);
+    }
     let (page, json) = report.save(&args.output)?;
     if !args.sources.quiet {
         eprintln!("probecut: wrote {} and {}", page.display(), json.display());

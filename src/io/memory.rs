@@ -100,11 +100,14 @@ pub(crate) fn advise_huge_pages(start: *mut u8, len: usize) {
 #[cfg(not(target_os = "linux"))]
 pub(crate) fn advise_huge_pages(_start: *mut u8, _len: usize) {}
 
-/// Bytes as the messages print them: KiB below 1 MiB, MiB below 10 GiB, else GiB.
+/// Bytes as the messages print them: bytes below 1 KiB, KiB below 1 MiB, MiB below 10 GiB,
+/// else GiB.
 #[must_use]
 pub fn human(bytes: u64) -> String {
     const MIB: f64 = (1u64 << 20) as f64;
-    if bytes < 1 << 20 {
+    if bytes < 1 << 10 {
+        format!("{bytes} byte{}", if bytes == 1 { "" } else { "s" })
+    } else if bytes < 1 << 20 {
         format!("{:.0} KiB", bytes as f64 / 1024.0)
     } else if bytes < 10 << 30 {
         format!("{:.0} MiB", bytes as f64 / MIB)
@@ -132,7 +135,12 @@ pub fn parse_bytes(text: &str) -> Result<u64, String> {
                 'M' => 20,
                 'G' => 30,
                 'T' => 40,
-                _ => return Err(format!("{text:?}: unknown unit {c:?}; use K, M, G or T")),
+                _ => {
+                    return Err(format!(
+                        "{text:?} is not a size: write a number with an optional unit K, M, G \
+                         or T, e.g. 512M or 8G"
+                    ))
+                }
             };
             (&t[..i], shift)
         }
@@ -143,8 +151,15 @@ pub fn parse_bytes(text: &str) -> Result<u64, String> {
         .parse()
         .map_err(|_| format!("{text:?} is not a size; write e.g. 512M or 8G"))?;
     let bytes = value * (1u64 << shift) as f64;
-    if !bytes.is_finite() || bytes < 1.0 || bytes > u64::MAX as f64 {
-        return Err(format!("{text:?}: a memory budget must be a positive size"));
+    if bytes.is_finite() && bytes > u64::MAX as f64 {
+        return Err(format!(
+            "{text:?} is more memory than a 64-bit machine can address (16 EiB); write e.g. 8G"
+        ));
+    }
+    if !bytes.is_finite() || bytes < 1.0 {
+        return Err(format!(
+            "{text:?}: a memory budget must be a positive size, e.g. 8G"
+        ));
     }
     Ok(bytes as u64)
 }

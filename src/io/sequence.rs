@@ -253,12 +253,25 @@ pub struct Pattern {
 pub const MAX_PADDING: usize = 32;
 
 /// The placeholder of a file name: (start, length in bytes, padding), if any.
+/// What [`placeholder`] says of a name with two kinds of placeholder.
+const TWO_KINDS: &str =
+    "it holds two kinds of frame placeholder (#### or @@@@, $F, %04d); use one, e.g. probe.####.exr";
+
 fn placeholder(name: &str) -> std::result::Result<Option<(usize, usize, usize)>, &'static str> {
     let run = |c: char| {
         let start = name.find(c)?;
         let len = name[start..].chars().take_while(|&d| d == c).count();
         Some((start, len, len))
     };
+    // Two kinds of placeholder in one name (sun.####.%04d.exr): name both.
+    let kinds: Vec<&str> = [("#", "####"), ("@", "@@@@"), ("$F", "$F"), ("%", "%d")]
+        .into_iter()
+        .filter(|(k, _)| name.contains(k))
+        .map(|(_, shown)| shown)
+        .collect();
+    if kinds.len() > 1 {
+        return Err(TWO_KINDS);
+    }
     // `####` (Nuke, Houdini's output names) and `@@@@` (Katana, Clarisse): one per digit.
     for c in ['#', '@'] {
         if let Some(found @ (start, len, _)) = run(c) {
@@ -554,14 +567,25 @@ fn directory_pattern(dir: &Path) -> Result<Pattern> {
         path: dir.to_path_buf(),
         source,
     })?;
-    let mut names: Vec<String> = entries
-        .flatten()
-        .filter_map(|e| e.file_name().to_str().map(str::to_string))
-        .filter(|n| {
-            let lower = n.to_ascii_lowercase();
-            lower.ends_with(".exr") || lower.ends_with(".hdr")
-        })
-        .collect();
+    let (mut names, mut not_utf8) = (Vec::new(), 0usize);
+    for e in entries.flatten() {
+        match e.file_name().to_str() {
+            Some(n) => names.push(n.to_string()),
+            None => not_utf8 += 1,
+        }
+    }
+    names.retain(|n| {
+        let lower = n.to_ascii_lowercase();
+        lower.ends_with(".exr") || lower.ends_with(".hdr")
+    });
+    if names.is_empty() && not_utf8 > 0 {
+        return Err(Error::Sequence(format!(
+            "{}: no .exr or .hdr files with UTF-8 names ({not_utf8} name{} not UTF-8, which \
+             probecut cannot match against a pattern: rename them)",
+            dir.display(),
+            if not_utf8 == 1 { " is" } else { "s are" }
+        )));
+    }
     names.sort();
     // Names by (prefix, suffix): each one's frame text, sign included.
     let mut groups: Vec<(String, String, Vec<&str>)> = Vec::new();

@@ -180,6 +180,14 @@ impl Report {
     /// The directory cannot be created.
     pub fn make_dir(out: &Path) -> Result<(PathBuf, PathBuf)> {
         let (html_path, json_path) = Self::paths(out);
+        if html_path.parent() == Some(out) && out.exists() && !out.is_dir() {
+            return Err(Error::Input {
+                path: out.to_path_buf(),
+                message: "exists and is not a directory: give a directory (for report.html \
+                          and report.json), a NAME.html, or - for the JSON on stdout"
+                    .into(),
+            });
+        }
         if let Some(dir) = html_path.parent().filter(|d| !d.as_os_str().is_empty()) {
             std::fs::create_dir_all(dir).map_err(|source| Error::Write {
                 path: dir.to_path_buf(),
@@ -187,6 +195,16 @@ impl Report {
             })?;
         }
         Ok((html_path, json_path))
+    }
+
+    /// Writes the report's JSON (what report.json holds) to `out`.
+    ///
+    /// # Errors
+    ///
+    /// What the writer returns.
+    pub fn write_json(&self, out: &mut dyn std::io::Write) -> std::io::Result<()> {
+        serde_json::to_writer_pretty(&mut *out, self)?;
+        out.write_all(b"\n")
     }
 
     /// Writes the page and the JSON where [`Report::paths`] says (a directory is created if
@@ -197,10 +215,7 @@ impl Report {
     /// The directory cannot be created or a file cannot be written.
     pub fn save(&self, out: &Path) -> Result<(PathBuf, PathBuf)> {
         let (html_path, json_path) = Self::make_dir(out)?;
-        crate::io::write_atomic(&json_path, |out| {
-            serde_json::to_writer_pretty(&mut *out, self)?;
-            out.write_all(b"\n")
-        })?;
+        crate::io::write_atomic(&json_path, |out| self.write_json(out))?;
         let page = html::render(self);
         crate::io::write_atomic(&html_path, |out| out.write_all(page.as_bytes()))?;
         Ok((html_path, json_path))
