@@ -2,7 +2,8 @@
 //! image with its summed-area tables, the cut (regions and lights) for N = 16, 64, 256,
 //! everything after decoding, the whole frame, `smooth --frames`'s re-integration into 64
 //! and 256 seeds, and the reports' exact reference (every pixel against the 64 report
-//! normals, diffuse and Phong-32 lobes).
+//! normals, diffuse and Phong-32 lobes); and the resampling of a 1024² mirror ball into
+//! the 1024×512 lat-long that is cut, beside the decode of that lat-long.
 
 mod common;
 
@@ -128,9 +129,30 @@ fn stages(c: &mut Criterion) {
     }
 }
 
+/// A 1024² mirror ball (every pixel lit) resampled into its 1024×512 lat-long.
+fn mirror_ball(c: &mut Criterion) {
+    let size = 1024;
+    let mut ball = probecut::probe::Probe::constant(size, size, [1.0; 3]);
+    for (i, p) in ball.rgb_mut().iter_mut().enumerate() {
+        *p = [1.0 + (i % 7) as f32, 2.0, 1.0 + (i % 5) as f32];
+    }
+    let mut g = c.benchmark_group("mirrorball_resample");
+    g.sample_size(10);
+    g.bench_function("1024x1024", |b| {
+        b.iter(|| {
+            probecut::mapping::disc_to_latlong(
+                black_box(&ball),
+                probecut::mapping::Mapping::Mirrorball,
+                0.0,
+            )
+        })
+    });
+    g.finish();
+}
+
 criterion_group! {
     name = benches;
     config = Criterion::default().sample_size(30);
-    targets = stages
+    targets = stages, mirror_ball
 }
 criterion_main!(benches);
