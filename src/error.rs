@@ -99,6 +99,11 @@ pub enum Error {
     #[error("{path}: {message}", path = path.display())]
     Input { path: PathBuf, message: String },
 
+    /// Memory the frame needs could not be allocated (the address space or the machine is
+    /// full): with other frames in flight it is retried alone.
+    #[error("{path}: {message}", path = path.display())]
+    Allocation { path: PathBuf, message: String },
+
     #[error("cannot write {path}: {source}", path = path.display())]
     Write {
         path: PathBuf,

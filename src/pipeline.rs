@@ -352,8 +352,28 @@ pub fn extract(
                 // and they borrow this thread's workspace.
                 let header =
                     read_header(&f.path, &options.read).map_err(|e| FailedFrame::new(f, &e))?;
-                let _held = gate.reserve(header.memory);
-                WORKSPACE.with_borrow_mut(|ws| extract_reserved(ws, f, header, options))
+                let memory = header.memory;
+                let held = gate.reserve(memory);
+                let first =
+                    WORKSPACE.with_borrow_mut(|ws| extract_reserved(ws, f, header, options));
+                match first {
+                    // Memory ran out beside other frames (an address-space limit the budget
+                    // cannot see all of): once they are done, try again alone.
+                    Err(failed) if failed.allocation => {
+                        drop(held);
+                        let Some(_alone) = gate.reserve_alone(memory) else {
+                            return Err(failed);
+                        };
+                        let header = read_header(&f.path, &options.read)
+                            .map_err(|e| FailedFrame::new(f, &e))?;
+                        WORKSPACE.with_borrow_mut(|ws| {
+                            // The workspace's tables go first: they are what ran out.
+                            *ws = Workspace::default();
+                            extract_reserved(ws, f, header, options)
+                        })
+                    }
+                    other => other,
+                }
             })
             .inspect(|_| progress())
             .collect()

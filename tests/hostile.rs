@@ -1404,3 +1404,42 @@ fn poor_messages_say_what_is_wrong() {
     assert_eq!(json["format"], "probecut.report/1");
     assert!(!dir.path().join("-").exists());
 }
+
+/// Four 4096×2048 frames on 4 threads under `ulimit -v 600000`: the default budget admits
+/// frames whose pixels then cannot be allocated beside the others (glibc's arenas and the
+/// threads' stacks take address space the budget cannot see). Such a frame waits until it
+/// can run alone and is cut then: exit 0, the bytes of an unlimited run (it failed with
+/// "cannot allocate 96 MiB", exit 1; issue 31 item 2).
+#[test]
+fn frames_that_cannot_allocate_beside_others_run_alone() {
+    let dir = common::tempdir::TempDir::new();
+    let mut probe = probecut::probe::Probe::constant(4096, 2048, [1.0; 3]);
+    for (i, p) in probe.rgb_mut().iter_mut().enumerate() {
+        *p = [1.0 + (i % 13) as f32, 1.0 + (i % 7) as f32, 2.0];
+    }
+    let first = dir.path().join("b.1001.exr");
+    probecut::io::exr_out::write_exr(&first, &probe).unwrap();
+    for f in 1002..=1004 {
+        std::fs::copy(&first, dir.path().join(format!("b.{f}.exr"))).unwrap();
+    }
+    let args = |out: &'static str| {
+        [
+            "extract",
+            "b.####.exr",
+            "--independent",
+            "--threads",
+            "4",
+            "-n",
+            "16",
+            "-q",
+            "-o",
+            out,
+        ]
+    };
+    let o = probecut_limited(600_000, &args("limited.json"), dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let o = probecut(&args("free.json"), dir.path());
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    let read = |n: &str| std::fs::read(dir.path().join(n)).unwrap();
+    assert!(read("limited.json") == read("free.json"));
+}

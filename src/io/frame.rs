@@ -725,10 +725,11 @@ fn read_exr(
     let pixels = image.layer_data.channel_data.pixels;
     let size = image.layer_data.size;
     if pixels.out_of_memory {
-        return Err(crate::error::Error::Input {
+        return Err(crate::error::Error::Allocation {
             path: path.to_path_buf(),
             message: format!(
-                "cannot allocate {} for its {}×{} pixels",
+                "cannot allocate {} for its {}×{} pixels (the memory or the address space, \
+                 `ulimit -v`, is full; fewer --threads leave more of it)",
                 memory::human(size.area() as u64 * memory::FRAME_BYTES_PER_PIXEL),
                 size.width(),
                 size.height()

@@ -236,6 +236,9 @@ pub struct FailedFrame {
     /// The setting that would change the outcome (not stored in the file).
     #[serde(skip)]
     pub remedy: Option<crate::error::Remedy>,
+    /// Whether it failed only for want of memory (not stored in the file).
+    #[serde(skip)]
+    pub allocation: bool,
 }
 
 impl FailedFrame {
@@ -247,6 +250,7 @@ impl FailedFrame {
             file: source.path.display().to_string(),
             error: error.to_string(),
             remedy: error.remedy(),
+            allocation: matches!(error, crate::error::Error::Allocation { .. }),
         }
     }
 }

@@ -215,6 +215,33 @@ impl Gate {
         }
     }
 
+    /// Reserves `bytes` for a frame that could not allocate its memory beside the frames
+    /// in flight: it waits until nothing else is reserved, so that it runs alone. None when
+    /// this thread already holds a reservation (the frame beneath it cannot finish until
+    /// this one does): running alone is then impossible.
+    pub fn reserve_alone(&self, bytes: u64) -> Option<Reservation<'_>> {
+        if HELD.get() > 0 {
+            return None;
+        }
+        loop {
+            {
+                let mut used = self.used.lock().unwrap_or_else(|e| e.into_inner());
+                if *used == 0 {
+                    *used = bytes.max(self.total.saturating_add(1));
+                    HELD.set(HELD.get() + 1);
+                    return Some(Reservation {
+                        gate: self,
+                        bytes: *used,
+                    });
+                }
+            }
+            match rayon::yield_now() {
+                Some(rayon::Yield::Executed) => {}
+                _ => std::thread::sleep(std::time::Duration::from_millis(1)),
+            }
+        }
+    }
+
     /// Bytes reserved now.
     pub fn used(&self) -> u64 {
         *self.used.lock().unwrap_or_else(|e| e.into_inner())
