@@ -1443,3 +1443,109 @@ fn frames_that_cannot_allocate_beside_others_run_alone() {
     let read = |n: &str| std::fs::read(dir.path().join(n)).unwrap();
     assert!(read("limited.json") == read("free.json"));
 }
+
+/// Seeded fuzz of memory budgets and thread counts on the 24-frame sun sequence, per frame
+/// and coherent: each run gives the bytes of an unlimited run, or refuses cleanly (a budget
+/// too small for a frame fails it alone, with its message).
+#[test]
+fn seeded_fuzz_of_budgets_and_threads_gives_the_unlimited_bytes_or_refuses() {
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &(1001..=1024).collect::<Vec<_>>());
+    let mut state = 0x9E37_79B9_7F4A_7C15u64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    for mode in ["--independent", "--coherent"] {
+        let base = ["extract", "p.####.exr", mode, "-n", "16", "-q", "-o"];
+        let o = probecut(&[&base[..], &["free.json"]].concat(), dir.path());
+        assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+        let free = std::fs::read(dir.path().join("free.json")).unwrap();
+        for _ in 0..8 {
+            // 1 KiB to 64 MiB, log-uniform; 1 to 9 threads.
+            let budget = format!("{}K", 1u64 << (next() % 17));
+            let threads = (1 + next() % 9).to_string();
+            let args = [
+                &base[..],
+                &["fuzz.json", "--max-memory", &budget, "--threads", &threads],
+            ]
+            .concat();
+            let o = probecut_bounded(&args, dir.path());
+            let what = format!("{mode} --max-memory {budget} --threads {threads}");
+            assert_clean(&o, &what);
+            if code(&o) == Some(0) {
+                let got = std::fs::read(dir.path().join("fuzz.json")).unwrap();
+                assert!(got == free, "{what}: other bytes than the unlimited run");
+            } else {
+                assert!(
+                    stderr(&o).contains("memory budget"),
+                    "{what}: {}",
+                    stderr(&o)
+                );
+            }
+            let _ = std::fs::remove_file(dir.path().join("fuzz.json"));
+        }
+    }
+}
+
+/// A run in another PID namespace (another container, another farm node) never deletes a
+/// fresh temporary of a writer here: its name carries this namespace's tag, which the other
+/// run does not share, so the other run cannot judge it by its PID (it did, with
+/// `kill(pid, 0)`, and deleted live writers' temporaries; issue 31 item 4). Needs
+/// `unshare --pid --fork` (root, or user namespaces); said on stderr and skipped without.
+#[cfg(target_os = "linux")]
+#[test]
+fn a_run_in_another_pid_namespace_keeps_this_ones_temporaries() {
+    let unshare = std::process::Command::new("unshare")
+        .args(["--pid", "--fork", "true"])
+        .output();
+    if !unshare.is_ok_and(|o| o.status.success()) {
+        eprintln!("skipped: `unshare --pid --fork` is not available here");
+        return;
+    }
+    let dir = common::tempdir::TempDir::new();
+    copy_sun(dir.path(), &[1001]);
+    // A writer of this namespace, alive here (this test); in the other namespace no
+    // process has its PID, or another one does.
+    let live = dir.path().join(format!(
+        ".out.json.probecut-{}-{}-0.tmp",
+        probecut::io::run_tag(),
+        std::process::id()
+    ));
+    std::fs::write(&live, b"partial").unwrap();
+    let o = std::process::Command::new("unshare")
+        .args(["--pid", "--fork", env!("CARGO_BIN_EXE_probecut")])
+        .args(["extract", "p.1001.exr", "-n", "4", "-q", "-o", "out.json"])
+        .current_dir(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
+    assert!(
+        live.exists(),
+        "the other namespace's run deleted a live temporary"
+    );
+    // Two writers from the two namespaces into one directory, at once: both outputs whole.
+    let here = std::process::Command::new(env!("CARGO_BIN_EXE_probecut"))
+        .args(["extract", "p.1001.exr", "-n", "64", "-q", "-o", "a.json"])
+        .current_dir(dir.path())
+        .spawn()
+        .unwrap();
+    let there = std::process::Command::new("unshare")
+        .args(["--pid", "--fork", env!("CARGO_BIN_EXE_probecut")])
+        .args(["extract", "p.1001.exr", "-n", "64", "-q", "-o", "b.json"])
+        .current_dir(dir.path())
+        .spawn()
+        .unwrap();
+    for (child, out) in [(here, "a.json"), (there, "b.json")] {
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(code(&o), Some(0), "{out}");
+        assert_eq!(
+            LightsFile::load(&dir.path().join(out)).unwrap().frames[0]
+                .lights
+                .len(),
+            64
+        );
+    }
+}
