@@ -861,6 +861,16 @@ fn probecut_bounded(args: &[&str], dir: &Path) -> Output {
 
 /// A run on hostile input ends with a documented exit code and a message, never a panic
 /// or a signal.
+/// Marsaglia's xorshift64 from `seed`: the fuzz runs' numbers, the same on every machine.
+fn xorshift(mut state: u64) -> impl FnMut() -> u64 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    }
+}
+
 fn assert_clean(o: &Output, what: &str) {
     let err = stderr(o);
     assert!(
@@ -884,13 +894,7 @@ fn assert_clean(o: &Output, what: &str) {
 #[test]
 fn seeded_fuzz_of_frames_and_lights_files_ends_cleanly() {
     let dir = common::tempdir::TempDir::new();
-    let mut state = 0xD1B54A32D192ED03u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut next = xorshift(0xD1B54A32D192ED03);
     let sources: Vec<(Vec<u8>, &str)> = [
         ("sun/sun.1001.exr", "exr"),
         ("codecs/half_piz.exr", "exr"),
@@ -1451,13 +1455,7 @@ fn frames_that_cannot_allocate_beside_others_run_alone() {
 fn seeded_fuzz_of_budgets_and_threads_gives_the_unlimited_bytes_or_refuses() {
     let dir = common::tempdir::TempDir::new();
     copy_sun(dir.path(), &(1001..=1024).collect::<Vec<_>>());
-    let mut state = 0x9E37_79B9_7F4A_7C15u64;
-    let mut next = move || {
-        state ^= state << 13;
-        state ^= state >> 7;
-        state ^= state << 17;
-        state
-    };
+    let mut next = xorshift(0x9E37_79B9_7F4A_7C15);
     for mode in ["--independent", "--coherent"] {
         let base = ["extract", "p.####.exr", mode, "-n", "16", "-q", "-o"];
         let o = probecut(&[&base[..], &["free.json"]].concat(), dir.path());
