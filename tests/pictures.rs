@@ -226,3 +226,76 @@ fn preview_of_refined_lights_draws_their_cells() {
     let count = boundary.filter(|&(x, y)| yellow(&cells, x, y)).count();
     assert!(count > 512, "{count} boundary pixels");
 }
+
+/// `render --tracks` renders exactly the lights a file holds for each frame (a coherent
+/// cut's here), in one column beside the exact sphere: the picture is the one the library
+/// renders from those lights, and a frame the file lacks is refused.
+#[test]
+fn render_shows_the_lights_of_a_lights_file() {
+    let dir = common::tempdir::TempDir::new();
+    let tracks = dir.path().join("t.json");
+    let tracks_arg = tracks.to_str().unwrap();
+    let o = probecut(&[
+        "extract",
+        "sequences/sun/sun.####.exr",
+        "--frames",
+        "1001-1002",
+        "-n",
+        "16",
+        "--track",
+        "-q",
+        "-o",
+        tracks_arg,
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let out = dir.path().join("renders");
+    let o = probecut(&[
+        "render",
+        "sequences/sun/sun.####.exr",
+        "--frames",
+        "1001-1002",
+        "--tracks",
+        tracks_arg,
+        "--size",
+        "32",
+        "-q",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let file = probecut::io::lights_file::LightsFile::load(&tracks).unwrap();
+    for record in &file.frames {
+        let path = out.join(format!("render.{}.png", record.frame));
+        // The exact column and one column of the file's lights.
+        assert_eq!(
+            png_size(&path),
+            (panel_origin(0, 2, 32).0, panel_origin(4, 0, 32).1)
+        );
+        let mut probe = probecut::io::frame::read_frame(
+            Path::new(&record.file),
+            &probecut::io::frame::ReadOptions::default(),
+        )
+        .unwrap();
+        probe.sanitize(probecut::probe::NonFinite::Error).unwrap();
+        let lights: Vec<Light> = record
+            .lights
+            .iter()
+            .map(|l| l.light(record.width, record.height))
+            .collect();
+        let (img, _) = render(&probe, &[(lights.len(), lights)], 32);
+        let want = dir.path().join("want.png");
+        probecut::picture::save_png(&img, &want).unwrap();
+        assert!(std::fs::read(&path).unwrap() == std::fs::read(&want).unwrap());
+    }
+    let o = probecut(&[
+        "render",
+        "sequences/sun/sun.1005.exr",
+        "--tracks",
+        tracks_arg,
+        "-q",
+        "-o",
+        dir.path().join("x.png").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not in"));
+}

@@ -43,6 +43,10 @@ pub(crate) struct RenderArgs {
     /// Light counts, one column each, comma separated
     #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [16usize, 64, 256], allow_negative_numbers = true, value_parser = count)]
     pub(crate) lights: Vec<usize>,
+    /// Render the lights of this lights file (JSON, by frame number) in one column, exactly
+    /// as written (a coherent cut's, smoothed ones), instead of cutting
+    #[arg(long, value_name = "LIGHTS.json", conflicts_with = "lights")]
+    pub(crate) tracks: Option<PathBuf>,
     /// Sphere diameter in pixels
     #[arg(long, default_value_t = 128)]
     pub(crate) size: u32,
@@ -83,6 +87,31 @@ pub(crate) fn picture_paths(
         .iter()
         .map(|f| output.join(format!("{name}.{}.png", f.frame)))
         .collect())
+}
+
+/// The lights `file` (at `path`) holds for frame `f`, checked against the frame they were
+/// cut from, with their track ids when every light has one.
+fn file_lights(
+    file: &LightsFile,
+    path: &std::path::Path,
+    f: &sequence::FrameSource,
+    loaded: &pipeline::LoadedFrame,
+) -> Result<(Vec<probecut::cut::Light>, Option<Vec<u64>>), probecut::Error> {
+    let record = file
+        .frames
+        .iter()
+        .find(|r| r.frame == f.frame)
+        .ok_or_else(|| {
+            probecut::Error::Sequence(format!("frame {} is not in {}", f.frame, path.display()))
+        })?;
+    record.check_source(&f.path, &loaded.probe)?;
+    let lights = record
+        .lights
+        .iter()
+        .map(|l| l.light(record.width, record.height))
+        .collect();
+    let ids = record.lights.iter().map(|l| l.track).collect();
+    Ok((lights, ids))
 }
 
 /// Draws a picture of every frame with `draw`, which writes the frame's PNG to the path
@@ -157,31 +186,8 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
         "preview",
         args.quiet,
         |f, loaded, path| {
-            let (lights, ids) = match &tracks {
-                Some(file) => {
-                    let record =
-                        file.frames
-                            .iter()
-                            .find(|r| r.frame == f.frame)
-                            .ok_or_else(|| {
-                                probecut::Error::Sequence(format!(
-                                    "frame {} is not in {}",
-                                    f.frame,
-                                    args.tracks
-                                        .as_deref()
-                                        .map(|p| p.display().to_string())
-                                        .unwrap_or_default()
-                                ))
-                            })?;
-                    record.check_source(&f.path, &loaded.probe)?;
-                    let lights: Vec<_> = record
-                        .lights
-                        .iter()
-                        .map(|l| l.light(record.width, record.height))
-                        .collect();
-                    let ids: Option<Vec<u64>> = record.lights.iter().map(|l| l.track).collect();
-                    (lights, ids)
-                }
+            let (lights, ids) = match recorded {
+                Some((file, file_path)) => file_lights(file, file_path, f, loaded)?,
                 None => {
                     let cut = workspace.cut(&loaded.probe, &settings).lights;
                     (
@@ -222,26 +228,34 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
         .iter()
         .map(|&n| cut_settings(n, args.source.place, args.source.split))
         .collect::<Result<_, _>>()?;
+    let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
+    let recorded = tracks.as_ref().zip(args.tracks.as_deref());
     let mut workspace = probecut::cut::Workspace::default();
     pictures(
         &args.source,
-        None,
+        recorded,
         &args.output,
         "render",
         args.quiet,
-        |_, loaded, path| {
-            let sets: Vec<(usize, Vec<probecut::cut::Light>)> = settings
-                .iter()
-                .map(|s| {
-                    let cut = workspace.cut(&loaded.probe, s).lights;
-                    (
-                        s.lights,
-                        refine_no_worse(&loaded.probe, cut, args.source.refine),
-                    )
-                })
-                .collect();
+        |f, loaded, path| {
+            let sets: Vec<(usize, Vec<probecut::cut::Light>)> = match recorded {
+                Some((file, file_path)) => {
+                    let (lights, _) = file_lights(file, file_path, f, loaded)?;
+                    vec![(lights.len(), lights)]
+                }
+                None => settings
+                    .iter()
+                    .map(|s| {
+                        let cut = workspace.cut(&loaded.probe, s).lights;
+                        (
+                            s.lights,
+                            refine_no_worse(&loaded.probe, cut, args.source.refine),
+                        )
+                    })
+                    .collect(),
+            };
             let (img, errors) = probecut::picture::render::render(&loaded.probe, &sets, args.size);
-            for e in &errors {
+            for e in errors.iter().filter(|_| !args.quiet) {
                 eprintln!(
                     "probecut: {} lights: diffuse RMS {:.3}%, glossy RMS {:.2}%",
                     e.lights,
