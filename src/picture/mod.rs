@@ -8,7 +8,6 @@ pub mod render;
 
 use crate::error::Result;
 use crate::probe::Probe;
-use font8x8::UnicodeFonts;
 use image::RgbImage;
 use std::path::Path;
 
@@ -63,30 +62,72 @@ pub fn blend(img: &mut RgbImage, x: i64, y: i64, colour: [u8; 3], alpha: f64) {
     }
 }
 
-/// Writes `text` with its top-left corner at (x, y), in the public-domain 8×8 font scaled by
-/// `scale`; characters outside Basic Latin are drawn as '?'.
+/// The captions' font: Droid Sans (Apache 2.0, `assets/fonts/`), bundled in the binary.
+static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DroidSans.ttf");
+
+/// The bundled font, parsed once (None only if the bundled bytes were not a font).
+fn font() -> Option<&'static ab_glyph::FontRef<'static>> {
+    static FONT: std::sync::OnceLock<Option<ab_glyph::FontRef<'static>>> =
+        std::sync::OnceLock::new();
+    FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(FONT_BYTES).ok())
+        .as_ref()
+}
+
+/// The font's size for text drawn at `scale`: 12 px a line per unit of scale, the height the
+/// 8×8 captions had with their spacing.
+fn font_size(scale: i64) -> f32 {
+    12.0 * scale.max(1) as f32
+}
+
+/// The glyphs of `text` laid out on one line at `scale`, from x = 0 along the baseline:
+/// each one's id and pen position, with kerning; characters the font lacks become '?'.
+fn layout(text: &str, scale: i64) -> (Vec<(ab_glyph::GlyphId, f32)>, f32) {
+    use ab_glyph::{Font, ScaleFont};
+    let Some(font) = font() else {
+        return (Vec::new(), 0.0);
+    };
+    let scaled = font.as_scaled(font_size(scale));
+    let mut pen = 0.0f32;
+    let mut last: Option<ab_glyph::GlyphId> = None;
+    let mut glyphs = Vec::new();
+    for ch in text.chars() {
+        let mut id = font.glyph_id(ch);
+        if id.0 == 0 {
+            id = font.glyph_id('?');
+        }
+        if let Some(prev) = last {
+            pen += scaled.kern(prev, id);
+        }
+        glyphs.push((id, pen));
+        pen += scaled.h_advance(id);
+        last = Some(id);
+    }
+    (glyphs, pen)
+}
+
+/// Writes `text` with its top-left corner at (x, y) in the bundled font at `scale` (12 px
+/// a line each), antialiased: each pixel blended by the glyph's coverage of it.
 pub fn text(img: &mut RgbImage, x: i64, y: i64, text: &str, colour: [u8; 3], scale: i64) {
-    for (i, ch) in text.chars().enumerate() {
-        let glyph = font8x8::BASIC_FONTS
-            .get(ch)
-            .or_else(|| font8x8::BASIC_FONTS.get('?'))
-            .unwrap_or([0; 8]);
-        for (row, bits) in glyph.iter().enumerate() {
-            for col in 0..8 {
-                if bits & (1 << col) != 0 {
-                    for dy in 0..scale {
-                        for dx in 0..scale {
-                            blend(
-                                img,
-                                x + (i as i64 * 8 + col) * scale + dx,
-                                y + row as i64 * scale + dy,
-                                colour,
-                                1.0,
-                            );
-                        }
-                    }
-                }
-            }
+    use ab_glyph::{Font, ScaleFont};
+    let Some(font) = font() else {
+        return;
+    };
+    let size = font_size(scale);
+    let ascent = font.as_scaled(size).ascent();
+    let (glyphs, _) = layout(text, scale);
+    for (id, pen) in glyphs {
+        let glyph = id.with_scale_and_position(size, ab_glyph::point(pen, ascent));
+        if let Some(outline) = font.outline_glyph(glyph) {
+            let bounds = outline.px_bounds();
+            outline.draw(|gx, gy, coverage| {
+                blend(
+                    img,
+                    x + bounds.min.x as i64 + i64::from(gx),
+                    y + bounds.min.y as i64 + i64::from(gy),
+                    colour,
+                    f64::from(coverage.clamp(0.0, 1.0)),
+                );
+            });
         }
     }
 }
@@ -94,7 +135,7 @@ pub fn text(img: &mut RgbImage, x: i64, y: i64, text: &str, colour: [u8; 3], sca
 /// Width in pixels of `text` drawn at `scale`.
 #[must_use]
 pub fn text_width(text: &str, scale: i64) -> i64 {
-    text.chars().count() as i64 * 8 * scale
+    layout(text, scale).1.ceil() as i64
 }
 
 /// Writes an image as PNG, atomically.

@@ -193,7 +193,7 @@ pub fn render(
             text(img, tx.max(x as i64), (y + size + 6) as i64, s, LABEL, 1);
         };
         label(&mut img, 0, y_img, &format!("exact {name}"));
-        label(&mut img, 0, y_diff, &format!("scale +-{}%", fmt_pct(scale)));
+        label(&mut img, 0, y_diff, &format!("scale ±{}%", fmt_pct(scale)));
         for (k, ((n, _), a)) in sets.iter().zip(&approx).enumerate() {
             let col = k as u32 + 1;
             draw(&mut img, col, y_img, &shade(a));
