@@ -133,6 +133,8 @@ pub enum Remedy {
     Mapping,
     /// A narrower matching gate.
     SmallerGate,
+    /// A square image: an angular map or a mirror ball, which `--mapping` names.
+    DiscMapping,
 }
 
 impl Error {
@@ -146,6 +148,7 @@ impl Error {
             Error::Luminance { .. } => Some(Remedy::Luminance),
             Error::NotSquare { .. } | Error::CubeMap { .. } => Some(Remedy::Mapping),
             Error::Crowded { .. } => Some(Remedy::SmallerGate),
+            Error::NotLatLong { width, height, .. } if width == height => Some(Remedy::DiscMapping),
             _ => None,
         }
     }

@@ -1335,7 +1335,16 @@ fn poor_messages_say_what_is_wrong() {
         dir.path().join("picture.png"),
     )
     .unwrap();
-    let cases: [(&[&str], &str); 8] = [
+    probecut::io::exr_out::write_exr(
+        &dir.path().join("square.exr"),
+        &probecut::probe::Probe::constant(16, 16, [1.0; 3]),
+    )
+    .unwrap();
+    let cases: [(&[&str], &str); 9] = [
+        (
+            &["extract", "square.exr"],
+            "give --mapping angular or --mapping mirrorball",
+        ),
         (
             &["extract", "p.1001.exr", "--max-memory", "garbage"],
             "is not a size: write a number with an optional unit",

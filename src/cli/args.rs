@@ -366,6 +366,10 @@ pub(crate) fn with_hint(message: &str, remedy: Option<probecut::error::Remedy>) 
         Some(Remedy::Luminance) => "give --primaries or --luminance-weights",
         Some(Remedy::Mapping) => "give --mapping if the file's own is wrong",
         Some(Remedy::SmallerGate) => "give a smaller --gate",
+        Some(Remedy::DiscMapping) => {
+            "a square image is an angular map or a mirror ball: give --mapping angular or \
+             --mapping mirrorball"
+        }
     };
     format!("{message}; {hint}")
 }
