@@ -1071,3 +1071,43 @@ fn extract_says_what_it_did_on_stderr_only() {
     );
     assert_eq!(quiet.stdout, o.stdout);
 }
+
+/// A USD layer says how many lights its frames have: the count asked, or under a budget
+/// the counts that came out and the budget (it said "64 lights per frame requested" under
+/// --max-error).
+#[test]
+fn usd_doc_names_the_counts_that_came_out() {
+    let dir = common::tempdir::TempDir::new();
+    for (args, says) in [
+        (&["-n", "16"][..], "16 lights per frame requested"),
+        (
+            &["--max-error", "2%"][..],
+            " lights per frame (--max-error 2%, at most 1024)",
+        ),
+        (
+            &["-n", "64", "--min-share", "1%"][..],
+            " lights per frame (64 cut, --min-share 1%)",
+        ),
+    ] {
+        let out = dir.path().join("l.usda");
+        let base = [
+            "extract",
+            "sequences/probes/sunrise.exr",
+            "-q",
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        let o = probecut(&[&base[..], args].concat(), repo());
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        let text = std::fs::read_to_string(&out).unwrap();
+        let doc = text
+            .lines()
+            .find(|l| l.contains("doc ="))
+            .unwrap_or_default();
+        assert!(doc.contains(says), "{args:?}: {doc}");
+        assert!(
+            !doc.contains("64 lights per frame requested") || args == ["-n", "16"],
+            "{doc}"
+        );
+    }
+}

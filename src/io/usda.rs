@@ -127,9 +127,9 @@ pub fn write_usda(
     writeln!(out, "(")?;
     writeln!(
         out,
-        "    doc = \"probecut lights: {} frame(s), {} lights per frame requested; rgb = intensity * color is irradiance at normal incidence\"",
+        "    doc = \"probecut lights: {} frame(s), {}; rgb = intensity * color is irradiance at normal incidence\"",
         file.frames.len(),
-        file.settings.lights
+        counts_asked(file)
     )?;
     writeln!(out, "    defaultPrim = \"ProbeLights\"")?;
     writeln!(out, "    upAxis = \"Y\"")?;
@@ -305,6 +305,35 @@ fn write_light(
         writeln!(out, "        custom int64 probecut:track = {t}")?;
     }
     writeln!(out, "    }}")
+}
+
+/// What the lights per frame were, for the layer's doc: the count asked, or under a budget
+/// the counts that came out and what was asked ("38-44 lights per frame (--max-error 1%,
+/// at most 1024)").
+fn counts_asked(file: &LightsFile) -> String {
+    let s = &file.settings;
+    let counts = file.frames.iter().map(|f| f.lights.len());
+    let (least, most) = (counts.clone().min().unwrap_or(0), counts.max().unwrap_or(0));
+    let came = if least == most {
+        format!("{most} lights per frame")
+    } else {
+        format!("{least}-{most} lights per frame")
+    };
+    let mut asked = Vec::new();
+    if let Some(e) = s.max_error {
+        asked.push(format!("--max-error {}%", 100.0 * e));
+        if let Some(m) = s.max_lights {
+            asked.push(format!("at most {m}"));
+        }
+    }
+    if let Some(share) = s.min_share {
+        asked.push(format!("{} cut, --min-share {}%", s.lights, 100.0 * share));
+    }
+    if asked.is_empty() {
+        format!("{} lights per frame requested", s.lights)
+    } else {
+        format!("{came} ({})", asked.join(", "))
+    }
 }
 
 #[cfg(test)]
