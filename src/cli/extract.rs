@@ -155,13 +155,8 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
         (0, _) | (_, None) => Vec::new(),
         (k, Some(first)) => {
             let k = i64::try_from(k).unwrap_or(i64::MAX).min(1_000_000);
-            let before = FrameSet {
-                spans: vec![sequence::Span {
-                    first: first.frame.saturating_sub(k),
-                    last: first.frame.saturating_sub(1),
-                    step: 1,
-                }],
-            };
+            let before =
+                FrameSet::range(first.frame.saturating_sub(k), first.frame.saturating_sub(1));
             let found = sequence::resolve(&args.inputs, Some(&before))
                 .map(|r| r.frames)
                 .unwrap_or_default();

@@ -15,12 +15,37 @@ pub struct FrameSource {
 /// Frames `first..=last`, every `step`-th.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct Span {
-    pub first: i64,
-    pub last: i64,
-    pub step: i64,
+    first: i64,
+    last: i64,
+    /// At least 1 ([`Span::new`] checks it), so nothing divides by 0.
+    step: i64,
 }
 
 impl Span {
+    /// The frames first, first + step, … up to last; None unless first ≤ last and step ≥ 1.
+    #[must_use]
+    pub fn new(first: i64, last: i64, step: i64) -> Option<Self> {
+        (first <= last && step >= 1).then_some(Span { first, last, step })
+    }
+
+    /// The first frame.
+    #[must_use]
+    pub fn first(&self) -> i64 {
+        self.first
+    }
+
+    /// The last frame named (the last the step reaches is at or before it).
+    #[must_use]
+    pub fn last(&self) -> i64 {
+        self.last
+    }
+
+    /// Every how many frames.
+    #[must_use]
+    pub fn step(&self) -> i64 {
+        self.step
+    }
+
     fn contains(&self, frame: i64) -> bool {
         frame >= self.first
             && frame <= self.last
@@ -37,7 +62,7 @@ impl Span {
 /// `A-BxS` (every S-th frame from A to B), any of them negative (`-10--1`).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct FrameSet {
-    pub spans: Vec<Span>,
+    spans: Vec<Span>,
 }
 
 /// The most frames `--frames` may name: more than a day of footage at 100 fps; beyond it a
@@ -45,6 +70,20 @@ pub struct FrameSet {
 pub const MAX_FRAMES: u128 = 10_000_000;
 
 impl FrameSet {
+    /// The frames first to last, each one (empty when first > last).
+    #[must_use]
+    pub fn range(first: i64, last: i64) -> Self {
+        FrameSet {
+            spans: Span::new(first, last, 1).into_iter().collect(),
+        }
+    }
+
+    /// The spans, in the order given.
+    #[must_use]
+    pub fn spans(&self) -> &[Span] {
+        &self.spans
+    }
+
     /// Parses a comma-separated list of `A`, `A-B`, `A-B:S` and `A-BxS` (A ≤ B, S ≥ 1).
     /// `A:B` is refused (':' introduces a step), never read as the single frame A.
     ///
@@ -737,6 +776,19 @@ pub fn gaps(frames: &[FrameSource]) -> Missing {
 
 #[cfg(test)]
 mod tests {
+
+    /// A span is made only with first ≤ last and a step of at least 1: a step of 0 divided
+    /// by zero when a public field let it in (issue 33 item 3).
+    #[test]
+    fn spans_are_checked_when_made() {
+        assert_eq!(Span::new(5, 1, 1), None);
+        assert_eq!(Span::new(1, 5, 0), None);
+        assert_eq!(Span::new(1, 5, -2), None);
+        let s = Span::new(-3, 5, 2).unwrap();
+        assert_eq!((s.first(), s.last(), s.step(), s.len()), (-3, 5, 2, 5));
+        assert!(FrameSet::range(3, 1).frames().is_empty());
+        assert_eq!(FrameSet::range(-1, 1).frames(), [-1, 0, 1]);
+    }
 
     /// Overlapping spans with steps give each frame once, in order.
     #[test]
