@@ -93,29 +93,29 @@ impl Mapping {
         }
     }
 
-    /// The `k × k` sub-samples of pixel (x, y) of an S×S disc image: disc position (a, b)
-    /// (pulled onto the rim where it lies past it) and solid angle. None for a pixel whose
-    /// centre is outside the disc.
+    /// The `ka × kb` sub-samples (`ka` along a, `kb` along b) of pixel (x, y) of an S×S
+    /// disc image: disc position (a, b) (pulled onto the rim where it lies past it) and
+    /// solid angle. None for a pixel whose centre is outside the disc.
     fn subsamples(
         self,
         x: usize,
         y: usize,
         size: usize,
-        k: usize,
+        (ka, kb): (usize, usize),
     ) -> Option<impl Iterator<Item = (f64, f64, f64)>> {
         let px = 2.0 / size as f64;
         let (ca, cb) = (-1.0 + (x as f64 + 0.5) * px, 1.0 - (y as f64 + 0.5) * px);
         if ca * ca + cb * cb > 1.0 {
             return None;
         }
-        let sub = px / k as f64;
-        Some((0..k * k).map(move |n| {
-            let (i, j) = (n % k, n / k);
-            let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub;
-            let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub;
+        let (sub_a, sub_b) = (px / ka as f64, px / kb as f64);
+        Some((0..ka * kb).map(move |n| {
+            let (i, j) = (n % ka, n / ka);
+            let a = -1.0 + x as f64 * px + (i as f64 + 0.5) * sub_a;
+            let b = 1.0 - y as f64 * px - (j as f64 + 0.5) * sub_b;
             let r = (a * a + b * b).sqrt();
             let s = if r > 1.0 { 1.0 / r } else { 1.0 };
-            (a * s, b * s, self.density(r.min(1.0)) * sub * sub)
+            (a * s, b * s, self.density(r.min(1.0)) * sub_a * sub_b)
         }))
     }
 
@@ -123,7 +123,7 @@ impl Mapping {
     /// over `k × k` sub-samples.
     #[must_use]
     pub fn pixel_solid_angle(self, x: usize, y: usize, size: usize, k: usize) -> f64 {
-        self.subsamples(x, y, size, k)
+        self.subsamples(x, y, size, (k, k))
             .map_or(0.0, |s| s.map(|(_, _, o)| o).sum())
     }
 }
@@ -135,10 +135,18 @@ pub fn latlong_height(size: usize) -> usize {
     (size / 2).max(1)
 }
 
-/// Sub-samples per side of disc pixel (x, y): enough that neighbouring sub-samples are
-/// less than half a lat-long pixel apart where the pixel lands (narrow lat-long pixels near
-/// the poles ask for more), from 2 up to 32.
-fn subsample_count(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usize) -> usize {
+/// Sub-samples of disc pixel (x, y) along a and along b: enough that neighbouring
+/// sub-samples, along either axis, are less than half a lat-long pixel apart where the pixel
+/// lands (narrow lat-long pixels near the poles ask for more), from 2 up to 32 each. The
+/// axes are counted apart: a pixel near the rim is long in one direction and narrow in the
+/// other, and a square count sized by its diagonal sampled it up to 16× more than needed.
+fn subsample_count(
+    mapping: Mapping,
+    x: usize,
+    y: usize,
+    size: usize,
+    lat_h: usize,
+) -> (usize, usize) {
     let px = 2.0 / size as f64;
     let (a0, b0) = (-1.0 + x as f64 * px, 1.0 - y as f64 * px);
     let corners = [(a0, b0), (a0 + px, b0), (a0, b0 - px), (a0 + px, b0 - px)].map(|(a, b)| {
@@ -147,8 +155,9 @@ fn subsample_count(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usi
         let s = if r > 1.0 { 1.0 / r } else { 1.0 };
         mapping.disc_direction(a * s, b * s)
     });
-    let extent = sphere::angle_between(corners[0], corners[3])
-        .max(sphere::angle_between(corners[1], corners[2]));
+    let angle = |i: usize, j: usize| sphere::angle_between(corners[i], corners[j]);
+    // Along a: the top and bottom edges; along b: the left and right ones.
+    let (along_a, along_b) = (angle(0, 1).max(angle(2, 3)), angle(0, 2).max(angle(1, 3)));
     let centre = (corners[0] + corners[3]).normalize_or_zero();
     // A lat-long pixel is π/H tall and (2π/W)·cos φ = (π/H)·cos φ wide.
     let cos_lat = (1.0 - centre.y * centre.y)
@@ -156,7 +165,8 @@ fn subsample_count(mapping: Mapping, x: usize, y: usize, size: usize, lat_h: usi
         .sqrt()
         .max(1.0 / lat_h as f64);
     let cell = PI / lat_h as f64 * cos_lat;
-    ((2.0 * extent / cell).ceil() as usize).clamp(2, 32)
+    let count = |extent: f64| ((2.0 * extent / cell).ceil() as usize).clamp(2, 32);
+    (count(along_a), count(along_b))
 }
 
 /// The lat-long pixel a direction falls in, without inverse cosines.
