@@ -616,7 +616,7 @@ fn extract_coherent(
 ///
 /// # Errors
 ///
-/// A pair of frames with more than [`crate::temporal::assign::MAX_PAIRS`] pairs of lights
+/// A pair of frames with more than `crate::temporal::assign::MAX_PAIRS` pairs of lights
 /// within the gate.
 pub fn track(file: &mut LightsFile, settings: &MatchSettings) -> Result<()> {
     let frames = file.tracked_frames();

@@ -2,9 +2,9 @@
 //! their own, and the rest of the frame as an image (`extract --residual dome`) or as its
 //! nine spherical-harmonic irradiance coefficients (`--residual sh9`).
 //!
-//! The keys are what the coherent median cut takes as sources ([`coherent::sources`]):
+//! The keys are what the coherent median cut takes as sources (`coherent::sources`):
 //! pixels holding about a light's share E/N of the frame's energy or more, with their
-//! halo, each source cut into lights by its share ([`coherent::source_lights`]). A pixel
+//! halo, each source cut into lights by its share (`coherent::source_lights`). A pixel
 //! a source takes at weight w gives w·L to the keys and keeps (1 − w)·L in the residual, so
 //! keys + residual = the frame, pixel by pixel; a frame without such pixels has no keys
 //! and is all residual.
@@ -70,7 +70,7 @@ pub fn keys_and_sh9_error(probe: &Probe, lights: &[Light], sh9: &[[f64; 3]; 9]) 
 }
 
 /// The nine spherical-harmonic coefficients of the irradiance of a probe, per channel:
-/// E_lm = Â_l · L_lm with L_lm = Σ L·Y_lm·dΩ ([`Sh9::project`]) and Â = (π, 2π/3, π/4)
+/// E_lm = Â_l · L_lm with L_lm = Σ L·Y_lm·dΩ (`Sh9::project`) and Â = (π, 2π/3, π/4)
 /// (Ramamoorthi and Hanrahan, 2001), so that E(n) = Σ E_lm · Y_lm(n) in the real basis
 /// 0.282095; 0.488603·(y, z, x); 1.092548·(xy, yz); 0.315392·(3z² − 1); 1.092548·xz;
 /// 0.546274·(x² − y²), in that order, with (x, y, z) the direction (y up).

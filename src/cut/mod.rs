@@ -36,7 +36,7 @@ pub enum Split {
     /// Debevec's median cut ([`median`]): halves of equal energy across the longest side.
     #[default]
     Median,
-    /// Variance minimisation ([`variance`]): the cut that leaves the smaller worst
+    /// Variance minimisation (`variance`): the cut that leaves the smaller worst
     /// variance, the region with the largest spread first.
     Variance,
 }

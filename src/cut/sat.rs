@@ -44,7 +44,7 @@ const SLOTS: usize = 512;
 
 /// A quantity summed in the tables: f64 energy, or u32 counts (whose sums wrap, exactly, as
 /// inclusion–exclusion of a count never goes negative); and the moments `[f64; 4]`, whose
-/// region sums take the same four corners ([`super::moments`]).
+/// region sums take the same four corners (`super::moments`).
 pub trait Tabled: Copy + Default {
     #[must_use]
     fn plus(self, other: Self) -> Self;
@@ -445,7 +445,7 @@ impl EnergyTable {
     /// Takes the next row (sanitised: no negative or non-finite samples). Rows beyond the
     /// height given to `begin` are ignored.
     ///
-    /// Compiled for AVX2 where the CPU has it ([`crate::simd::wide`], the same bits).
+    /// Compiled for AVX2 where the CPU has it (`crate::simd::wide`, the same bits).
     pub fn push_row(&mut self, row: &[[f32; 3]]) {
         crate::simd::wide(
             #[inline(always)]
@@ -633,7 +633,7 @@ impl RowSink for SanitizingSink<'_> {
 
     /// Cleans the next row in place and adds it to the tables.
     ///
-    /// Compiled for AVX2 where the CPU has it ([`crate::simd::wide`], the same bits).
+    /// Compiled for AVX2 where the CPU has it (`crate::simd::wide`, the same bits).
     fn row(&mut self, row: &mut [[f32; 3]]) {
         crate::simd::wide(
             #[inline(always)]

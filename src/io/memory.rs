@@ -13,8 +13,8 @@ use std::sync::Mutex;
 /// Bytes per pixel of the cut's tables: the coarse summed-area tables ([`crate::cut::sat`])
 /// of f64 energy and u32 count, each two entries per [`BLOCK`] pixels, the light
 /// placement's seven f64 sums per block ([`crate::cut::place::PlacementBlocks`]), and the
-/// variance split's moment lines, two kinds of line of two f64 every [`LINE`] pixels
-/// ([`crate::cut::moments`]): 2.22, rounded up.
+/// variance split's moment lines, two kinds of line of two f64 every `LINE` pixels
+/// (`crate::cut::moments`): 2.22, rounded up.
 pub const TABLE_BYTES_PER_PIXEL: u64 = (2 * (8 + 4) * BLOCK as u64 * LINE as u64
     + 7 * 8 * LINE as u64
     + 2 * 2 * 8 * (BLOCK * BLOCK) as u64)

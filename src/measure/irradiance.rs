@@ -259,7 +259,7 @@ fn phong32_lanes_body(
 /// columns), found once per row and axis. For the diffuse lobe the row's sum is then
 /// a·Σ L sin λ + b·Σ L cos λ + c·Σ L over the runs, from the row's prefix sums: O(W) per
 /// row plus O(1) per axis. The Phong lobe is summed pixel by pixel over the runs only.
-/// Bands of [`ROWS_PER_BAND`] rows run in parallel and are added in row order, so the
+/// Bands of `ROWS_PER_BAND` rows run in parallel and are added in row order, so the
 /// result is the same for any thread count.
 #[must_use]
 pub fn exact_lobe(probe: &Probe, axes: &[DVec3], lobe: Lobe) -> Vec<[f64; 3]> {

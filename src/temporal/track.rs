@@ -189,13 +189,13 @@ impl Neighbours {
 
 /// For each light of `a`, the light of `b` it continues as (optimal assignment on
 /// [`match_cost`]), or None. Only the pairs within the gate are built and solved (see
-/// [`assign_sparse`]), so memory grows with the lights, not with their square. Err when
-/// more than [`MAX_PAIRS`] pairs lie within the gate (a gate far wider than the lights'
+/// `assign_sparse`), so memory grows with the lights, not with their square. Err when
+/// more than `MAX_PAIRS` pairs lie within the gate (a gate far wider than the lights'
 /// spacing), with their count.
 ///
 /// # Errors
 ///
-/// Err(count) when more than [`MAX_PAIRS`] pairs lie within the gate.
+/// Err(count) when more than `MAX_PAIRS` pairs lie within the gate.
 pub fn match_frames(
     a: &[Light],
     b: &[Light],

@@ -1,5 +1,5 @@
 //! The temporally coherent cut, for sequences: each frame is cut with the previous
-//! frame's tree, the kept greedy tree of [`super::greedy`] (both split rules), so that
+//! frame's tree, the kept greedy tree of `super::greedy` (both split rules), so that
 //! lights move and change continuously with the lighting instead of jumping a pixel or a
 //! subtree at a time. Each split keeps its axis and, within a dead band, its position;
 //! the seam turns with the lighting; splits fall at sub-pixel positions.
@@ -55,7 +55,7 @@ pub struct FracRegion {
     pub y1: f64,
 }
 
-/// What the next frame's cut starts from: the kept greedy tree ([`super::greedy`]), with
+/// What the next frame's cut starts from: the kept greedy tree (`super::greedy`), with
 /// its seam, and the compact sources the frame gave lights of their own.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct CutTree {

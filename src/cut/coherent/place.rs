@@ -33,7 +33,7 @@ pub(super) fn accumulate(
 /// without energy are left out.
 ///
 /// The region's whole pixels (whole rows, whole columns) are summed by
-/// [`rect_sums`](crate::cut::place::rect_sums), from `blocks` where they are this frame's;
+/// `rect_sums`, from `blocks` where they are this frame's;
 /// the partly covered rows and columns around them pixel by pixel, weighted.
 #[must_use]
 pub fn place_frac(

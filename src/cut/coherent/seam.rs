@@ -121,13 +121,13 @@ fn structured(band: &[(f64, f64)]) -> bool {
 ///
 /// A turn by s columns multiplies every harmonic k of every band of rows by e^(−2πiks/W),
 /// whatever the image (linear resampling included: it is a convolution). Each band is
-/// compared up to a gain of its own ([`unexplained`]), so the fit and the test are the
+/// compared up to a gain of its own (`unexplained`), so the fit and the test are the
 /// same for a frame and the frame × any exposure: exposure is not a decision.
 ///
 /// Each band's own turn is fitted (Newton steps from its first harmonic's phase change)
 /// and s is their median, so one band whose content moves on its own (a shadow over the
 /// sun, a moving sun) does not pull it; s is then refitted to the bands it explains. Only
-/// bands with azimuthal structure ([`structured`]) count, and at least two must: one band
+/// bands with azimuthal structure (`structured`) count, and at least two must: one band
 /// alone cannot tell a turn from its content moving. s is accepted when it leaves at most
 /// [`UNEXPLAINED`] of the change unexplained in all counting bands but one (in every one
 /// when fewer than four count). So a sun moving over a still sky, noise, dimming and a
