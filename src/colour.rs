@@ -207,13 +207,12 @@ impl Weights {
     /// Degenerate chromaticities (declared or given), or ones that give a negative weight,
     /// with nothing that overrides them; fixed weights that are not finite and ≥ 0.
     pub fn resolve(&self, declared: Option<Primaries>) -> std::result::Result<[f64; 3], String> {
-        let from = weights_of;
         match *self {
             Weights::Fixed(w) => normalised_weights(w)
                 .ok_or_else(|| format!("luminance weights {w:?}: {WEIGHTS_RULE}")),
-            Weights::Primaries(p) => from(p),
+            Weights::Primaries(p) => weights_of(p),
             Weights::FromFile => match declared {
-                Some(p) => from(p),
+                Some(p) => weights_of(p),
                 None => Ok(crate::probe::LUMINANCE),
             },
         }

@@ -159,9 +159,7 @@ impl ReadArgs {
             ..defaults
         })
     }
-}
 
-impl ReadArgs {
     /// The read options for the source frames of the lights file at `path`: the layer,
     /// mapping, yaw and luminance weights it records, unless a flag gives the same; a flag
     /// that contradicts the record is refused (the frames would be read otherwise than
@@ -180,27 +178,24 @@ impl ReadArgs {
                  otherwise than they were cut; drop {flag} (the recorded setting is used)"
             ),
         };
-        let or_default = |v: Option<String>, default: &str| v.unwrap_or_else(|| default.into());
-        if self.layer.is_some() && self.layer != s.layer {
+        if let Some(layer) = self.layer.as_ref().filter(|l| Some(*l) != s.layer.as_ref()) {
             return Err(refuse(
                 "--layer",
-                or_default(self.layer.clone(), ""),
-                or_default(
-                    s.layer.as_ref().map(|l| format!("--layer {l}")),
-                    "the first RGB layer",
-                ),
+                layer.clone(),
+                s.layer
+                    .as_ref()
+                    .map_or_else(|| "the first RGB layer".into(), |l| format!("--layer {l}")),
             ));
         }
         read.layer = s.layer.clone();
-        let named = |m: probecut::mapping::Mapping| format!("{m:?}").to_lowercase();
         if let Some(m) = self.mapping.map(MappingArg::mapping) {
             if Some(m) != s.mapping {
                 return Err(refuse(
                     "--mapping",
-                    named(m),
-                    or_default(
-                        s.mapping.map(|r| format!("--mapping {}", named(r))),
-                        "each file's own mapping",
+                    m.name().into(),
+                    s.mapping.map_or_else(
+                        || "each file's own mapping".into(),
+                        |r| format!("--mapping {}", r.name()),
                     ),
                 ));
             }

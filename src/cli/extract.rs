@@ -214,10 +214,9 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if args.warmup > 0 && !coherent {
         eprintln!("probecut: --warmup has no effect on per-frame cuts (they carry no state)");
     }
-    let split = args.split;
     let options = ExtractOptions {
         warmup,
-        cut: cut_settings(args.lights, args.place, split)?,
+        cut: cut_settings(args.lights, args.place, args.split)?,
         refine: args.refine,
         read: ReadOptions {
             max_pixels: args.max_pixels,
@@ -287,22 +286,19 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if file.frames.is_empty() {
         // Nothing usable: an old output stays as it was. One input that failed is its error,
         // not "frame 0 failed".
+        let to = args
+            .out
+            .output
+            .as_ref()
+            .map_or_else(String::new, |out| format!(" to {}", out.display()));
         if let ([(_, error)], 1) = (failed.as_slice(), named) {
             return Err(probecut::Error::Sequence(format!(
-                "{error}; nothing was written{}",
-                match &args.out.output {
-                    Some(out) => format!(" to {}", out.display()),
-                    None => String::new(),
-                }
+                "{error}; nothing was written{to}"
             )));
         }
         print_failures(&failed, &file.missing, named);
         return Err(probecut::Error::Sequence(format!(
-            "no frame could be cut, so nothing was written{}",
-            match &args.out.output {
-                Some(out) => format!(" to {}", out.display()),
-                None => String::new(),
-            }
+            "no frame could be cut, so nothing was written{to}"
         )));
     }
     file.save(args.out.output.as_deref(), format)?;
@@ -323,8 +319,7 @@ fn summary(
     bound: Option<f64>,
     took: std::time::Duration,
 ) -> String {
-    let counts = file.frames.iter().map(|f| f.lights.len());
-    let (least, most) = (counts.clone().min().unwrap_or(0), counts.max().unwrap_or(0));
+    let (least, most) = file.light_counts();
     let lights = if file.frames.len() == 1 {
         format!("{most} lights")
     } else if least == most {

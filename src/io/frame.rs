@@ -104,12 +104,12 @@ fn sniff_with_length(input: Input<'_>) -> Result<(Format, u64)> {
     let (mut file, length) = input.reader()?;
     let mut magic = [0u8; 4];
     let n = read_up_to(&mut file, &mut magic).map_err(|source| io_err(path, source))?;
-    // Images of low dynamic range, said by name: they hold no light a probe can give.
-    let ldr = |what: &str| Error::Input {
+    // Other images, said by name (PNG and JPEG hold no light a probe can give).
+    let other = |what: &str| Error::Input {
         path: path.to_path_buf(),
         message: format!(
-            "is a {what} image, not an HDR probe; probecut reads OpenEXR and Radiance .hdr \
-             (convert it with e.g. oiiotool, keeping its linear values)"
+            "is a {what}; probecut reads OpenEXR and Radiance .hdr (convert it with e.g. \
+             oiiotool, keeping its linear values)"
         ),
     };
     match &magic[..n] {
@@ -119,14 +119,9 @@ fn sniff_with_length(input: Input<'_>) -> Result<(Format, u64)> {
             path: path.to_path_buf(),
             message: "is empty (0 bytes)".into(),
         }),
-        [0x89, b'P', b'N', b'G'] => Err(ldr("PNG")),
-        [0xff, 0xd8, 0xff, ..] => Err(ldr("JPEG")),
-        [b'I', b'I', 42, 0] | [b'M', b'M', 0, 42] => Err(Error::Input {
-            path: path.to_path_buf(),
-            message: "is a TIFF image; probecut reads OpenEXR and Radiance .hdr (convert it with \
-                      e.g. oiiotool, keeping its linear values)"
-                .into(),
-        }),
+        [0x89, b'P', b'N', b'G'] => Err(other("PNG image, not an HDR probe")),
+        [0xff, 0xd8, 0xff, ..] => Err(other("JPEG image, not an HDR probe")),
+        [b'I', b'I', 42, 0] | [b'M', b'M', 0, 42] => Err(other("TIFF image")),
         _ => Err(Error::UnknownFormat {
             path: path.to_path_buf(),
         }),

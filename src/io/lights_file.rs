@@ -507,6 +507,13 @@ pub fn relative_to(path: &Path, dir: &Path) -> Option<PathBuf> {
 }
 
 impl LightsFile {
+    /// The fewest and the most lights a frame has (0, 0 without frames).
+    #[must_use]
+    pub fn light_counts(&self) -> (usize, usize) {
+        let counts = self.frames.iter().map(|f| f.lights.len());
+        (counts.clone().min().unwrap_or(0), counts.max().unwrap_or(0))
+    }
+
     /// Renames the residual domes of a file read from directory `from` so that they resolve
     /// from directory `to`, where it is written (`track`, `smooth` and `merge` may write
     /// elsewhere than the file they read). A dome that cannot be resolved is left as named.

@@ -192,15 +192,7 @@ impl Gate {
     /// than the whole budget is granted only when nothing else is reserved (the reader
     /// refuses such frames before they get here).
     pub fn reserve(&self, bytes: u64) -> Reservation<'_> {
-        loop {
-            if let Some(r) = self.try_reserve(bytes) {
-                return r;
-            }
-            match rayon::yield_now() {
-                Some(rayon::Yield::Executed) => {}
-                _ => std::thread::sleep(std::time::Duration::from_millis(1)),
-            }
-        }
+        wait_for(|| self.try_reserve(bytes))
     }
 
     fn try_reserve(&self, bytes: u64) -> Option<Reservation<'_>> {
@@ -223,28 +215,37 @@ impl Gate {
         if HELD.get() > 0 {
             return None;
         }
-        loop {
-            {
-                let mut used = self.used.lock().unwrap_or_else(|e| e.into_inner());
-                if *used == 0 {
-                    *used = bytes.max(self.total.saturating_add(1));
-                    HELD.set(HELD.get() + 1);
-                    return Some(Reservation {
-                        gate: self,
-                        bytes: *used,
-                    });
+        Some(wait_for(|| {
+            let mut used = self.used.lock().unwrap_or_else(|e| e.into_inner());
+            (*used == 0).then(|| {
+                *used = bytes.max(self.total.saturating_add(1));
+                HELD.set(HELD.get() + 1);
+                Reservation {
+                    gate: self,
+                    bytes: *used,
                 }
-            }
-            match rayon::yield_now() {
-                Some(rayon::Yield::Executed) => {}
-                _ => std::thread::sleep(std::time::Duration::from_millis(1)),
-            }
-        }
+            })
+        }))
     }
 
     /// Bytes reserved now.
     pub fn used(&self) -> u64 {
         *self.used.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// Tries `attempt` until it gives a value, running other pending rayon work on this thread
+/// between tries (sleeping a millisecond when there is none): how the gate waits, never by
+/// blocking a worker.
+fn wait_for<T>(mut attempt: impl FnMut() -> Option<T>) -> T {
+    loop {
+        if let Some(v) = attempt() {
+            return v;
+        }
+        match rayon::yield_now() {
+            Some(rayon::Yield::Executed) => {}
+            _ => std::thread::sleep(std::time::Duration::from_millis(1)),
+        }
     }
 }
 

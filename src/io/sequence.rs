@@ -291,24 +291,24 @@ pub struct Pattern {
 /// The widest padding a pattern may ask for.
 pub const MAX_PADDING: usize = 32;
 
-/// The placeholder of a file name: (start, length in bytes, padding), if any.
 /// What [`placeholder`] says of a name with two kinds of placeholder.
 const TWO_KINDS: &str =
     "it holds two kinds of frame placeholder (#### or @@@@, $F, %04d); use one, e.g. probe.####.exr";
 
+/// The placeholder of a file name: (start, length in bytes, padding), if any.
 fn placeholder(name: &str) -> std::result::Result<Option<(usize, usize, usize)>, &'static str> {
     let run = |c: char| {
         let start = name.find(c)?;
         let len = name[start..].chars().take_while(|&d| d == c).count();
         Some((start, len, len))
     };
-    // Two kinds of placeholder in one name (sun.####.%04d.exr): name both.
-    let kinds: Vec<&str> = [("#", "####"), ("@", "@@@@"), ("$F", "$F"), ("%", "%d")]
-        .into_iter()
-        .filter(|(k, _)| name.contains(k))
-        .map(|(_, shown)| shown)
-        .collect();
-    if kinds.len() > 1 {
+    // Two kinds of placeholder in one name (sun.####.%04d.exr) are refused.
+    if ["#", "@", "$F", "%"]
+        .iter()
+        .filter(|k| name.contains(*k))
+        .count()
+        > 1
+    {
         return Err(TWO_KINDS);
     }
     // `####` (Nuke, Houdini's output names) and `@@@@` (Katana, Clarisse): one per digit.

@@ -312,8 +312,7 @@ fn write_light(
 /// at most 1024)").
 fn counts_asked(file: &LightsFile) -> String {
     let s = &file.settings;
-    let counts = file.frames.iter().map(|f| f.lights.len());
-    let (least, most) = (counts.clone().min().unwrap_or(0), counts.max().unwrap_or(0));
+    let (least, most) = file.light_counts();
     let came = if least == most {
         format!("{most} lights per frame")
     } else {

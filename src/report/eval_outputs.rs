@@ -333,12 +333,11 @@ pub fn make_dir(dir: &Path) -> Result<()> {
 /// A file that cannot be written.
 pub fn save(rows: &[Row], dir: &Path) -> Result<()> {
     make_dir(dir)?;
-    for (name, text) in [
-        ("eval.md", markdown(rows)),
-        ("eval.csv", csv(rows)),
-        ("eval.svg", svg(rows)),
-    ] {
-        crate::io::write_atomic(&dir.join(name), |out| out.write_all(text.as_bytes()))?;
+    for (path, text) in files(dir)
+        .iter()
+        .zip([markdown(rows), csv(rows), svg(rows)])
+    {
+        crate::io::write_atomic(path, |out| out.write_all(text.as_bytes()))?;
     }
     Ok(())
 }
