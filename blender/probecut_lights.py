@@ -78,12 +78,20 @@ def sun_values(light):
 
 def load(path):
     """The lights file at `path`, checked: its frames, each light with a track id when
-    there is more than one frame."""
-    try:
-        with open(path, encoding="utf-8") as f:
-            data = json.load(f)
-    except (OSError, ValueError) as e:
-        raise ProbecutError(f"{path}: cannot read the lights file: {e}") from e
+    there is more than one frame. `path` may also be what the probecut Python package
+    returns: a `LightsFile` (from `probecut.extract`) or one frame's `Lights` (from
+    `probecut.cut`)."""
+    if hasattr(path, "to_json"):
+        data = json.loads(path.to_json())
+        if isinstance(data, dict) and "lights" in data and "frames" not in data:
+            data = {"frames": [data]}
+        path = "<probecut lights>"
+    else:
+        try:
+            with open(path, encoding="utf-8") as f:
+                data = json.load(f)
+        except (OSError, ValueError) as e:
+            raise ProbecutError(f"{path}: cannot read the lights file: {e}") from e
     frames = data.get("frames") if isinstance(data, dict) else None
     if not isinstance(frames, list) or not frames:
         raise ProbecutError(f"{path}: not a probecut lights file (no frames)")
@@ -104,7 +112,8 @@ def _tracks(frames):
 
 
 def import_lights(path, collection_name="probecut lights", set_frame_range=True, residual_world=True):
-    """Brings the lights file at `path` in as one sun lamp per track, in a new collection
+    """Brings the lights file at `path` (or a `probecut.LightsFile` or `probecut.Lights`
+    from the Python package) in as one sun lamp per track, in a new collection
     of the current scene, keyed on every file frame. A file written with `--residual dome`
     also makes its residual images the world (`residual_world`, [`set_world_residual`]).
     Returns the lamp objects, brightest track (by its largest strength) first."""

@@ -90,6 +90,20 @@ impl Residual {
     }
 }
 
+impl CutMode {
+    /// The mode a run takes unless told: the coherent cut for a sequence (more than one
+    /// frame, a frame list or a warm-up), per-frame cuts for a single frame and wherever
+    /// each frame is cut on its own anyway (Lloyd refinement, key lights with a residual).
+    #[must_use]
+    pub fn default_for(sequence: bool, refine: usize, residual: bool) -> CutMode {
+        if sequence && refine == 0 && !residual {
+            CutMode::Coherent
+        } else {
+            CutMode::PerFrame
+        }
+    }
+}
+
 impl Default for ExtractOptions {
     /// 64 lights per frame, median split, centroid placement; files read with the
     /// defaults; non-finite pixels refused; every core; per-frame cuts; no budget or
@@ -188,8 +202,9 @@ pub fn timed_load(
     Ok((loaded, ms))
 }
 
-/// The record of one frame's cut.
-fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> FrameRecord {
+/// The record of one frame's cut, as the lights file holds it.
+#[must_use]
+pub fn frame_record(source: &FrameSource, loaded: &LoadedFrame, cut: &FrameCut) -> FrameRecord {
     FrameRecord {
         frame: source.frame,
         file: source.path.display().to_string(),
@@ -473,16 +488,9 @@ where
                     .enumerate()
                     .par_bridge()
                     .map(|(i, mut p)| {
-                        let cut = WORKSPACE.with_borrow_mut(|ws| {
-                            ws.sanitize_and_cut_budgeted(
-                                &mut p,
-                                options.nonfinite,
-                                &options.cut,
-                                &options.budget,
-                            )
-                        });
+                        let cut = cut_frame(&mut p, options);
                         progress();
-                        (i, cut.map(|(_, cut)| refined(&p, cut, options.refine)))
+                        (i, cut.map(|(_, cut)| cut))
                     })
                     .collect();
                 cuts.sort_by_key(|c| c.0);
@@ -493,10 +501,33 @@ where
     in_pool(options.threads, run)
 }
 
+/// Sanitises a frame held in memory under `options.nonfinite` and cuts it on its own, as a
+/// per-frame [`extract`] cuts a file (`options.cut`, `options.budget`, then
+/// `options.refine` Lloyd iterations where they lower the error), on this thread, reusing
+/// its tables from the last frame it cut.
+///
+/// # Errors
+///
+/// Non-finite pixels under [`NonFinite::Error`].
+pub fn cut_frame(
+    probe: &mut Probe,
+    options: &ExtractOptions,
+) -> Result<(PixelCounts, FrameCut), NonFinitePixels> {
+    let (counts, cut) = WORKSPACE.with_borrow_mut(|ws| {
+        ws.sanitize_and_cut_budgeted(probe, options.nonfinite, &options.cut, &options.budget)
+    })?;
+    Ok((counts, refined(probe, cut, options.refine)))
+}
+
 /// Checks that the options' mode and budget go together, and gives the coherent cut they
 /// ask for (of a fixed count or under an error bound, with or without a minimum share);
-/// None for per-frame cuts.
-fn coherent_cut(options: &ExtractOptions) -> Result<Option<CoherentCut>> {
+/// None for per-frame cuts. Fed sanitised frames in order, it cuts them as [`extract`]
+/// does.
+///
+/// # Errors
+///
+/// Settings that cannot go together (see [`extract`]).
+pub fn coherent_cut(options: &ExtractOptions) -> Result<Option<CoherentCut>> {
     check_mode(options)?;
     if options.mode != CutMode::Coherent {
         return Ok(None);

@@ -169,7 +169,7 @@ impl ReadArgs {
         file: &LightsFile,
         path: &std::path::Path,
     ) -> Result<ReadOptions, probecut::Error> {
-        let mut read = self.options()?;
+        let read = self.options()?;
         let s = &file.settings;
         let refuse = |flag: &str, given: String, recorded: String| probecut::Error::Input {
             path: path.to_path_buf(),
@@ -187,7 +187,6 @@ impl ReadArgs {
                     .map_or_else(|| "the first RGB layer".into(), |l| format!("--layer {l}")),
             ));
         }
-        read.layer = s.layer.clone();
         if let Some(m) = self.mapping.map(MappingArg::mapping) {
             if Some(m) != s.mapping {
                 return Err(refuse(
@@ -200,7 +199,6 @@ impl ReadArgs {
                 ));
             }
         }
-        read.mapping = s.mapping;
         if let Some(yaw) = self.yaw {
             if yaw != s.yaw_degrees {
                 return Err(refuse(
@@ -210,31 +208,27 @@ impl ReadArgs {
                 ));
             }
         }
-        read.yaw_degrees = s.yaw_degrees;
         // The weights the frames were cut with, when they all had the same.
         let recorded = file.frames.first().map(|f| f.luminance);
         let same = recorded.filter(|w| file.frames.iter().all(|f| f.luminance == *w));
         let given = self.luminance_weights.is_some() || self.primaries.is_some();
         match same {
-            Some(w) => {
-                if given {
-                    let g = read
-                        .weights
-                        .resolve(None)
-                        .map_err(probecut::Error::Settings)?;
-                    let close = g
-                        .iter()
-                        .zip(&w)
-                        .all(|(a, b)| (a - b).abs() <= 1e-12 * (a.abs() + b.abs()));
-                    if !close {
-                        return Err(refuse(
-                            "--luminance-weights/--primaries",
-                            format!("{g:?}"),
-                            format!("luminance weights {w:?}"),
-                        ));
-                    }
+            Some(w) if given => {
+                let g = read
+                    .weights
+                    .resolve(None)
+                    .map_err(probecut::Error::Settings)?;
+                let close = g
+                    .iter()
+                    .zip(&w)
+                    .all(|(a, b)| (a - b).abs() <= 1e-12 * (a.abs() + b.abs()));
+                if !close {
+                    return Err(refuse(
+                        "--luminance-weights/--primaries",
+                        format!("{g:?}"),
+                        format!("luminance weights {w:?}"),
+                    ));
                 }
-                read.weights = probecut::colour::Weights::Fixed(w);
             }
             None if given => {
                 return Err(refuse(
@@ -243,9 +237,9 @@ impl ReadArgs {
                     "each file's own luminance weights".into(),
                 ))
             }
-            None => {}
+            _ => {}
         }
-        Ok(read)
+        Ok(file.read_options(read))
     }
 }
 

@@ -154,12 +154,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let warmup = match (args.warmup, frames.first()) {
         (0, _) | (_, None) => Vec::new(),
         (k, Some(first)) => {
-            let k = i64::try_from(k).unwrap_or(i64::MAX).min(1_000_000);
-            let before =
-                FrameSet::range(first.frame.saturating_sub(k), first.frame.saturating_sub(1));
-            let found = sequence::resolve(&args.inputs, Some(&before))
-                .map(|r| r.frames)
-                .unwrap_or_default();
+            let found = sequence::warmup_frames(&args.inputs, first.frame, k);
             if found.is_empty() {
                 eprintln!(
                     "probecut: --warmup {k}: no frame before {} among the inputs (give a \
@@ -173,11 +168,11 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if let Some(out) = &args.out.output {
         probecut::io::check_output(out, frames.iter().chain(&warmup).map(|f| f.path.as_path()))?;
     }
-    // A sequence is cut coherently unless per-frame cuts are asked for (Lloyd refinement
-    // is per frame).
     let sequence = frames.len() > 1 || range.is_some() || args.warmup > 0;
     let coherent = args.coherent
-        || (sequence && !args.independent && args.refine == 0 && args.residual.is_none());
+        || (!args.independent
+            && CutMode::default_for(sequence, args.refine, args.residual.is_some())
+                == CutMode::Coherent);
     let residual = match args.residual {
         None => None,
         Some(ResidualArg::Sh9) => Some(pipeline::Residual::Sh9),

@@ -220,6 +220,32 @@ pub struct Header<'a> {
     pub memory: u64,
 }
 
+impl Header<'_> {
+    /// The width of the lat-long the frame is cut as (after resampling another mapping).
+    #[must_use]
+    pub fn width(&self) -> usize {
+        self.width
+    }
+
+    /// The height of the lat-long the frame is cut as.
+    #[must_use]
+    pub fn height(&self) -> usize {
+        self.height
+    }
+
+    /// The mapping the frame is read with.
+    #[must_use]
+    pub fn mapping(&self) -> Mapping {
+        self.mapping
+    }
+
+    /// The luminance weights of the frame's RGB that the cut decides by (Y = w·rgb).
+    #[must_use]
+    pub fn luminance(&self) -> [f64; 3] {
+        self.luminance
+    }
+}
+
 enum HeaderSource<'a> {
     Exr(Box<exr::meta::MetaData>),
     Hdr(image::codecs::hdr::HdrDecoder<Reader<'a>>),

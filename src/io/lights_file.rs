@@ -274,6 +274,29 @@ pub struct LightsFile {
 }
 
 impl LightsFile {
+    /// `base` with what this file records of how its frames were read: the layer, the
+    /// mapping, the yaw, and the luminance weights when every frame has the same ones
+    /// (otherwise `base`'s), so that source frames read with it are the frames that were
+    /// cut.
+    #[must_use]
+    pub fn read_options(
+        &self,
+        base: crate::io::frame::ReadOptions,
+    ) -> crate::io::frame::ReadOptions {
+        let s = &self.settings;
+        let recorded = self.frames.first().map(|f| f.luminance);
+        let same = recorded.filter(|w| self.frames.iter().all(|f| f.luminance == *w));
+        crate::io::frame::ReadOptions {
+            layer: s.layer.clone(),
+            mapping: s.mapping,
+            yaw_degrees: s.yaw_degrees,
+            weights: same.map_or(base.weights, crate::colour::Weights::Fixed),
+            ..base
+        }
+    }
+}
+
+impl LightsFile {
     /// Writes the file as pretty JSON.
     ///
     /// # Errors

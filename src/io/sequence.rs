@@ -457,6 +457,22 @@ impl Pattern {
 
 /// The frames a command line names, in frame order.
 ///
+/// The frames a warm-up of `k` frames cuts before frame `first`: those the inputs name
+/// with numbers `first − k` to `first − 1` that have a file (explicit files name only
+/// themselves, so a warm-up needs a pattern or a directory). A `k` above a million is a
+/// million.
+#[must_use]
+pub fn warmup_frames(inputs: &[String], first: i64, k: usize) -> Vec<FrameSource> {
+    if k == 0 {
+        return Vec::new();
+    }
+    let k = i64::try_from(k).unwrap_or(i64::MAX).min(1_000_000);
+    let before = FrameSet::range(first.saturating_sub(k), first.saturating_sub(1));
+    resolve(inputs, Some(&before))
+        .map(|r| r.frames)
+        .unwrap_or_default()
+}
+
 /// - One pattern: every matching file on disk, or with `range` those of the range's frames
 ///   that have a file; the others are counted in [`Resolved::missing`], never expanded, so
 ///   a wide range costs only the files that exist.
