@@ -514,9 +514,59 @@ pub fn cut_frame(
     options: &ExtractOptions,
 ) -> Result<(PixelCounts, FrameCut), NonFinitePixels> {
     let (counts, cut) = WORKSPACE.with_borrow_mut(|ws| {
-        ws.sanitize_and_cut_budgeted(probe, options.nonfinite, &options.cut, &options.budget)
+        // Sanitised and tabled in one pass over the pixels, as a file's rows are.
+        let mut sink = ws.sink(options.cut.split);
+        crate::probe::RowSink::begin(&mut sink, probe.width, probe.height, probe.luminance);
+        crate::probe::feed_rows(probe, 0, &mut sink);
+        let counts = sink.finish(options.nonfinite)?;
+        Ok((
+            counts,
+            ws.cut_budgeted(probe, &options.cut, &options.budget),
+        ))
     })?;
     Ok((counts, refined(probe, cut, options.refine)))
+}
+
+/// [`cut_frame`] of a frame copied in from another's memory (an array from Python; `name`
+/// stands for it in messages): `fill`
+/// writes row y (top row first) into a row of `width` pixels, and each row is sanitised
+/// and tabled while it is still in cache, so the frame costs one pass over its pixels, as
+/// a file's rows do when they are decoded. `pixels` is memory to reuse for the frame
+/// (what it holds does not matter); the frame, with it, is in the result. The cut is the
+/// one [`cut_frame`] gives the same pixels.
+///
+/// # Errors
+///
+/// A side of 0 (as [`Probe::new`]), or non-finite pixels under [`NonFinite::Error`].
+pub fn cut_rows(
+    name: &std::path::Path,
+    width: usize,
+    height: usize,
+    luminance: [f64; 3],
+    mut pixels: Vec<[f32; 3]>,
+    mut fill: impl FnMut(usize, &mut [[f32; 3]]),
+    options: &ExtractOptions,
+) -> Result<(LoadedFrame, FrameCut)> {
+    let area = width.checked_mul(height).unwrap_or(0);
+    pixels.resize(area, [0.0; 3]);
+    let mut probe = Probe::new(width, height, pixels)?.with_luminance(luminance);
+    WORKSPACE.with_borrow_mut(|ws| {
+        let mut sink = ws.sink(options.cut.split);
+        crate::probe::RowSink::begin(&mut sink, width, height, luminance);
+        for (y, row) in probe.rgb_mut().chunks_exact_mut(width).enumerate() {
+            fill(y, row);
+            crate::probe::RowSink::row(&mut sink, row);
+        }
+        let counts = sink
+            .finish(options.nonfinite)
+            .map_err(|NonFinitePixels(count)| Error::NonFinite {
+                path: name.to_path_buf(),
+                count,
+            })?;
+        let cut = ws.cut_budgeted(&probe, &options.cut, &options.budget);
+        let cut = refined(&probe, cut, options.refine);
+        Ok((LoadedFrame { probe, counts }, cut))
+    })
 }
 
 /// Checks that the options' mode and budget go together, and gives the coherent cut they

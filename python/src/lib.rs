@@ -115,10 +115,21 @@ fn weights(w: Option<[f64; 3]>) -> PyResult<Option<[f64; 3]>> {
 /// How a frame given from Python is named in messages.
 const ARRAY: &str = "<array>";
 
+/// A frame's pixels as given from Python: a C-ordered float32 array, read in place, or
+/// any other float array converted to RGB.
+enum ArrayPixels<'py> {
+    /// Samples in pixel order, `channels` (3 or 4) to a pixel.
+    Flat {
+        array: PyReadonlyArrayDyn<'py, f32>,
+        channels: usize,
+    },
+    Converted(Vec<[f32; 3]>),
+}
+
 /// A lat-long frame from an H×W×3 or H×W×4 float16/float32/float64 array (alpha is
-/// dropped), copied once into the frame the cut sanitises (the caller's array is left as
-/// it is). A C-contiguous float32 RGB array is copied as one block.
-fn frame_of(array: &Bound<'_, PyAny>, luminance: Option<[f64; 3]>) -> PyResult<Probe> {
+/// dropped): its width, height and pixels. Shapes, dtypes and sizes that are not a
+/// lat-long frame are refused with the library's messages.
+fn array_pixels<'py>(array: &Bound<'py, PyAny>) -> PyResult<(usize, usize, ArrayPixels<'py>)> {
     let untyped = array.cast::<PyUntypedArray>().map_err(|_| {
         InputError::new_err(format!(
             "{ARRAY}: a frame is a numpy array of shape (height, width, 3 or 4), not a {}",
@@ -146,26 +157,52 @@ fn frame_of(array: &Bound<'_, PyAny>, luminance: Option<[f64; 3]>) -> PyResult<P
             height: h,
         }));
     }
-    let rgb = if let Ok(a) = array.extract::<PyReadonlyArrayDyn<'_, f32>>() {
+    let pixels = if let Ok(a) = array.extract::<PyReadonlyArrayDyn<'py, f32>>() {
         // `as_slice` also takes Fortran order, whose memory is not in pixel order.
-        match a.as_slice().ok().filter(|_| untyped.is_c_contiguous()) {
-            Some(flat) => flat.chunks_exact(c).map(|p| [p[0], p[1], p[2]]).collect(),
-            None => pixels(&a.as_array(), |v: f32| v),
+        if untyped.is_c_contiguous() && a.as_slice().is_ok() {
+            ArrayPixels::Flat {
+                array: a,
+                channels: c,
+            }
+        } else {
+            ArrayPixels::Converted(pixels(&a.as_array(), |v: f32| v))
         }
-    } else if let Ok(a) = array.extract::<PyReadonlyArrayDyn<'_, f64>>() {
-        pixels(&a.as_array(), |v: f64| v as f32)
-    } else if let Ok(a) = array.extract::<PyReadonlyArrayDyn<'_, half::f16>>() {
-        pixels(&a.as_array(), half::f16::to_f32)
+    } else if let Ok(a) = array.extract::<PyReadonlyArrayDyn<'py, f64>>() {
+        ArrayPixels::Converted(pixels(&a.as_array(), |v: f64| v as f32))
+    } else if let Ok(a) = array.extract::<PyReadonlyArrayDyn<'py, half::f16>>() {
+        ArrayPixels::Converted(pixels(&a.as_array(), half::f16::to_f32))
     } else {
         return Err(InputError::new_err(format!(
             "{ARRAY}: dtype {dtype}: a frame is float16, float32 or float64 radiance"
         )));
+    };
+    Ok((w, h, pixels))
+}
+
+/// A lat-long frame from an array (see [`array_pixels`]), copied into a frame of its own
+/// (the caller's array is left as it is).
+fn frame_of(array: &Bound<'_, PyAny>, luminance: Option<[f64; 3]>) -> PyResult<Probe> {
+    let (w, h, pixels) = array_pixels(array)?;
+    let rgb = match pixels {
+        ArrayPixels::Converted(rgb) => rgb,
+        ArrayPixels::Flat { array, channels } => array
+            .as_slice()
+            .map_err(|e| InputError::new_err(format!("{ARRAY}: {e}")))?
+            .chunks_exact(channels)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect(),
     };
     let probe = Probe::new(w, h, rgb).map_err(raise)?;
     Ok(match luminance {
         Some(l) => probe.with_luminance(l),
         None => probe,
     })
+}
+
+thread_local! {
+    /// Each thread's memory for the frames it cuts from arrays, kept from call to call:
+    /// a 2K frame is 25 MB, and allocating it afresh costs page faults on every call.
+    static PIXELS: std::cell::RefCell<Vec<[f32; 3]>> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
 /// The RGB of every pixel of an H×W×C array in row order, whatever its strides.
@@ -472,15 +509,43 @@ fn cut(
     let options = cut_options(
         lights, split, place, refine, max_error, max_lights, min_share, nonfinite, None,
     )?;
-    let mut probe = frame_of(frame, weights(luminance)?)?;
-    let (counts, cut) = py
-        .detach(|| pipeline::cut_frame(&mut probe, &options))
-        .map_err(nonfinite_error)?;
-    Ok(Lights::of(array_record(
-        frame_number,
-        &LoadedFrame { probe, counts },
-        &cut,
-    )))
+    let luminance = weights(luminance)?.unwrap_or(probecut::probe::LUMINANCE);
+    let (w, h, pixels) = array_pixels(frame)?;
+    let flat = match &pixels {
+        ArrayPixels::Flat { array, channels } => Some((
+            array
+                .as_slice()
+                .map_err(|e| InputError::new_err(format!("{ARRAY}: {e}")))?,
+            *channels,
+        )),
+        ArrayPixels::Converted(_) => None,
+    };
+    let converted = match &pixels {
+        ArrayPixels::Converted(rgb) => rgb.as_slice(),
+        ArrayPixels::Flat { .. } => &[],
+    };
+    // Rows are copied from the array, then sanitised and tabled while in cache.
+    let fill = |y: usize, row: &mut [[f32; 3]]| match flat {
+        Some((samples, 3)) => row
+            .as_flattened_mut()
+            .copy_from_slice(&samples[3 * w * y..3 * w * (y + 1)]),
+        Some((samples, c)) => {
+            for (p, s) in row.iter_mut().zip(samples[c * w * y..].chunks_exact(c)) {
+                *p = [s[0], s[1], s[2]];
+            }
+        }
+        None => row.copy_from_slice(&converted[w * y..w * (y + 1)]),
+    };
+    let name = std::path::Path::new(ARRAY);
+    let (loaded, cut) = py
+        .detach(|| {
+            let memory = PIXELS.with_borrow_mut(std::mem::take);
+            pipeline::cut_rows(name, w, h, luminance, memory, fill, &options)
+        })
+        .map_err(raise)?;
+    let record = array_record(frame_number, &loaded, &cut);
+    PIXELS.with_borrow_mut(|memory| *memory = loaded.probe.into_rgb());
+    Ok(Lights::of(record))
 }
 
 /// The temporally coherent cut of a sequence, fed its frames in order: each frame is cut

@@ -17,10 +17,15 @@ root, probe = sys.argv[1], sys.argv[2]
 sys.path.insert(0, f"{root}/blender")
 import probecut_lights  # noqa: E402
 
-# The recipe (README, "Python"): cut the probe, make the lights sun lamps.
+# The README's recipe (its "Python" section, the block that imports probecut_lights), run
+# as written on the shipped probe: one sun lamp per light.
+readme = open(f"{root}/README.md", encoding="utf-8").read()
+blocks = [b.split("```")[0] for b in readme.split("```python\n")[1:]]
+recipe = next(b for b in blocks if "probecut_lights" in b)
+exec(recipe.replace('"probe.exr"', repr(probe)))
+lamps = [o for o in bpy.data.collections["probecut lights"].objects]
 frame = probecut.read_frame(probe)
-lights = probecut.cut(frame, lights=64)
-lamps = probecut_lights.import_lights(lights)
+lights = probecut.cut(frame)  # the recipe's cut: the defaults, 64 lights
 
 assert len(lamps) == 64, len(lamps)
 bpy.context.view_layer.update()
