@@ -853,12 +853,28 @@ fn extract(
         max_memory: max_memory.unwrap_or(read.max_memory),
         ..read
     };
-    let file = py.detach(move || -> probecut::Result<File> {
+    let mut notes = Vec::new();
+    let file = py.detach(|| -> probecut::Result<File> {
         let range = frames.map(FrameSet::parse).transpose()?;
         let resolved = sequence::resolve(&inputs, range.as_ref())?;
         let sources = resolved.frames;
+        if range.is_none() {
+            let gaps = sequence::gaps(&sources);
+            if !gaps.is_empty() {
+                notes.push(format!(
+                    "the sequence has gaps: {gaps} (give frames= to count them as missing)"
+                ));
+            }
+        }
         if let Some(first) = sources.first() {
             options.warmup = sequence::warmup_frames(&inputs, first.frame, warmup);
+            if warmup > 0 && options.warmup.is_empty() {
+                notes.push(format!(
+                    "warmup={warmup}: no frame before {} among the inputs (give a pattern or \
+                     a directory, not files); cutting cold",
+                    first.frame
+                ));
+            }
         }
         let sequence = sources.len() > 1 || range.is_some() || warmup > 0;
         options.mode = match coherent {
@@ -866,8 +882,25 @@ fn extract(
             Some(false) => CutMode::PerFrame,
             None => CutMode::default_for(sequence, options.refine, false),
         };
+        if warmup > 0 && options.mode == CutMode::PerFrame {
+            notes.push("warmup has no effect on per-frame cuts (they carry no state)".into());
+        }
         let mut file = pipeline::extract(&sources, &options, &pipeline::quietly)?;
         file.missing = resolved.missing;
+        if let Some(bound) = max_error {
+            let missed = file
+                .frames
+                .iter()
+                .filter(|f| f.error_estimate.is_some_and(|e| e > bound))
+                .count();
+            if missed > 0 {
+                notes.push(format!(
+                    "{missed} of {} frames miss max_error={bound} (at most {max_lights} \
+                     lights); each frame's error_estimate holds its figure",
+                    file.frames.len()
+                ));
+            }
+        }
         if track && !file.frames.is_empty() {
             pipeline::track(&mut file, &MatchSettings::default())?;
         }
@@ -877,7 +910,19 @@ fn extract(
     if file.frames.is_empty() {
         return Err(nothing_cut(&file));
     }
+    warn(py, &notes)?;
     Ok(LightsFile { file })
+}
+
+/// Says each note as a Python `UserWarning` (what the command line says on stderr).
+fn warn(py: Python<'_>, notes: &[String]) -> PyResult<()> {
+    let category = py.get_type::<pyo3::exceptions::PyUserWarning>();
+    for note in notes {
+        let text = std::ffi::CString::new(note.replace('\0', " "))
+            .map_err(|e| OutputError::new_err(e.to_string()))?;
+        PyErr::warn(py, &category, &text, 2)?;
+    }
+    Ok(())
 }
 
 /// The error of a run where no frame could be cut: the first failure's, raised as a

@@ -151,3 +151,14 @@ def test_failed_and_missing_frames_are_listed(tmp_path):
     assert "p.0003.exr" in shot.failed[0]["error"]
     assert shot.missing == {"count": 2, "first": [4, 5]}
     assert shot.settings["coherent"] is True and shot.settings["lights"] == 64
+
+
+def test_what_the_cli_says_on_stderr_is_a_warning(tmp_path):
+    for n in (1, 2, 4):
+        (tmp_path / f"p.{n:04d}.exr").write_bytes((ROOT / "sequences/sun/sun.1001.exr").read_bytes())
+    with pytest.warns(UserWarning, match=r"gaps: 1 frame \(3\)"):
+        probecut.extract(str(tmp_path / "p.####.exr"))
+    with pytest.warns(UserWarning, match="no frame before 1"):
+        probecut.extract(str(tmp_path / "p.####.exr"), frames="1-2", warmup=3)
+    with pytest.warns(UserWarning, match="miss max_error"):
+        probecut.extract(SUNRISE, max_error=0.0001, max_lights=4)
