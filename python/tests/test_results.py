@@ -111,6 +111,22 @@ def test_an_openimageio_array_cuts_as_the_file():
     np.testing.assert_allclose(ours["total_rgb"], from_file["total_rgb"], rtol=1e-5)
 
 
+def test_an_openimageio_array_of_a_lossless_file_cuts_to_the_files_lights(tmp_path):
+    oiio = pytest.importorskip("OpenImageIO")
+    # A float ZIP file written by OpenImageIO from the probe: both decoders are lossless.
+    path = str(tmp_path / "sunrise_zip.exr")
+    spec = oiio.ImageSpec(1024, 512, 3, oiio.FLOAT)
+    spec.attribute("compression", "zip")
+    out = oiio.ImageOutput.create(path)
+    out.open(path, spec)
+    out.write_image(probecut.read_frame(SUNRISE))
+    out.close()
+    pixels = oiio.ImageBuf(path).get_pixels(oiio.FLOAT)
+    from_file = cli_json("extract", path, "-q", "-o", "-")["frames"][0]
+    ours = json.loads(probecut.cut(pixels, luminance=probecut.luminance_of(path)).to_json())
+    assert frame_fields(ours) == frame_fields(from_file)
+
+
 def test_load_track_and_usda_are_the_cli_files(tmp_path):
     untracked = tmp_path / "shot.json"
     run_cli("extract", SUN, "-q", "-o", str(untracked))
