@@ -201,11 +201,34 @@ pub fn merge_below(
     shares: &[f64],
     luminance: [f64; 3],
 ) -> (Vec<Light>, Vec<bool>) {
+    let keep = vec![None; lights.len()];
+    let (lights, receivers) = merge_below_into(lights, shares, &keep, luminance);
+    (lights, receivers.iter().map(Option::is_some).collect())
+}
+
+/// A light under its share keeps the receiver it had (see [`merge_below_into`]) while
+/// that receiver's angle to it is at most this × the nearest light's: so that two lights
+/// nearly as near do not take the merged energy in turn from frame to frame.
+pub const RECEIVER_MARGIN: f64 = 1.25;
+
+/// [`merge_below`], where a light may name the direction of the receiver it had
+/// (`keep[i]`, the last frame's): the live light nearest that direction takes it again
+/// while its angle to the light is at most [`RECEIVER_MARGIN`] × the nearest live light's.
+/// Returns the lights and, for each given light, the index (among the given lights) of the
+/// light it was merged into, None for those kept.
+#[must_use]
+pub fn merge_below_into(
+    lights: Vec<Light>,
+    shares: &[f64],
+    keep: &[Option<DVec3>],
+    luminance: [f64; 3],
+) -> (Vec<Light>, Vec<Option<usize>>) {
     let energy = |l: &Light| l.energy_with(luminance);
     let total: f64 = lights.iter().map(energy).sum();
-    let mut merged = vec![false; lights.len()];
-    if total.is_nan() || total <= 0.0 || shares.len() != lights.len() {
-        return (lights, merged);
+    let mut receivers = vec![None; lights.len()];
+    if total.is_nan() || total <= 0.0 || shares.len() != lights.len() || keep.len() != lights.len()
+    {
+        return (lights, receivers);
     }
     // (input index, light, its least energy)
     let mut live: Vec<(usize, Light, f64)> = lights
@@ -226,16 +249,21 @@ pub fn merge_below(
             break;
         };
         let (index, small, _) = live.remove(k);
-        merged[index] = true;
-        let Some(j) = (0..live.len()).max_by(|&a, &b| {
-            let (da, db) = (
-                live[a].1.direction.dot(small.direction),
-                live[b].1.direction.dot(small.direction),
-            );
-            da.total_cmp(&db).then(b.cmp(&a))
-        }) else {
+        let nearest_to = |d: DVec3| {
+            (0..live.len()).max_by(|&a, &b| {
+                let (da, db) = (live[a].1.direction.dot(d), live[b].1.direction.dot(d));
+                da.total_cmp(&db).then(b.cmp(&a))
+            })
+        };
+        let Some(nearest) = nearest_to(small.direction) else {
             break;
         };
+        let angle = |j: usize| crate::sphere::angle_between(live[j].1.direction, small.direction);
+        let j = keep[index]
+            .and_then(nearest_to)
+            .filter(|&p| angle(p) <= RECEIVER_MARGIN * angle(nearest))
+            .unwrap_or(nearest);
+        receivers[index] = Some(live[j].0);
         let receiver = &mut live[j].1;
         let (ea, eb) = (energy(receiver), energy(&small));
         receiver.spread = crate::light::merged_spread(&[
@@ -250,5 +278,56 @@ pub fn merge_below(
             receiver.rgb[c] += small.rgb[c];
         }
     }
-    (live.into_iter().map(|(_, l, _)| l).collect(), merged)
+    (live.into_iter().map(|(_, l, _)| l).collect(), receivers)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::light::Region;
+
+    fn light(degrees: f64, energy: f64) -> Light {
+        let a = degrees.to_radians();
+        Light {
+            direction: DVec3::new(a.sin(), 0.0, a.cos()),
+            rgb: [energy; 3],
+            region: Region {
+                x0: 0,
+                y0: 0,
+                x1: 1,
+                y1: 1,
+            },
+            spread: 0.0,
+        }
+    }
+
+    /// A light under its share goes to its nearest neighbour, or to the receiver it had
+    /// while that one is at most RECEIVER_MARGIN × as far; energy is kept either way.
+    #[test]
+    fn a_merged_light_keeps_its_receiver_within_the_margin() {
+        let w = [1.0, 1.0, 1.0];
+        // A small light at 0°, neighbours at −10° and +11°.
+        let lights = || vec![light(0.0, 0.1), light(-10.0, 10.0), light(11.0, 10.0)];
+        let shares = [0.05, 0.0, 0.0];
+        let to = |keep: Option<DVec3>| {
+            let (out, receivers) = merge_below_into(lights(), &shares, &[keep, None, None], w);
+            let total: f64 = out.iter().map(|l| l.rgb[0]).sum();
+            assert!((total - 20.1).abs() < 1e-12);
+            receivers[0]
+        };
+        assert_eq!(to(None), Some(1), "the nearest");
+        assert_eq!(
+            to(Some(light(11.0, 1.0).direction)),
+            Some(2),
+            "the last receiver"
+        );
+        // One at +13° is more than 1.25 × as far as the nearest: the nearest takes it.
+        let far = vec![light(0.0, 0.1), light(-10.0, 10.0), light(13.0, 10.0)];
+        let keep = [Some(light(13.0, 1.0).direction), None, None];
+        assert_eq!(merge_below_into(far, &shares, &keep, w).1[0], Some(1));
+        // Without a receiver to keep, merge_below is merge_below_into.
+        let (a, gone) = merge_below(lights(), &shares, w);
+        assert_eq!(gone, [true, false, false]);
+        assert_eq!(a.len(), 2);
+    }
 }

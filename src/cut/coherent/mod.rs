@@ -83,18 +83,24 @@ pub struct CoherentCut {
     /// The least share of a frame's energy a light may hold (0: none).
     min_share: f64,
     /// The last frame's lights before the minimum share's merges: each one's direction,
-    /// and whether it was merged away.
-    last_merge: Vec<(DVec3, bool)>,
+    /// and for those merged away the direction of the light (before the merges) that took
+    /// it.
+    last_merge: Vec<(DVec3, Option<DVec3>)>,
 }
 
 /// A light merged away under a minimum share comes back only when it holds this × the
 /// share, so that a light near the share does not come and go from frame to frame.
 pub const SHARE_MARGIN: f64 = 1.25;
 
-/// Each light's least share under a minimum share `share`: [`SHARE_MARGIN`] × it for a
+/// Each light's least share under a minimum share `share`, and the receiver it had: for a
 /// light whose nearest light of the last frame was merged away (see
-/// [`CoherentCut::with_min_share`]), the share itself otherwise.
-fn shares_after(lights: &[Light], share: f64, last: &[(DVec3, bool)]) -> Vec<f64> {
+/// [`CoherentCut::with_min_share`]), [`SHARE_MARGIN`] × the share and the direction of
+/// that light's receiver; the share itself and none otherwise.
+fn shares_after(
+    lights: &[Light],
+    share: f64,
+    last: &[(DVec3, Option<DVec3>)],
+) -> (Vec<f64>, Vec<Option<DVec3>>) {
     lights
         .iter()
         .map(|l| {
@@ -102,11 +108,11 @@ fn shares_after(lights: &[Light], share: f64, last: &[(DVec3, bool)]) -> Vec<f64
                 .iter()
                 .max_by(|a, b| l.direction.dot(a.0).total_cmp(&l.direction.dot(b.0)));
             match nearest {
-                Some(&(_, true)) => SHARE_MARGIN * share,
-                _ => share,
+                Some(&(_, Some(receiver))) => (SHARE_MARGIN * share, Some(receiver)),
+                _ => (share, None),
             }
         })
-        .collect()
+        .unzip()
 }
 
 /// An error bound the coherent variance cut meets frame by frame with as few lights as it
@@ -144,8 +150,9 @@ impl CoherentCut {
     /// [`super::adaptive::merge_small`] does, while the kept tree goes on with every
     /// region, so that a light that rises above the share again comes back where it was.
     /// With hysteresis: a light whose nearest light of the last frame was merged away needs
-    /// [`SHARE_MARGIN`] × the share to stay. Under an error bound the bound is met after
-    /// the merges.
+    /// [`SHARE_MARGIN`] × the share to stay, and goes to that light's receiver while it is
+    /// near enough ([`super::adaptive::RECEIVER_MARGIN`]). Under an error bound the bound is
+    /// met after the merges.
     ///
     /// # Errors
     ///
@@ -408,21 +415,27 @@ fn cut_around(
 }
 
 /// `lights` with those under the minimum share `share` merged away, each light's share
-/// from [`shares_after`] the last frame's merges `last`; and what this frame merged, for
-/// the next.
+/// and receiver from [`shares_after`] the last frame's merges `last`; and what this frame
+/// merged into what, for the next.
 fn merged(
     lights: Vec<Light>,
     share: f64,
-    last: &[(DVec3, bool)],
+    last: &[(DVec3, Option<DVec3>)],
     probe: &Probe,
-) -> (Vec<Light>, Vec<(DVec3, bool)>) {
+) -> (Vec<Light>, Vec<(DVec3, Option<DVec3>)>) {
     if share <= 0.0 {
         return (lights, Vec::new());
     }
     let directions: Vec<DVec3> = lights.iter().map(|l| l.direction).collect();
-    let shares = shares_after(&lights, share, last);
-    let (lights, gone) = super::adaptive::merge_below(lights, &shares, probe.luminance);
-    (lights, directions.into_iter().zip(gone).collect())
+    let (shares, keep) = shares_after(&lights, share, last);
+    let (lights, receivers) =
+        super::adaptive::merge_below_into(lights, &shares, &keep, probe.luminance);
+    let record = receivers
+        .iter()
+        .zip(&directions)
+        .map(|(r, &d)| (d, r.map(|j| directions[j])))
+        .collect();
+    (lights, record)
 }
 
 /// The coherent cut's lights of `probe`, from its energy table `table` and, for
