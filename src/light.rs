@@ -18,6 +18,22 @@ pub struct Region {
 }
 
 impl Region {
+    /// The one pixel of a W×H lat-long frame that lat-long position `uv` falls in.
+    #[must_use]
+    pub fn pixel_at(uv: [f64; 2], width: usize, height: usize) -> Region {
+        let cell = |t: f64, n: usize| {
+            let n = n.max(1);
+            ((t.clamp(0.0, 1.0) * n as f64) as usize).min(n - 1) as u32
+        };
+        let (x, y) = (cell(uv[0], width), cell(uv[1], height));
+        Region {
+            x0: x,
+            y0: y,
+            x1: x + 1,
+            y1: y + 1,
+        }
+    }
+
     #[must_use]
     pub fn new(x0: u32, y0: u32, x1: u32, y1: u32) -> Self {
         Region { x0, y0, x1, y1 }

@@ -230,11 +230,8 @@ fn preview_of_refined_lights_draws_their_cells() {
 /// `render --tracks` renders exactly the lights a file holds for each frame (a coherent
 /// cut's here), in one column beside the exact sphere: the picture is the one the library
 /// renders from those lights, and a frame the file lacks is refused.
-#[test]
-fn render_shows_the_lights_of_a_lights_file() {
-    let dir = common::tempdir::TempDir::new();
-    let tracks = dir.path().join("t.json");
-    let tracks_arg = tracks.to_str().unwrap();
+/// Writes the tracked lights of the sun fixture's frames 1001–1002 (16 per frame) to `out`.
+fn sun_tracks(out: &str) {
     let o = probecut(&[
         "extract",
         "sequences/sun/sun.####.exr",
@@ -245,9 +242,17 @@ fn render_shows_the_lights_of_a_lights_file() {
         "--track",
         "-q",
         "-o",
-        tracks_arg,
+        out,
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
+#[test]
+fn render_shows_the_lights_of_a_lights_file() {
+    let dir = common::tempdir::TempDir::new();
+    let tracks = dir.path().join("t.json");
+    let tracks_arg = tracks.to_str().unwrap();
+    sun_tracks(tracks_arg);
     let out = dir.path().join("renders");
     let o = probecut(&[
         "render",
@@ -298,4 +303,99 @@ fn render_shows_the_lights_of_a_lights_file() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not in"));
+}
+
+/// `render --tracks` and `preview --tracks` take any format probecut writes: the CSV view
+/// renders to the JSON file's bytes (the same lights), the USD layer to its lights within
+/// the layer's f32 precision, a one-frame file serves any frame, and a binary USD or a
+/// file that is not probecut's is refused by name (exit 2).
+#[test]
+fn render_and_preview_read_the_csv_view_and_the_usd_layer() {
+    let dir = common::tempdir::TempDir::new();
+    let s = |n: &str| dir.path().join(n).to_str().unwrap().to_string();
+    let seq = "sequences/sun/sun.####.exr";
+    let ok = |o: std::process::Output| {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).into_owned()
+    };
+    sun_tracks(&s("t.json"));
+    for ext in ["csv", "usda"] {
+        ok(probecut(&[
+            "track",
+            &s("t.json"),
+            "-q",
+            "-o",
+            &s(&format!("t.{ext}")),
+        ]));
+    }
+    let render = |tracks: &str, out: &str| {
+        ok(probecut(&[
+            "render",
+            seq,
+            "--frames",
+            "1001-1002",
+            "--tracks",
+            tracks,
+            "--size",
+            "32",
+            "-o",
+            out,
+        ]))
+    };
+    let json = render(&s("t.json"), &s("json/"));
+    let csv = render(&s("t.csv"), &s("csv/"));
+    let usda = render(&s("t.usda"), &s("usda/"));
+    for frame in [1001, 1002] {
+        let png = |d: &str| std::fs::read(dir.path().join(d).join(format!("render.{frame}.png")));
+        assert!(png("json").unwrap() == png("csv").unwrap(), "frame {frame}");
+        assert!(png("usda").is_ok());
+    }
+    // The errors each render prints (3 significant digits) agree for all three.
+    let errors = |log: &str| -> Vec<String> {
+        log.lines()
+            .filter(|l| l.contains("RMS"))
+            .map(String::from)
+            .collect()
+    };
+    assert_eq!(errors(&json), errors(&csv));
+    assert_eq!(errors(&json), errors(&usda));
+    assert_eq!(errors(&json).len(), 2);
+    // A one-frame layer serves a frame of any number.
+    ok(probecut(&[
+        "extract",
+        "sequences/sun/sun.1003.exr",
+        "-n",
+        "8",
+        "-q",
+        "-o",
+        &s("one.usda"),
+    ]));
+    ok(probecut(&[
+        "preview",
+        "sequences/sun/sun.1005.exr",
+        "--tracks",
+        &s("one.usda"),
+        "-q",
+        "-o",
+        &s("p.png"),
+    ]));
+    assert!(std::fs::metadata(s("p.png")).unwrap().len() > 0);
+    // Refused, by name.
+    std::fs::write(s("t.usdc"), b"PXR-USDC").unwrap();
+    std::fs::write(s("bad.csv"), b"frame,light\n1,2\n").unwrap();
+    for (file, says) in [("t.usdc", "binary .usdc"), ("bad.csv", "line 1")] {
+        let o = probecut(&[
+            "render",
+            seq,
+            "--frames",
+            "1001",
+            "--tracks",
+            &s(file),
+            "-o",
+            &s("x.png"),
+        ]);
+        assert_eq!(o.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains(file) && err.contains(says), "{err}");
+    }
 }

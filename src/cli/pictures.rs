@@ -2,7 +2,7 @@
 
 use super::*;
 use probecut::cut::refine::refine_no_worse;
-use probecut::io::lights_file::LightsFile;
+use probecut::io::lights_in::{load_any, AnyLights};
 use probecut::io::sequence::{self, FrameSet};
 use probecut::pipeline::{self};
 use std::path::PathBuf;
@@ -15,9 +15,9 @@ pub(crate) struct PreviewArgs {
     /// Lights per frame
     #[arg(short = 'n', long, default_value_t = 64, allow_negative_numbers = true, value_parser = count)]
     pub(crate) lights: usize,
-    /// Draw the lights of this tracked lights file (by frame number), coloured by track,
-    /// instead of cutting
-    #[arg(long)]
+    /// Draw the lights of this lights file (JSON, CSV or USDA, by frame number; a file of
+    /// one frame for any frame), coloured by track, instead of cutting
+    #[arg(long, value_name = "LIGHTS")]
     pub(crate) tracks: Option<PathBuf>,
     /// Exposure in stops: radiance × 2^EV [default: the frame's log-average at 18% grey]
     #[arg(long, value_name = "EV", allow_negative_numbers = true)]
@@ -43,9 +43,10 @@ pub(crate) struct RenderArgs {
     /// Light counts, one column each, comma separated
     #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [16usize, 64, 256], allow_negative_numbers = true, value_parser = count)]
     pub(crate) lights: Vec<usize>,
-    /// Render the lights of this lights file (JSON, by frame number) in one column, exactly
-    /// as written (a coherent cut's, smoothed ones), instead of cutting
-    #[arg(long, value_name = "LIGHTS.json", conflicts_with = "lights")]
+    /// Render the lights of this lights file (JSON, CSV or USDA, by frame number; a file of
+    /// one frame for any frame) in one column, exactly as written (a coherent cut's,
+    /// smoothed ones), instead of cutting
+    #[arg(long, value_name = "LIGHTS", conflicts_with = "lights")]
     pub(crate) tracks: Option<PathBuf>,
     /// Sphere diameter in pixels
     #[arg(long, default_value_t = 128)]
@@ -92,26 +93,45 @@ pub(crate) fn picture_paths(
 /// The lights `file` (at `path`) holds for frame `f`, checked against the frame they were
 /// cut from, with their track ids when every light has one.
 fn file_lights(
-    file: &LightsFile,
+    any: &AnyLights,
     path: &std::path::Path,
     f: &sequence::FrameSource,
     loaded: &pipeline::LoadedFrame,
 ) -> Result<(Vec<probecut::cut::Light>, Option<Vec<u64>>), probecut::Error> {
-    let record = file
-        .frames
-        .iter()
-        .find(|r| r.frame == f.frame)
-        .ok_or_else(|| {
-            probecut::Error::Sequence(format!("frame {} is not in {}", f.frame, path.display()))
-        })?;
-    record.check_source(&f.path, &loaded.probe)?;
+    let file = &any.file;
+    let record = match file.frames.as_slice() {
+        [one] => Some(one),
+        frames => frames.iter().find(|r| r.frame == f.frame),
+    }
+    .ok_or_else(|| {
+        probecut::Error::Sequence(format!("frame {} is not in {}", f.frame, path.display()))
+    })?;
+    let (width, height) = if any.sizes_known {
+        record.check_source(&f.path, &loaded.probe)?;
+        (record.width, record.height)
+    } else {
+        // The CSV view and the USD layer do not record the size: the frame's is taken.
+        (loaded.probe.width(), loaded.probe.height())
+    };
     let lights = record
         .lights
         .iter()
-        .map(|l| l.light(record.width, record.height))
+        .map(|l| {
+            let mut light = l.light(width, height);
+            if light.region.x1 <= light.region.x0 {
+                // A USD light has no region: the pixel it points at stands for it.
+                light.region = probecut::light::Region::pixel_at(l.uv, width, height);
+            }
+            light
+        })
         .collect();
     let ids = record.lights.iter().map(|l| l.track).collect();
     Ok((lights, ids))
+}
+
+/// The lights file given with `--tracks`, in any format probecut writes.
+fn tracks_file(path: Option<&std::path::Path>) -> Result<Option<AnyLights>, probecut::Error> {
+    path.map(load_any).transpose()
 }
 
 /// Draws a picture of every frame with `draw`, which writes the frame's PNG to the path
@@ -119,7 +139,7 @@ fn file_lights(
 /// Frames of a lights file (`recorded`, with its path) are read as it records.
 pub(crate) fn pictures(
     source: &PictureInputs,
-    recorded: Option<(&LightsFile, &std::path::Path)>,
+    recorded: Option<(&AnyLights, &std::path::Path)>,
     output: &std::path::Path,
     name: &str,
     quiet: bool,
@@ -134,8 +154,9 @@ pub(crate) fn pictures(
     let frames = resolved.frames;
     let paths = picture_paths(output, name, &frames)?;
     let read = match recorded {
-        Some((file, path)) => source.read.options_for(file, path)?,
-        None => source.read.options()?,
+        Some((any, path)) if any.sizes_known => source.read.options_for(&any.file, path)?,
+        // Lights alone record no reading settings: the flags say how to read the frames.
+        _ => source.read.options()?,
     };
     let mut errors = Vec::new();
     for (f, path) in frames.iter().zip(&paths) {
@@ -170,11 +191,11 @@ pub(crate) fn preview(args: PreviewArgs) -> Result<ExitCode, probecut::Error> {
             )));
         }
     }
-    let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
+    let tracks = tracks_file(args.tracks.as_deref())?;
     let settings = cut_settings(args.lights, args.source.place, args.source.split)?;
     // Refined lights have cells, not rectangles.
     let refine_cells = match &tracks {
-        Some(file) => file.settings.refine.is_some(),
+        Some(any) => any.file.settings.refine.is_some(),
         None => args.source.refine > 0,
     };
     let mut workspace = probecut::cut::Workspace::default();
@@ -228,7 +249,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
         .iter()
         .map(|&n| cut_settings(n, args.source.place, args.source.split))
         .collect::<Result<_, _>>()?;
-    let tracks = args.tracks.as_deref().map(LightsFile::load).transpose()?;
+    let tracks = tracks_file(args.tracks.as_deref())?;
     let recorded = tracks.as_ref().zip(args.tracks.as_deref());
     let mut workspace = probecut::cut::Workspace::default();
     pictures(

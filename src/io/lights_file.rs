@@ -22,6 +22,10 @@ use std::path::PathBuf;
 /// The schema name written into every lights file.
 pub const FORMAT: &str = "probecut.lights/2";
 
+/// The header row of the CSV view.
+pub const CSV_HEADER: &str =
+    "frame,light,track,dir_x,dir_y,dir_z,u,v,r,g,b,region_x0,region_y0,region_x1,region_y1";
+
 /// The schema of files written before the OpenEXR lat-long convention; read by converting.
 pub const FORMAT_V1: &str = "probecut.lights/1";
 
@@ -314,10 +318,7 @@ impl LightsFile {
     ///
     /// What the writer returns.
     pub fn write_csv(&self, out: &mut dyn Write) -> std::io::Result<()> {
-        writeln!(
-            out,
-            "frame,light,track,dir_x,dir_y,dir_z,u,v,r,g,b,region_x0,region_y0,region_x1,region_y1"
-        )?;
+        writeln!(out, "{CSV_HEADER}")?;
         for f in &self.frames {
             for (i, l) in f.lights.iter().enumerate() {
                 let [x, y, z] = l.direction;
@@ -355,14 +356,29 @@ impl LightsFile {
             }
             file.format = FORMAT.to_string();
         }
-        for f in &file.frames {
+        file.check(path, true)?;
+        Ok(file)
+    }
+}
+
+impl LightsFile {
+    /// The checks every lights file passes on load ([`LightsFile::load`]): with
+    /// `sizes_known`, a plausible frame size and regions inside it; always unit, finite
+    /// directions, finite rgb, ordered regions and one track id per light in a frame.
+    ///
+    /// # Errors
+    ///
+    /// The first light or frame that fails, named by frame and light.
+    pub fn check(&self, path: &Path, sizes_known: bool) -> Result<()> {
+        for f in &self.frames {
             let refuse = |message: String| Error::Input {
                 path: path.to_path_buf(),
                 message,
             };
-            if f.width == 0
-                || f.height == 0
-                || (f.width as u64).saturating_mul(f.height as u64) > 1 << 34
+            if sizes_known
+                && (f.width == 0
+                    || f.height == 0
+                    || (f.width as u64).saturating_mul(f.height as u64) > 1 << 34)
             {
                 return Err(refuse(format!(
                     "frame {}: a {}×{} frame cannot have been cut",
@@ -379,9 +395,10 @@ impl LightsFile {
                     "rgb is not finite".into()
                 } else if r.x0 > r.x1 || r.y0 > r.y1 {
                     "region has x0 > x1 or y0 > y1".into()
-                } else if r.x0 as usize >= f.width.max(1)
-                    || r.x1 as usize > r.x0 as usize + f.width
-                    || r.y1 as usize > f.height
+                } else if sizes_known
+                    && (r.x0 as usize >= f.width.max(1)
+                        || r.x1 as usize > r.x0 as usize + f.width
+                        || r.y1 as usize > f.height)
                 {
                     // x1 may pass the width by less than a turn: the region wraps the seam.
                     format!(
@@ -401,7 +418,7 @@ impl LightsFile {
                 return Err(refuse(format!("frame {}, light {i}: {problem}", f.frame)));
             }
         }
-        Ok(file)
+        Ok(())
     }
 }
 

@@ -3,6 +3,7 @@
 pub mod exr_out;
 pub mod frame;
 pub mod lights_file;
+pub mod lights_in;
 pub mod memory;
 pub mod output;
 pub mod sequence;
