@@ -25,15 +25,18 @@ use glam::DVec3;
 use std::f64::consts::PI;
 
 /// How a frame's pixels map to directions.
+/// (The variants' comments are the command line's help; [`crate::sphere`] has the
+/// lat-long convention.)
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Mapping {
-    /// OpenEXR's lat-long (equirectangular) map, width = 2 × height ([`crate::sphere`]).
+    /// OpenEXR's lat-long (equirectangular) map, width = 2 × height
     #[default]
     Latlong,
-    /// Debevec's angular map: angle from +Z proportional to the distance from the centre.
+    /// Debevec's angular map: angle from +Z proportional to the distance from the centre
     Angular,
-    /// A mirror ball photographed from +Z: angle from +Z = 2 asin r.
+    /// A mirror ball photographed from +Z: angle from +Z = 2 asin r
     Mirrorball,
 }
 

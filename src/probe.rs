@@ -39,11 +39,12 @@ pub struct Probe {
 
 /// What to do with NaN and infinite samples.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum NonFinite {
-    /// Refuse the frame (the default: such a frame is broken, not dark).
+    /// Refuse the frame (the default: such a frame is broken, not dark)
     #[default]
     Error,
-    /// Treat the whole pixel as black, and count it.
+    /// Count the whole pixel as black
     Zero,
 }
 

@@ -4,42 +4,67 @@
 use clap::ValueEnum;
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use probecut::colour::{self, Weights};
-use probecut::cut::{CutSettings, Placement, Split};
+use probecut::cut::CutSettings;
+// The library's enums are the option values (clap's ValueEnum, the `cli` feature).
+pub(crate) use probecut::cut::{Placement, Split};
 use probecut::io::frame::ReadOptions;
 use probecut::io::lights_file::LightsFile;
 use probecut::io::output::OutputFormat;
 use probecut::io::sequence::{self};
 use probecut::io::usda::UsdOptions;
-use probecut::mapping::Mapping;
+pub(crate) use probecut::mapping::Mapping;
 use probecut::measure::flicker::ExactFrame;
 use probecut::pipeline::{self};
-use probecut::probe::NonFinite;
+pub(crate) use probecut::probe::NonFinite;
 use probecut::temporal::track::MatchSettings;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
+/// The frames a command reads: every command that reads frames takes them so.
 #[derive(clap::Args)]
-pub(crate) struct PictureInputs {
-    /// A probe, a pattern ('probe.####.exr'), a directory, or files
+pub(crate) struct InputArgs {
+    /// A probe, a pattern ('probe.####.exr', 'probe.%04d.exr'), a directory, or files
     #[arg(required = true)]
     pub(crate) inputs: Vec<String>,
-    /// Frames of a sequence: A-B, A-B:step or A-Bxstep, comma-separated (1-10,20)
+    /// Frames to read: A-B, A-B:step or A-Bxstep, comma-separated (1001-1048x2,1100);
+    /// frames of the list that have no file are reported
     #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
     pub(crate) frames: Option<String>,
+}
+
+impl InputArgs {
+    /// The frame list given, and the frames the inputs name (with those it lacks).
+    pub(crate) fn resolve(
+        &self,
+    ) -> Result<(Option<sequence::FrameSet>, sequence::Resolved), probecut::Error> {
+        let range = self
+            .frames
+            .as_deref()
+            .map(sequence::FrameSet::parse)
+            .transpose()?;
+        let resolved = sequence::resolve(&self.inputs, range.as_ref())?;
+        Ok((range, resolved))
+    }
+}
+
+#[derive(clap::Args)]
+pub(crate) struct PictureInputs {
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
     /// How regions are cut (variance minimisation, or Debevec's median cut), as `extract`
-    #[arg(long, value_enum, default_value_t = SplitArg::Variance)]
-    pub(crate) split: SplitArg,
+    #[arg(long, value_enum, default_value_t = Split::Variance)]
+    pub(crate) split: Split,
     /// Where each light sits in its region
-    #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
-    pub(crate) place: PlaceArg,
+    #[arg(long, value_enum, default_value_t = Placement::Centroid)]
+    pub(crate) place: Placement,
     /// Refine the cut with up to K Lloyd iterations (each light to its cell's energy centroid)
     #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = refine_count)]
     pub(crate) refine: usize,
     #[command(flatten)]
     pub(crate) read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
-    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
-    pub(crate) nonfinite: NonFiniteArg,
+    #[arg(long, value_enum, default_value_t = NonFinite::Error)]
+    pub(crate) nonfinite: NonFinite,
 }
 
 #[derive(clap::Args, Clone)]
@@ -67,19 +92,11 @@ pub(crate) struct SourceArgs {
     #[command(flatten)]
     pub(crate) read: ReadArgs,
     /// NaN and infinite pixels of the source frames
-    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
-    pub(crate) nonfinite: NonFiniteArg,
+    #[arg(long, value_enum, default_value_t = NonFinite::Error)]
+    pub(crate) nonfinite: NonFinite,
     /// No progress bar
     #[arg(short, long)]
     pub(crate) quiet: bool,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub(crate) enum PlaceArg {
-    /// Energy centroid on the sphere
-    Centroid,
-    /// Centre of the region
-    Center,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -91,14 +108,6 @@ pub(crate) enum ResidualArg {
     Sh9,
 }
 
-#[derive(Clone, Copy, ValueEnum)]
-pub(crate) enum SplitArg {
-    /// Equal energy across the longest side (the paper)
-    Median,
-    /// The cut that minimises the larger part's energy-weighted spatial variance
-    Variance,
-}
-
 /// How frames are read: layer, mapping, orientation and colour.
 #[derive(clap::Args, Clone)]
 pub(crate) struct ReadArgs {
@@ -108,7 +117,7 @@ pub(crate) struct ReadArgs {
     /// How pixels map to directions [default: the EXR envmap attribute, else latlong].
     /// Angular and mirror-ball probes are square and are resampled to lat-long
     #[arg(long, value_enum)]
-    pub(crate) mapping: Option<MappingArg>,
+    pub(crate) mapping: Option<Mapping>,
     /// Turn the input by this many degrees about +Y (positive turns +Z towards +X)
     /// [default: 0, or what the lights file records where one is given]
     #[arg(long, value_name = "DEG", allow_negative_numbers = true)]
@@ -152,7 +161,7 @@ impl ReadArgs {
         };
         Ok(ReadOptions {
             layer: self.layer.clone(),
-            mapping: self.mapping.map(MappingArg::mapping),
+            mapping: self.mapping,
             yaw_degrees: yaw,
             weights,
             max_memory,
@@ -187,7 +196,7 @@ impl ReadArgs {
                     .map_or_else(|| "the first RGB layer".into(), |l| format!("--layer {l}")),
             ));
         }
-        if let Some(m) = self.mapping.map(MappingArg::mapping) {
+        if let Some(m) = self.mapping {
             if Some(m) != s.mapping {
                 return Err(refuse(
                     "--mapping",
@@ -240,23 +249,6 @@ impl ReadArgs {
             _ => {}
         }
         Ok(file.read_options(read))
-    }
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub(crate) enum MappingArg {
-    Latlong,
-    Angular,
-    Mirrorball,
-}
-
-impl MappingArg {
-    pub(crate) fn mapping(self) -> Mapping {
-        match self {
-            MappingArg::Latlong => Mapping::Latlong,
-            MappingArg::Angular => Mapping::Angular,
-            MappingArg::Mirrorball => Mapping::Mirrorball,
-        }
     }
 }
 
@@ -323,12 +315,6 @@ pub(crate) enum FormatArg {
     Csv,
     /// A USD text layer: one DistantLight per track, animated per frame
     Usda,
-}
-
-#[derive(Clone, Copy, ValueEnum)]
-pub(crate) enum NonFiniteArg {
-    Error,
-    Zero,
 }
 
 pub(crate) fn progress_bar(len: usize, quiet: bool) -> ProgressBar {
@@ -404,13 +390,6 @@ pub(crate) fn print_failures(
 /// How many failed frames are printed one per line; the rest are counted.
 pub(crate) const SHOWN_FAILURES: usize = 20;
 
-pub(crate) fn nonfinite(n: NonFiniteArg) -> NonFinite {
-    match n {
-        NonFiniteArg::Error => NonFinite::Error,
-        NonFiniteArg::Zero => NonFinite::Zero,
-    }
-}
-
 /// The exact values of the lights file's frames, when source frames are given.
 pub(crate) fn exact_for(
     file: &LightsFile,
@@ -423,9 +402,7 @@ pub(crate) fn exact_for(
     let found = sequence::resolve(&sources.frames, None)?.frames;
     let read = sources.read.options_for(file, path)?;
     let pb = progress_bar(file.frames.len(), sources.quiet);
-    let exact = pipeline::exact_frames(file, &found, &read, nonfinite(sources.nonfinite), &|| {
-        pb.inc(1)
-    });
+    let exact = pipeline::exact_frames(file, &found, &read, sources.nonfinite, &|| pb.inc(1));
     pb.finish_and_clear();
     exact.map(Some)
 }
@@ -537,17 +514,9 @@ pub(crate) fn parse_fraction(name: &str, t: &str) -> Result<f64, probecut::Error
 
 pub(crate) fn cut_settings(
     lights: usize,
-    place: PlaceArg,
-    split: SplitArg,
+    placement: Placement,
+    split: Split,
 ) -> Result<CutSettings, probecut::Error> {
-    let placement = match place {
-        PlaceArg::Centroid => Placement::Centroid,
-        PlaceArg::Center => Placement::Center,
-    };
-    let split = match split {
-        SplitArg::Median => Split::Median,
-        SplitArg::Variance => Split::Variance,
-    };
     CutSettings::new(lights, placement, split).map_err(|e| flagged("--lights", e))
 }
 

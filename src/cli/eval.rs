@@ -2,19 +2,15 @@
 
 use super::*;
 use probecut::eval::{EvalSettings, Method};
-use probecut::io::sequence::{self, FrameSet};
+use probecut::io::sequence;
 use probecut::pipeline::{self};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub(crate) struct EvalArgs {
-    /// Probes: files, a pattern, or a directory (every frame is evaluated)
-    #[arg(required = true)]
-    pub(crate) inputs: Vec<String>,
-    /// Frames of a sequence to evaluate: A-B, A-B:step or A-Bxstep, comma-separated
-    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
-    pub(crate) frames: Option<String>,
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
     /// Light counts, comma separated
     #[arg(short = 'n', long, value_delimiter = ',', default_values_t = [4usize, 16, 64, 256, 1024], allow_negative_numbers = true, value_parser = count)]
     pub(crate) lights: Vec<usize>,
@@ -40,8 +36,8 @@ pub(crate) struct EvalArgs {
     #[command(flatten)]
     pub(crate) read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
-    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
-    pub(crate) nonfinite: NonFiniteArg,
+    #[arg(long, value_enum, default_value_t = NonFinite::Error)]
+    pub(crate) nonfinite: NonFinite,
     /// No notes on stderr (errors and warnings still print); taken by every command
     #[arg(short, long)]
     pub(crate) quiet: bool,
@@ -67,8 +63,7 @@ pub(crate) fn eval(args: EvalArgs) -> Result<ExitCode, probecut::Error> {
     for &n in &args.lights {
         check_count("--lights", n)?;
     }
-    let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
-    let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
+    let (_, resolved) = args.input.resolve()?;
     if !resolved.missing.is_empty() {
         eprintln!("probecut: {} have no file", resolved.missing);
     }
@@ -127,7 +122,7 @@ fn evaluate(
             eprintln!("probecut eval: {name}");
         }
         let (loaded, decode_ms) =
-            pipeline::timed_load(source, &read, nonfinite(args.nonfinite), settings.repeats)?;
+            pipeline::timed_load(source, &read, args.nonfinite, settings.repeats)?;
         rows.extend(probecut::eval::evaluate(
             &name,
             &loaded.probe,

@@ -4,31 +4,26 @@ use super::*;
 use probecut::cut::adaptive::Budget;
 use probecut::io::frame::ReadOptions;
 use probecut::io::output::OutputFormat;
-use probecut::io::sequence::{self, FrameSet};
+use probecut::io::sequence;
 use probecut::pipeline::{self, CutMode, ExtractOptions};
 use probecut::temporal::smooth::SmoothSettings;
 use std::process::ExitCode;
 
 #[derive(clap::Args)]
 pub(crate) struct ExtractArgs {
-    /// A pattern ('probe.####.exr', 'probe.%04d.exr'), a directory, or one or more files
-    #[arg(required = true)]
-    pub(crate) inputs: Vec<String>,
-    /// Frames to cut: A-B, A-B:step or A-Bxstep, comma-separated (1001-1048x2,1100); frames
-    /// missing from the list are reported
-    #[arg(long, value_name = "LIST", allow_hyphen_values = true)]
-    pub(crate) frames: Option<String>,
+    #[command(flatten)]
+    pub(crate) input: InputArgs,
     /// Lights per frame (any count, not only powers of two)
     #[arg(short = 'n', long, default_value_t = 64, allow_negative_numbers = true, value_parser = count)]
     pub(crate) lights: usize,
     /// Where each light sits in its region
-    #[arg(long, value_enum, default_value_t = PlaceArg::Centroid)]
-    pub(crate) place: PlaceArg,
+    #[arg(long, value_enum, default_value_t = Placement::Centroid)]
+    pub(crate) place: Placement,
     /// How regions are cut: variance minimisation (more accurate for the same count on 28
     /// of 30 probe × count cases measured), or Debevec's median cut (the paper's, 2–9× faster
     /// to cut); the same for a frame alone and in its shot
-    #[arg(long, value_enum, default_value_t = SplitArg::Variance)]
-    pub(crate) split: SplitArg,
+    #[arg(long, value_enum, default_value_t = Split::Variance)]
+    pub(crate) split: Split,
     /// Refine each frame's cut with up to K Lloyd iterations (each light moved to the energy
     /// centroid of the pixels nearest it), kept where it lowers the error; per-frame cuts only
     #[arg(long, value_name = "K", default_value_t = 0, allow_negative_numbers = true, value_parser = refine_count)]
@@ -52,8 +47,8 @@ pub(crate) struct ExtractArgs {
     #[command(flatten)]
     pub(crate) read: ReadArgs,
     /// NaN and infinite pixels: refuse the frame, or count them as black
-    #[arg(long, value_enum, default_value_t = NonFiniteArg::Error)]
-    pub(crate) nonfinite: NonFiniteArg,
+    #[arg(long, value_enum, default_value_t = NonFinite::Error)]
+    pub(crate) nonfinite: NonFinite,
     /// Refuse frames whose header declares more pixels than this (checked before decoding)
     #[arg(long, default_value_t = 1 << 28, allow_negative_numbers = true, value_parser = pixels)]
     pub(crate) max_pixels: u64,
@@ -140,8 +135,7 @@ fn warn_missed_bound(file: &probecut::LightsFile, bound: f64, max_lights: usize)
 
 pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let format = args.out.format()?;
-    let range = args.frames.as_deref().map(FrameSet::parse).transpose()?;
-    let resolved = sequence::resolve(&args.inputs, range.as_ref())?;
+    let (range, resolved) = args.input.resolve()?;
     let frames = resolved.frames;
     if range.is_none() {
         let gaps = sequence::gaps(&frames);
@@ -154,7 +148,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     let warmup = match (args.warmup, frames.first()) {
         (0, _) | (_, None) => Vec::new(),
         (k, Some(first)) => {
-            let found = sequence::warmup_frames(&args.inputs, first.frame, k);
+            let found = sequence::warmup_frames(&args.input.inputs, first.frame, k);
             if found.is_empty() {
                 eprintln!(
                     "probecut: --warmup {k}: no frame before {} among the inputs (give a \
@@ -217,7 +211,7 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
             max_pixels: args.max_pixels,
             ..args.read.options()?
         },
-        nonfinite: nonfinite(args.nonfinite),
+        nonfinite: args.nonfinite,
         threads: args.threads.map(capped_threads),
         mode: if coherent {
             CutMode::Coherent

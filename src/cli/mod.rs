@@ -95,3 +95,102 @@ pub(crate) enum Command {
         difference; the RMS error is printed under each difference panel.")]
     Render(RenderArgs),
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(args: &[&str]) -> Result<Cli, clap::Error> {
+        Cli::try_parse_from(std::iter::once("probecut").chain(args.iter().copied()))
+    }
+
+    fn extract(args: &[&str]) -> ExtractArgs {
+        match parse(&[&["extract"], args].concat()).map(|c| c.command) {
+            Ok(Command::Extract(a)) => a,
+            Ok(_) => panic!("not extract"),
+            Err(e) => panic!("{e}"),
+        }
+    }
+
+    /// The library's enums are the option values, by their lights-file names, with the
+    /// defaults the README states.
+    #[test]
+    fn options_take_the_librarys_values() {
+        let a = extract(&["p.exr"]);
+        assert_eq!((a.split, a.place), (Split::Variance, Placement::Centroid));
+        assert_eq!(a.nonfinite, NonFinite::Error);
+        assert_eq!((a.lights, a.read.mapping), (64, None));
+        let a = extract(&[
+            "p.exr",
+            "--split",
+            "median",
+            "--place",
+            "center",
+            "--nonfinite",
+            "zero",
+            "--mapping",
+            "mirrorball",
+            "-n",
+            "16",
+            "--frames",
+            "1-3",
+        ]);
+        assert_eq!(
+            (a.split, a.place, a.nonfinite),
+            (Split::Median, Placement::Center, NonFinite::Zero)
+        );
+        assert_eq!((a.read.mapping, a.lights), (Some(Mapping::Mirrorball), 16));
+        assert_eq!(a.input.frames.as_deref(), Some("1-3"));
+        for m in [Mapping::Latlong, Mapping::Angular, Mapping::Mirrorball] {
+            assert_eq!(
+                extract(&["p.exr", "--mapping", m.name()]).read.mapping,
+                Some(m)
+            );
+        }
+    }
+
+    /// Values out of range are refused while parsing, naming the option.
+    #[test]
+    fn bad_values_are_refused_by_name() {
+        for (args, flag) in [
+            (&["-n", "0"][..], "--lights"),
+            (&["--threads", "0"], "--threads"),
+            (&["--refine", "-1"], "--refine"),
+            (&["--split", "mean"], "--split"),
+            (&["--gate", "200"], "--gate"),
+            (&["--max-pixels", "0"], "--max-pixels"),
+            (&["--radius", "x"], "--radius"),
+        ] {
+            let e = parse(&[&["extract", "p.exr"], args].concat())
+                .err()
+                .unwrap_or_else(|| panic!("{args:?} parsed"))
+                .to_string();
+            assert!(e.contains(flag), "{args:?}: {e}");
+        }
+    }
+
+    /// Every command that reads frames takes the same inputs and `--frames`, and every
+    /// command takes `-q`.
+    #[test]
+    fn shared_flags_are_the_same_everywhere() {
+        for command in ["extract", "eval", "preview", "render"] {
+            assert!(
+                parse(&[command, "p.####.exr", "--frames", "1-2", "-q"]).is_ok(),
+                "{command}"
+            );
+            assert!(
+                parse(&[command, "--frames", "1-2"]).is_err(),
+                "{command} without inputs"
+            );
+        }
+        for args in [
+            &["track", "t.json", "-q"][..],
+            &["report", "t.json", "-q"],
+            &["smooth", "t.json", "-q"],
+            &["check", "r.json", "--max-jitter", "1", "-q"],
+            &["merge", "a.json", "b.json", "-q"],
+        ] {
+            assert!(parse(args).is_ok(), "{args:?}");
+        }
+    }
+}

@@ -3,7 +3,7 @@
 use super::*;
 use probecut::cut::refine::refine_no_worse;
 use probecut::io::lights_in::{load_any, AnyLights};
-use probecut::io::sequence::{self, FrameSet};
+use probecut::io::sequence;
 use probecut::pipeline::{self};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -149,8 +149,7 @@ pub(crate) fn pictures(
         &std::path::Path,
     ) -> Result<(), probecut::Error>,
 ) -> Result<ExitCode, probecut::Error> {
-    let range = source.frames.as_deref().map(FrameSet::parse).transpose()?;
-    let resolved = sequence::resolve(&source.inputs, range.as_ref())?;
+    let (_, resolved) = source.input.resolve()?;
     let frames = resolved.frames;
     let paths = picture_paths(output, name, &frames)?;
     let read = match recorded {
@@ -160,7 +159,7 @@ pub(crate) fn pictures(
     };
     let mut errors = Vec::new();
     for (f, path) in frames.iter().zip(&paths) {
-        let result = pipeline::load_frame(f, &read, nonfinite(source.nonfinite))
+        let result = pipeline::load_frame(f, &read, source.nonfinite)
             .and_then(|loaded| draw(f, &loaded, path));
         match result {
             Ok(()) if quiet => {}

@@ -168,7 +168,7 @@ pub(crate) fn smooth(args: SmoothArgs) -> Result<ExitCode, probecut::Error> {
         let found = sequence::resolve(&args.sources.frames, None)?.frames;
         let read = args.sources.read.options_for(&file, &args.tracks)?;
         let pb = progress_bar(file.frames.len(), args.sources.quiet);
-        let nf = nonfinite(args.sources.nonfinite);
+        let nf = args.sources.nonfinite;
         let exact =
             pipeline::smooth_with_frames(&mut file, &settings, &found, &read, nf, &|| pb.inc(1));
         pb.finish_and_clear();

@@ -20,24 +20,26 @@ use serde::{Deserialize, Serialize};
 
 /// Where in its region a light is put.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Placement {
-    /// The energy centroid on the sphere: normalised Σ e·d over the region.
+    /// Energy centroid on the sphere (normalised Σ e·d over the region)
     #[default]
     Centroid,
-    /// The direction through the region's centre.
+    /// Centre of the region
     Center,
 }
 
-/// How a region is chosen and cut in two.
+/// How a region is chosen and cut in two (the variants' comments are the command line's
+/// help; the modules are [`median`] and `variance`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Split {
-    /// Debevec's median cut ([`median`]): halves of equal energy across the longest side.
+    /// Equal energy across the longest side (the paper)
     #[default]
     Median,
-    /// Variance minimisation (`variance`): the cut that leaves the smaller worst
-    /// variance, the region with the largest spread first.
+    /// The cut that minimises the larger part's energy-weighted spatial variance
     Variance,
 }
 
