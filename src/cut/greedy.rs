@@ -173,10 +173,19 @@ pub(crate) fn for_each_in(taken: &[Taken], r: FracRegion, width: usize, mut f: i
     }
 }
 
+/// Which rule a greedy tree follows.
+#[derive(Clone, Copy)]
+pub enum Rule<'a> {
+    /// The median rule: regions ranked and halved by energy.
+    Median,
+    /// The variance rule: regions ranked by spread I and split where the parts' spreads
+    /// are equal, from these moment tables.
+    Variance(&'a Moments<'a>),
+}
+
 struct Fit<'a> {
     t: &'a Energy<'a>,
-    /// With moment tables, the variance rule (spread I); without, the median rule (energy).
-    m: Option<&'a Moments<'a>>,
+    rule: Rule<'a>,
     seam: f64,
     /// What the cut does not see of the frame `t` tables, sorted by row.
     taken: &'a [Taken],
@@ -226,9 +235,9 @@ impl Fit<'_> {
     /// What the greedy order ranks regions by: spread I (variance rule) or energy (median
     /// rule).
     fn key(&self, r: FracRegion) -> f64 {
-        match self.m {
-            Some(m) => frac_spread(m, self.t, r),
-            None => self.energy(r).max(0.0),
+        match self.rule {
+            Rule::Variance(m) => frac_spread(m, self.t, r),
+            Rule::Median => self.energy(r).max(0.0),
         }
     }
 
@@ -287,7 +296,7 @@ impl Fit<'_> {
     /// the band's edge past it. Returns (position, larger part's spread). A region whose
     /// spread is all in one point is split by energy in halves instead.
     fn split(&self, r: FracRegion, axis: Axis, kept: Option<f64>) -> (f64, f64) {
-        let Some(m) = self.m else {
+        let Rule::Variance(m) = self.rule else {
             return (split_position(self.t, r, axis, 0.5), 0.0);
         };
         let splits = Splits::new(m, self.t, r, axis);
@@ -317,7 +326,7 @@ impl Fit<'_> {
 
     /// The axis and position of a split: a kept split's axis, else the better one.
     fn choose(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
-        if self.m.is_none() {
+        if let Rule::Median = self.rule {
             return self.halve(r, kept);
         }
         let to_abs = |axis: Axis, v: f64| if axis == Axis::X { v + self.seam } else { v };
@@ -437,7 +446,7 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
 }
 
 /// Cuts a frame into `n` fractional regions by the kept greedy tree (see the module's
-/// comment; the variance rule with moment tables `m`, the median rule without), following
+/// comment; `rule`), following
 /// `previous` where hysteresis allows; returns the regions (depth first) and this frame's
 /// tree. The cut sees the frame `t` tables without the parts `taken` (a frame's sources,
 /// sorted by row); its seam turns with the whole frame, sources included, whose pixels
@@ -445,7 +454,7 @@ fn span(r: FracRegion, axis: Axis) -> (f64, f64) {
 #[must_use]
 pub fn greedy_regions(
     t: &Energy,
-    m: Option<&Moments>,
+    rule: Rule,
     n: usize,
     previous: Option<&GreedyTree>,
     taken: &[Taken],
@@ -464,7 +473,12 @@ pub fn greedy_regions(
             .all(|p| (p[0].y, p[0].x) <= (p[1].y, p[1].x)),
         "taken parts by row"
     );
-    let fit = Fit { t, m, seam, taken };
+    let fit = Fit {
+        t,
+        rule,
+        seam,
+        taken,
+    };
     let mut nodes = previous.map_or_else(|| vec![Node::Leaf], |p| p.nodes.clone());
     if nodes.is_empty() {
         nodes.push(Node::Leaf);
@@ -508,9 +522,9 @@ pub fn greedy_regions(
     let mut leaves = tree.leaf_count();
     // The node the repair merges: the least spread (variance), the least Ward's cost
     // (median). A change of count undoes the greedy's last split instead (below).
-    let twig = |tree: &Repair, spread: &[f64]| match fit.m {
-        Some(_) => tree.smallest_twig(spread),
-        None => tree.cheapest_twig(spread),
+    let twig = |tree: &Repair, spread: &[f64]| match fit.rule {
+        Rule::Variance(_) => tree.smallest_twig(spread),
+        Rule::Median => tree.cheapest_twig(spread),
     };
     while leaves < n {
         let Some(i) = tree.largest_leaf(&spread) else {
@@ -771,13 +785,13 @@ mod tests {
         let (t, m) = (EnergyTable::new(&p), MomentTable::new(&p));
         let t = t.over(&p);
         let m = m.over(t);
-        for moments in [None, Some(&m)] {
+        for rule in [Rule::Median, Rule::Variance(&m)] {
             for n in [1, 5, 16, 33] {
-                let (regions, tree) = greedy_regions(&t, moments, n, None, &[]);
+                let (regions, tree) = greedy_regions(&t, rule, n, None, &[]);
                 assert_eq!(regions.len(), n);
                 let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
                 assert!((area / (96.0 * 48.0) - 1.0).abs() < 1e-12, "{area}");
-                let (again, tree2) = greedy_regions(&t, moments, n, Some(&tree), &[]);
+                let (again, tree2) = greedy_regions(&t, rule, n, Some(&tree), &[]);
                 assert_eq!(again, regions);
                 assert_eq!(tree2, tree);
             }
@@ -804,9 +818,9 @@ mod tests {
         }
         let n = 16;
         let t0 = EnergyTable::new(&dark);
-        let (before, tree) = greedy_regions(&t0.over(&dark), None, n, None, &[]);
+        let (before, tree) = greedy_regions(&t0.over(&dark), Rule::Median, n, None, &[]);
         let t1 = EnergyTable::new(&lit);
-        let (after, _) = greedy_regions(&t1.over(&lit), None, n, Some(&tree), &[]);
+        let (after, _) = greedy_regions(&t1.over(&lit), Rule::Median, n, Some(&tree), &[]);
         assert_eq!(after.len(), n);
         // Past the seam, columns run on beyond W.
         let on_lamp = |r: &FracRegion| {

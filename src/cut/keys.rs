@@ -9,7 +9,7 @@
 //! keys + residual = the frame, pixel by pixel; a frame without such pixels has no keys
 //! and is all residual.
 
-use crate::cut::coherent::{source_lights, sources};
+use crate::cut::coherent::sources;
 use crate::cut::sat::EnergyTable;
 use crate::light::Light;
 use crate::measure::sh9::Sh9;
@@ -34,12 +34,7 @@ pub fn keys(probe: &Probe, n: usize) -> Keys {
     let energy = table.over(probe);
     let found = sources(probe, &energy, n, &[]);
     let d_omega = sphere::row_solid_angles(probe.width, probe.height);
-    let lights: Vec<Light> = found
-        .blobs
-        .iter()
-        .zip(&found.lights)
-        .flat_map(|(b, &k)| source_lights(probe, &d_omega, &found.pixels[b.clone()], k))
-        .collect();
+    let lights: Vec<Light> = found.lights(probe, &d_omega);
     let mut residual = probe.clone();
     for &(i, w) in &found.pixels {
         let keep = (1.0 - w).max(0.0) as f32;

@@ -130,6 +130,21 @@ pub struct CountBudget {
 /// bound without it, so that the count does not chatter around the bound.
 pub const DEATH_MARGIN: f64 = 0.8;
 
+/// One count tried under an error bound ([`CoherentCut::adaptive`]).
+struct Attempt {
+    /// The lights after the minimum share's merges.
+    lights: Vec<Light>,
+    /// The tree they were cut with.
+    tree: CutTree,
+    /// Their estimated diffuse error.
+    error: f64,
+    /// How many lights the tree cut (before the merges; fewer than asked when the frame
+    /// has fewer pixels with energy).
+    cut: usize,
+    /// What the merges took where, for the next frame.
+    merges: Vec<(DVec3, Option<DVec3>)>,
+}
+
 impl CoherentCut {
     /// A cut of `lights` lights with the split rule `split`, with no history yet.
     #[must_use]
@@ -247,16 +262,19 @@ impl CoherentCut {
         let target = budget.max_error;
         let max = budget.max_lights.max(1);
         let last_merge = &self.last_merge;
-        // A cut of n lights from `from`: its lights after the minimum share's merges (and
-        // what was merged), its tree, their error, and how many lights the tree cut.
         let attempt = |n: usize, from: Option<&CutTree>| {
             let (lights, tree) = coherent_lights(probe, table, moments, n, from, &[]);
             let cut = lights.len();
-            let (lights, last) = merged(lights, min_share, last_merge, probe);
-            let e = reference.error(&lights);
-            (lights, tree, e, cut, last)
+            let (lights, merges) = merged(lights, min_share, last_merge, probe);
+            Attempt {
+                error: reference.error(&lights),
+                lights,
+                tree,
+                cut,
+                merges,
+            }
         };
-        let (lights, tree, error, cut, last) = match previous.filter(|_| count > 0) {
+        let best = match previous.filter(|_| count > 0) {
             None => {
                 // The first frame: the smallest count, as the per-frame adaptive cut finds it.
                 let (lights, _) = super::adaptive::smallest_count(
@@ -270,25 +288,32 @@ impl CoherentCut {
             Some(prev) => {
                 let mut n = count.min(max);
                 let mut best = attempt(n, Some(prev));
-                if best.2 > target {
+                if best.error > target {
                     // Births, one at a time, until the bound is met.
-                    while best.2 > target && n < max && best.3 == n {
+                    while best.error > target && n < max && best.cut == n {
                         n += 1;
                         best = attempt(n, Some(prev));
                     }
                 } else if n > 1 {
                     let fewer = attempt(n - 1, Some(prev));
-                    if fewer.2 <= DEATH_MARGIN * target {
+                    if fewer.error <= DEATH_MARGIN * target {
                         best = fewer;
                     }
                 }
                 best
             }
         };
+        let Attempt {
+            lights,
+            tree,
+            error,
+            cut,
+            merges,
+        } = best;
         if !lights.is_empty() {
             self.budget = Some((budget, cut));
             self.tree = Some(tree);
-            self.last_merge = last;
+            self.last_merge = merges;
         }
         FrameCut {
             lights,
@@ -396,21 +421,9 @@ fn cut_around(
         previous,
         &taken,
     );
-    tree.sources = sources
-        .centres
-        .iter()
-        .copied()
-        .zip(sources.lights.iter().copied())
-        .collect();
-    // Each source's lights: what it took of its pixels, radiance × solid angle (rest and
-    // sources sum to the frame).
-    out.extend(
-        sources
-            .blobs
-            .iter()
-            .zip(&sources.lights)
-            .flat_map(|(b, &k)| source_lights(probe, &d_omega, &sources.pixels[b.clone()], k)),
-    );
+    tree.sources = sources.list.iter().map(|s| (s.centre, s.lights)).collect();
+    // Each source's lights: what it took of its pixels (rest and sources sum to the frame).
+    out.extend(sources.lights(probe, &d_omega));
     (out, tree)
 }
 
@@ -451,10 +464,14 @@ fn coherent_lights(
 ) -> (Vec<Light>, CutTree) {
     let table = table.over(probe);
     let moments = moments.map(|m| m.over(table));
-    let (table, moments) = (&table, moments.as_ref());
+    let rule = match moments.as_ref() {
+        Some(m) => super::greedy::Rule::Variance(m),
+        None => super::greedy::Rule::Median,
+    };
+    let table = &table;
     let (regions, greedy) = super::greedy::greedy_regions(
         table,
-        moments,
+        rule,
         lights,
         previous.and_then(|p| p.greedy.as_ref()),
         taken,

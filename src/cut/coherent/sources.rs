@@ -14,14 +14,21 @@ pub const SOURCE_ON: f64 = 1.0;
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Sources {
     /// (pixel index y·W + x, weight in (0, 1]): the part of each pixel that a source's
-    /// light holds, source by source ([`Sources::blobs`]), each in pixel order.
+    /// light holds, source by source ([`Source::pixels`]), each in pixel order.
     pub pixels: Vec<(usize, f64)>,
-    /// Each source's pixels, a range of `pixels`: the most energetic source first.
-    pub blobs: Vec<std::ops::Range<usize>>,
-    /// How many lights each source is cut into ([`super::source_lights`]).
-    pub lights: Vec<usize>,
-    /// Each source's energy centroid (a unit vector), by which the next frame finds it.
-    pub centres: Vec<glam::DVec3>,
+    /// The sources, the most energetic first.
+    pub list: Vec<Source>,
+}
+
+/// One compact source of a frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Source {
+    /// Its pixels, a range of [`Sources::pixels`].
+    pub pixels: std::ops::Range<usize>,
+    /// How many lights it is cut into ([`super::source_lights`]).
+    pub lights: usize,
+    /// Its energy centroid (a unit vector), by which the next frame finds it.
+    pub centre: glam::DVec3,
 }
 
 impl Sources {
@@ -29,7 +36,17 @@ impl Sources {
     /// other lights.
     #[must_use]
     pub fn slots(&self) -> usize {
-        self.lights.iter().sum()
+        self.list.iter().map(|s| s.lights).sum()
+    }
+
+    /// Every source's lights: what it takes of its pixels, radiance × solid angle, cut
+    /// into its count of parts of equal energy ([`super::source_lights`]).
+    #[must_use]
+    pub fn lights(&self, probe: &Probe, d_omega: &[f64]) -> Vec<Light> {
+        self.list
+            .iter()
+            .flat_map(|s| source_lights(probe, d_omega, &self.pixels[s.pixels.clone()], s.lights))
+            .collect()
     }
 }
 
@@ -229,9 +246,11 @@ fn blobs(
         left -= k;
         let start = out.pixels.len();
         out.pixels.extend(m);
-        out.blobs.push(start..out.pixels.len());
-        out.lights.push(k);
-        out.centres.push(centre);
+        out.list.push(Source {
+            pixels: start..out.pixels.len(),
+            lights: k,
+            centre,
+        });
     }
     out
 }
