@@ -303,3 +303,26 @@ fn frames_read_from_bytes_and_streams_equal_their_files() {
     let e = read_frame_from_reader("pipe".as_ref(), long, &tight).unwrap_err();
     assert!(e.to_string().contains("memory budget"), "{e}");
 }
+
+/// A file without R, G and B channels (here luminance Y alone) is refused from its header
+/// (before any pixel is decoded), naming what the file has, not with the decoder's text.
+#[test]
+fn a_file_without_rgb_channels_is_refused_from_its_header() {
+    use exr::prelude::{Image, SpecificChannels, WritableImage};
+    let dir = common::tempdir::TempDir::new();
+    let path = dir.path().join("luminance.exr");
+    let pixels = SpecificChannels::build()
+        .with_channel("Y")
+        .with_pixel_fn(|_| (1.0f32,));
+    Image::from_channels((8, 4), pixels)
+        .write()
+        .to_file(&path)
+        .unwrap();
+    let err = read_frame(&path, &ReadOptions::default()).unwrap_err();
+    assert!(matches!(err, Error::NoLayer { .. }), "{err}");
+    let text = err.to_string();
+    assert!(
+        text.contains("luminance.exr") && text.contains("found: Y"),
+        "{text}"
+    );
+}

@@ -698,6 +698,19 @@ fn read_exr(
         feed_rows(&mut p, 0, sink);
         return Ok(p);
     }
+    // The channels are checked from the header, before any pixel is decoded.
+    let rgb = ["R", "G", "B"];
+    if !meta
+        .headers
+        .iter()
+        .any(|h| rgb.iter().all(|c| has_channel(h, c)))
+    {
+        return Err(crate::error::Error::NoLayer {
+            path: path.to_path_buf(),
+            layer: "(first with R, G, B)".into(),
+            found: channel_summary(meta),
+        });
+    }
     let sink_slot = std::cell::RefCell::new(Some(sink));
     let image = read()
         .no_deep_data()
@@ -733,16 +746,7 @@ fn read_exr(
         .all_attributes()
         .non_parallel()
         .from_buffered(input.reader()?.0)
-        .map_err(|e| match e {
-            exr::error::Error::NotSupported(m) if m.contains("channel") || m.contains("layer") => {
-                crate::error::Error::NoLayer {
-                    path: path.to_path_buf(),
-                    layer: "(first with R, G, B)".into(),
-                    found: channel_summary(meta),
-                }
-            }
-            other => exr_err(path, other),
-        })?;
+        .map_err(|e| exr_err(path, e))?;
     let pixels = image.layer_data.channel_data.pixels;
     let size = image.layer_data.size;
     if pixels.out_of_memory {
@@ -762,6 +766,11 @@ fn read_exr(
         feed_rows(&mut probe, pixels.rows_out, sink);
     }
     Ok(probe)
+}
+
+/// Whether a part of an EXR has the channel `name`.
+fn has_channel(h: &exr::meta::header::Header, name: &str) -> bool {
+    h.channels.list.iter().any(|ch| ch.name.to_string() == name)
 }
 
 /// Every part's name and channels, for an error message.
@@ -785,16 +794,13 @@ fn channel_summary(meta: &exr::meta::MetaData) -> String {
 fn read_exr_layer(input: Input<'_>, meta: &exr::meta::MetaData, name: &str) -> Result<Probe> {
     let path = input.path();
     use exr::prelude::*;
-    let has = |h: &exr::meta::header::Header, c: &str| {
-        h.channels.list.iter().any(|ch| ch.name.to_string() == c)
-    };
     let prefixed = [
         format!("{name}.R"),
         format!("{name}.G"),
         format!("{name}.B"),
     ];
     let part = meta.headers.iter().position(|h| {
-        prefixed.iter().all(|c| has(h, c))
+        prefixed.iter().all(|c| has_channel(h, c))
             || (h
                 .own_attributes
                 .layer_name
@@ -802,7 +808,7 @@ fn read_exr_layer(input: Input<'_>, meta: &exr::meta::MetaData, name: &str) -> R
                 .map(|n| n.to_string())
                 .as_deref()
                 == Some(name)
-                && ["R", "G", "B"].iter().all(|c| has(h, c)))
+                && ["R", "G", "B"].iter().all(|c| has_channel(h, c)))
     });
     let no_layer = || crate::error::Error::NoLayer {
         path: path.to_path_buf(),
@@ -810,7 +816,7 @@ fn read_exr_layer(input: Input<'_>, meta: &exr::meta::MetaData, name: &str) -> R
         found: channel_summary(meta),
     };
     let part = part.ok_or_else(no_layer)?;
-    let wanted: [String; 3] = if prefixed.iter().all(|c| has(&meta.headers[part], c)) {
+    let wanted: [String; 3] = if prefixed.iter().all(|c| has_channel(&meta.headers[part], c)) {
         prefixed
     } else {
         ["R".into(), "G".into(), "B".into()]
