@@ -10,6 +10,9 @@ use std::process::ExitCode;
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Before any thread starts: under `ulimit -v` the allocator's per-thread arenas would
+    // take address space the memory budget cannot see.
+    probecut::io::memory::fit_allocator_to_limits();
     let result = match cli.command {
         Command::Extract(args) => cli::extract(args),
         Command::Track(args) => cli::track(args),

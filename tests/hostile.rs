@@ -1418,7 +1418,7 @@ fn poor_messages_say_what_is_wrong() {
     assert!(!dir.path().join("-").exists());
 }
 
-/// Four 4096×2048 frames on 4 threads under `ulimit -v 600000`: the default budget admits
+/// Four 4096×2048 frames on 4 threads under `ulimit -v 600000` (and 350000, 250000): the default budget admits
 /// frames whose pixels then cannot be allocated beside the others (glibc's arenas and the
 /// threads' stacks take address space the budget cannot see). Such a frame waits until it
 /// can run alone and is cut then: exit 0, the bytes of an unlimited run (it failed with
@@ -1449,12 +1449,21 @@ fn frames_that_cannot_allocate_beside_others_run_alone() {
             out,
         ]
     };
-    let o = probecut_limited(600_000, &args("limited.json"), dir.path());
-    assert_eq!(code(&o), Some(0), "{}", stderr(&o));
     let o = probecut(&args("free.json"), dir.path());
     assert_eq!(code(&o), Some(0), "{}", stderr(&o));
     let read = |n: &str| std::fs::read(dir.path().join(n)).unwrap();
-    assert!(read("limited.json") == read("free.json"));
+    // At 350000 and 250000 the four threads' malloc arenas (64 MiB of address space each)
+    // left no room for one 96 MiB frame even alone, until the command line kept one arena
+    // under a limit (`memory::fit_allocator_to_limits`).
+    for (kib, out) in [
+        (600_000, "limited.json"),
+        (350_000, "tight.json"),
+        (250_000, "tighter.json"),
+    ] {
+        let o = probecut_limited(kib, &args(out), dir.path());
+        assert_eq!(code(&o), Some(0), "ulimit -v {kib}: {}", stderr(&o));
+        assert!(read(out) == read("free.json"), "ulimit -v {kib}");
+    }
 }
 
 /// Seeded fuzz of memory budgets and thread counts on the 24-frame sun sequence, per frame

@@ -34,6 +34,30 @@ pub fn default_budget() -> u64 {
     least / 4 * 3
 }
 
+/// Under an address-space or data limit (`ulimit -v`, `ulimit -d`), has glibc's allocator
+/// keep one arena for every thread: each further arena reserves 64 MiB of address space
+/// that no budget sees, which four threads' arenas took from a 342 MiB limit until a 96 MiB
+/// frame could not be allocated even alone. probecut allocates few, large blocks (frames,
+/// tables), so one arena costs it nothing measurable. Without a limit, or off glibc, it does
+/// nothing. Returns whether it did. Call it before the threads start (the command line does).
+pub fn fit_allocator_to_limits() -> bool {
+    if process_limits().iter().all(Option::is_none) {
+        return false;
+    }
+    one_arena()
+}
+
+#[cfg(all(target_os = "linux", target_env = "gnu"))]
+fn one_arena() -> bool {
+    // SAFETY: mallopt takes two integers and changes only the allocator's own settings.
+    unsafe { libc::mallopt(libc::M_ARENA_MAX, 1) == 1 }
+}
+
+#[cfg(not(all(target_os = "linux", target_env = "gnu")))]
+fn one_arena() -> bool {
+    false
+}
+
 #[cfg(unix)]
 fn physical_memory() -> Option<u64> {
     // SAFETY: sysconf takes no pointers and only reads configuration.
