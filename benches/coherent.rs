@@ -24,11 +24,8 @@ fn coherent(c: &mut Criterion) {
         g.sample_size(30).measurement_time(Duration::from_secs(3));
         for split in [Split::Median, Split::Variance] {
             let label = format!("{split:?}").to_lowercase();
-            let settings = CutSettings {
-                lights: 64,
-                placement: Placement::Centroid,
-                split,
-            };
+            let settings =
+                CutSettings::new(64, Placement::Centroid, split).expect("valid settings");
             let mut ws = Workspace::default();
             g.bench_function(BenchmarkId::new("per-frame", &label), |b| {
                 b.iter(|| ws.cut(black_box(&probe), &settings))
@@ -59,11 +56,8 @@ fn coherent(c: &mut Criterion) {
     }
     let mut g = c.benchmark_group("coherent_1024_many_suns");
     g.sample_size(10).measurement_time(Duration::from_secs(5));
-    let settings = CutSettings {
-        lights: 1024,
-        placement: Placement::Centroid,
-        split: Split::Median,
-    };
+    let settings =
+        CutSettings::new(1024, Placement::Centroid, Split::Median).expect("valid settings");
     let mut ws = Workspace::default();
     g.bench_function(BenchmarkId::new("per-frame", "median"), |b| {
         b.iter(|| ws.cut(black_box(&probe), &settings))

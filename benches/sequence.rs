@@ -47,7 +47,9 @@ fn sequence(c: &mut Criterion) {
     for split in [probecut::cut::Split::Variance, probecut::cut::Split::Median] {
         for mode in [pipeline::CutMode::PerFrame, pipeline::CutMode::Coherent] {
             let mut options = common::options_64(Some(2));
-            options.cut.split = split;
+            options.cut =
+                probecut::CutSettings::new(options.cut.lights(), options.cut.placement(), split)
+                    .expect("valid settings");
             options.mode = mode;
             let name = format!("extract_64_{split:?}_{mode:?}").to_lowercase();
             g.bench_function(name, |b| {

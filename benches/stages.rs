@@ -99,10 +99,9 @@ fn stages(c: &mut Criterion) {
         // energy and centroid (the seeds: the frame's own per-frame cut).
         let mut g = c.benchmark_group("reintegrate");
         for n in [64usize, 256] {
-            let settings = cut::CutSettings {
-                lights: n,
-                ..common::options_64(None).cut
-            };
+            let settings =
+                cut::CutSettings::new(n, Placement::Centroid, probecut::cut::Split::Median)
+                    .expect("valid settings");
             let lights = cut::cut_probe(&probe, &settings).lights;
             let seeds: Vec<_> = lights.iter().map(|l| l.direction).collect();
             g.bench_with_input(BenchmarkId::new(&size, n), &n, |b, _| {

@@ -59,11 +59,8 @@ fn turned(lights: &[Light], degrees: f64) -> Vec<Light> {
 fn cut(lights: usize) -> Vec<Light> {
     cut_probe(
         &common::courtyard(1024, 0),
-        &CutSettings {
-            lights,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
+        &CutSettings::new(lights, Placement::Centroid, probecut::cut::Split::Median)
+            .expect("valid settings"),
     )
     .lights
 }

@@ -173,11 +173,8 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
     let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
     let mut rows = Vec::new();
     for split in [Split::Median, Split::Variance] {
-        let settings = CutSettings {
-            lights: LIGHTS,
-            placement: Placement::Centroid,
-            split,
-        };
+        let settings =
+            CutSettings::new(LIGHTS, Placement::Centroid, split).expect("valid settings");
         let mut ws = Workspace::default();
         let per_frame: Vec<Vec<Light>> =
             frames.iter().map(|p| ws.cut(p, &settings).lights).collect();

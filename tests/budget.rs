@@ -9,11 +9,7 @@ use probecut::probe::Probe;
 use probecut::sphere::fibonacci_sphere;
 
 fn settings(lights: usize, split: Split) -> CutSettings {
-    CutSettings {
-        lights,
-        placement: Placement::Centroid,
-        split,
-    }
+    CutSettings::new(lights, Placement::Centroid, split).expect("valid settings")
 }
 
 fn budgeted(p: &Probe, split: Split, budget: &Budget) -> probecut::cut::FrameCut {

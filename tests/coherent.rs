@@ -210,11 +210,6 @@ fn lights_move_continuously_with_a_sub_pixel_motion() {
         "a light jumped {:.3} px in one frame",
         worst_step / pixel
     );
-    let _ = CutSettings {
-        lights: 16,
-        placement: Placement::Centroid,
-        split: probecut::cut::Split::Median,
-    };
 }
 
 #[test]
@@ -256,11 +251,7 @@ fn coherent_cut_meets_the_targets_on_the_sun_sequence() {
         .collect();
     let summary = |coherent: bool, split: probecut::cut::Split| {
         let options = ExtractOptions {
-            cut: CutSettings {
-                lights: 64,
-                placement: Placement::Centroid,
-                split,
-            },
+            cut: CutSettings::new(64, Placement::Centroid, split).expect("valid settings"),
             read: Default::default(),
             nonfinite: Default::default(),
             threads: Some(2),
@@ -697,11 +688,7 @@ fn study_measures(
     use probecut::measure::flicker::{measure, ExactFrame};
     use probecut::temporal::track::MatchSettings;
     let base = common::load(probe);
-    let settings = CutSettings {
-        lights: 64,
-        placement: Placement::Centroid,
-        split,
-    };
+    let settings = CutSettings::new(64, Placement::Centroid, split).expect("valid settings");
     let mut ws = Workspace::default();
     let (mut per_frame, mut coherent, mut exact) = (vec![], vec![], vec![]);
     let (mut rigid, mut rigid_issue) = (vec![], vec![]);

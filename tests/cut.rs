@@ -13,11 +13,8 @@ use probecut::sphere::{fibonacci_sphere, pixel_direction};
 fn cut(p: &Probe, n: usize) -> Vec<probecut::cut::Light> {
     cut_probe(
         p,
-        &CutSettings {
-            lights: n,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
+        &CutSettings::new(n, Placement::Centroid, probecut::cut::Split::Median)
+            .expect("valid settings"),
     )
     .lights
 }
@@ -230,21 +227,15 @@ fn fewer_pixels_than_lights_and_no_energy() {
     }
     let fc = cut_probe(
         &p,
-        &CutSettings {
-            lights: 64,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
+        &CutSettings::new(64, Placement::Centroid, probecut::cut::Split::Median)
+            .expect("valid settings"),
     );
     assert_eq!((fc.lights.len(), fc.energetic_pixels), (3, 3));
     let black = Probe::constant(32, 16, [0.0; 3]);
     let fc = cut_probe(
         &black,
-        &CutSettings {
-            lights: 64,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
+        &CutSettings::new(64, Placement::Centroid, probecut::cut::Split::Median)
+            .expect("valid settings"),
     );
     assert_eq!((fc.lights.len(), fc.energetic_pixels), (0, 0));
 }
@@ -254,11 +245,8 @@ fn center_placement_uses_the_region_centre() {
     let p = load("sun/sun.1001.exr");
     let lights = cut_probe(
         &p,
-        &CutSettings {
-            lights: 16,
-            placement: Placement::Center,
-            split: probecut::cut::Split::Median,
-        },
+        &CutSettings::new(16, Placement::Center, probecut::cut::Split::Median)
+            .expect("valid settings"),
     )
     .lights;
     for l in &lights {
@@ -406,11 +394,7 @@ fn variance_split_beats_median_cut_on_real_probes() {
         let errors = |n: usize, split| {
             let lights = cut_probe(
                 &p,
-                &CutSettings {
-                    lights: n,
-                    placement: Placement::Centroid,
-                    split,
-                },
+                &CutSettings::new(n, Placement::Centroid, split).expect("valid settings"),
             )
             .lights;
             assert_eq!(lights.len(), n);

@@ -70,11 +70,7 @@ fn run(
     let mut p = p.clone();
     let mut ws = Workspace::default();
     ws.table_mut().rebuild_sanitizing(&mut p, policy)?;
-    let settings = CutSettings {
-        lights: n,
-        placement: Placement::Centroid,
-        split,
-    };
+    let settings = CutSettings::new(n, Placement::Centroid, split).expect("valid settings");
     let cut = ws.cut_budgeted(&p, &settings, budget);
     // The energy the lights must carry is that of the sanitised frame.
     assert_energy("cut", total_rgb(&cut.lights), p.total_rgb());

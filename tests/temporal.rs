@@ -11,11 +11,8 @@ use probecut::temporal::track::{match_frames, MatchSettings};
 fn lights_of(rel: &str, n: usize) -> Vec<Light> {
     cut_probe(
         &common::load(rel),
-        &CutSettings {
-            lights: n,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
+        &CutSettings::new(n, Placement::Centroid, probecut::cut::Split::Median)
+            .expect("valid settings"),
     )
     .lights
 }
@@ -402,11 +399,7 @@ fn smoothing_with_the_frames_halves_the_excess_flicker_of_per_frame_cuts() {
             .map(|f| common::motions::frame(kind, &base, f).unwrap())
             .collect();
         let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
-        let settings = CutSettings {
-            lights: 64,
-            placement: Placement::Centroid,
-            split,
-        };
+        let settings = CutSettings::new(64, Placement::Centroid, split).expect("valid settings");
         let cut: Vec<Vec<Light>> = frames
             .iter()
             .map(|p| cut_probe(p, &settings).lights)

@@ -65,11 +65,8 @@ pub fn zip_sequence(dir: &Path, width: usize, count: usize) -> Vec<PathBuf> {
 /// The extraction the benches time: 64 centroid lights, default reading.
 pub fn options_64(threads: Option<usize>) -> ExtractOptions {
     ExtractOptions {
-        cut: CutSettings {
-            lights: 64,
-            placement: Placement::Centroid,
-            split: probecut::cut::Split::Median,
-        },
+        cut: CutSettings::new(64, Placement::Centroid, probecut::cut::Split::Median)
+            .expect("valid settings"),
         read: ReadOptions::default(),
         nonfinite: NonFinite::Error,
         threads,

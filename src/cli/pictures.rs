@@ -268,7 +268,7 @@ pub(crate) fn render(args: RenderArgs) -> Result<ExitCode, probecut::Error> {
                     .map(|s| {
                         let cut = workspace.cut(&loaded.probe, s).lights;
                         (
-                            s.lights,
+                            s.lights(),
                             refine_no_worse(&loaded.probe, cut, args.source.refine),
                         )
                     })

@@ -43,13 +43,13 @@ pub enum Split {
     Variance,
 }
 
-/// How a frame is cut.
+/// How a frame is cut: made by [`CutSettings::new`], which checks the count.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct CutSettings {
     /// Lights requested per frame.
-    pub lights: usize,
-    pub placement: Placement,
-    pub split: Split,
+    pub(crate) lights: usize,
+    pub(crate) placement: Placement,
+    pub(crate) split: Split,
 }
 
 /// The most lights a frame may be cut into (2²²: a light per pixel of a 4K × 2K probe
@@ -83,6 +83,24 @@ impl CutSettings {
             placement,
             split,
         })
+    }
+
+    /// Lights requested per frame (1 to [`MAX_LIGHTS`]).
+    #[must_use]
+    pub fn lights(&self) -> usize {
+        self.lights
+    }
+
+    /// Where each light is put in its region.
+    #[must_use]
+    pub fn placement(&self) -> Placement {
+        self.placement
+    }
+
+    /// How regions are cut in two.
+    #[must_use]
+    pub fn split(&self) -> Split {
+        self.split
     }
 }
 

@@ -96,11 +96,7 @@ pub fn median_lights(p: &Probe, n: usize) -> Vec<probecut::cut::Light> {
     use probecut::cut::{cut_probe, CutSettings, Placement, Split};
     cut_probe(
         p,
-        &CutSettings {
-            lights: n,
-            placement: Placement::Centroid,
-            split: Split::Median,
-        },
+        &CutSettings::new(n, Placement::Centroid, Split::Median).expect("valid settings"),
     )
     .lights
 }
