@@ -3,7 +3,7 @@
 //! - [`Budget::max_error`]: per frame, the smallest N whose diffuse irradiance error meets a
 //!   target. The error of a cut is its RMS over [`ERROR_NORMALS`] Fibonacci normals, relative to
 //!   the mean, against exact irradiance integrated over a copy of the frame downsampled to
-//!   at most [`COARSE_WIDTH`] blocks across that keeps its energy ([`downsample`]); diffuse
+//!   at most `COARSE_WIDTH` blocks across that keeps its energy ([`downsample`]); diffuse
 //!   irradiance is smooth, so the coarse reference costs little accuracy (a test compares it
 //!   with full resolution). The lights themselves are always cut from the full frame. N is
 //!   found by doubling from 1 until the target is met, then bisecting between the last
@@ -21,7 +21,7 @@ use crate::sphere;
 use glam::DVec3;
 
 /// Columns of the coarse copy the error is measured against.
-pub const COARSE_WIDTH: usize = 256;
+pub(crate) const COARSE_WIDTH: usize = 256;
 /// Fibonacci normals the error is measured on.
 pub const ERROR_NORMALS: usize = 256;
 
@@ -99,7 +99,7 @@ pub fn downsample(probe: &Probe, f: usize) -> Vec<Light> {
         .collect()
 }
 
-/// The block size that brings a frame to at most [`COARSE_WIDTH`] blocks across: the
+/// The block size that brings a frame to at most `COARSE_WIDTH` blocks across: the
 /// smallest power of two that does.
 #[must_use]
 pub fn coarse_factor(width: usize) -> usize {
@@ -209,11 +209,11 @@ pub fn merge_below(
 /// A light under its share keeps the receiver it had (see [`merge_below_into`]) while
 /// that receiver's angle to it is at most this × the nearest light's: so that two lights
 /// nearly as near do not take the merged energy in turn from frame to frame.
-pub const RECEIVER_MARGIN: f64 = 1.25;
+pub(crate) const RECEIVER_MARGIN: f64 = 1.25;
 
 /// [`merge_below`], where a light may name the direction of the receiver it had
 /// (`keep[i]`, the last frame's): the live light nearest that direction takes it again
-/// while its angle to the light is at most [`RECEIVER_MARGIN`] × the nearest live light's.
+/// while its angle to the light is at most `RECEIVER_MARGIN` × the nearest live light's.
 /// Returns the lights and, for each given light, the index (among the given lights) of the
 /// light it was merged into, None for those kept.
 #[must_use]

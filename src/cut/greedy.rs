@@ -15,13 +15,13 @@
 //! 1. every kept split is re-fitted to the frame on its kept axis at a sub-pixel position:
 //!    where the parts' spreads are equal (variance; the continuous form of the greedy's
 //!    min–max), or where their energies are (median). The position is kept while the parts'
-//!    imbalance stays within a dead band ([`DEAD_BAND`]), and past that moves to the band's
-//!    edge, but only when that is within [`MAX_MOVE`] pixels of where it was: a split
+//!    imbalance stays within a dead band (`DEAD_BAND`), and past that moves to the band's
+//!    edge, but only when that is within `MAX_MOVE` pixels of where it was: a split
 //!    follows content that moves (a sun, a shadow's edge), and holds still where the
 //!    content changes in place (a lamp switching on, a shadow arriving), which step 2 then
 //!    repairs locally. A kept split keeps its axis;
 //! 2. the tree's discrete choices are repaired with hysteresis: while the largest leaf key
-//!    (spread, or energy) is more than [`REPAIR`] × that of a node whose parts are both
+//!    (spread, or energy) is more than `REPAIR` × that of a node whose parts are both
 //!    leaves, that node's parts are merged and the largest leaf is split (one light born,
 //!    one gone, the rest untouched). The variance rule merges the node of the smallest
 //!    spread. The median rule merges the node whose merge moves the least energy the least
@@ -33,7 +33,7 @@
 //!
 //! The first frame is the greedy cut itself, with sub-pixel splits, its seam from its
 //! content. A lamp switching on is a leaf whose key jumps: the repair splits it, in that
-//! frame, until the greedy's order holds again within [`REPAIR`]. The seam turns with the
+//! frame, until the greedy's order holds again within `REPAIR`. The seam turns with the
 //! lighting as in [`super::coherent`].
 
 use super::coherent::{
@@ -47,9 +47,9 @@ use super::variance::Moments;
 /// The farthest, in pixels, a kept split is re-fitted in one frame. A split whose re-fit
 /// would move it farther keeps its position, so that a change in place does not move the
 /// splits above it and every region below them.
-pub const MAX_MOVE: f64 = 1.0;
+pub(crate) const MAX_MOVE: f64 = 1.0;
 
-/// A kept split at `kept` re-fitted to `moved`: `moved` if that is within [`MAX_MOVE`],
+/// A kept split at `kept` re-fitted to `moved`: `moved` if that is within `MAX_MOVE`,
 /// else `kept`.
 fn refit(kept: f64, moved: f64) -> f64 {
     if (moved - kept).abs() <= MAX_MOVE {
@@ -61,16 +61,16 @@ fn refit(kept: f64, moved: f64) -> f64 {
 
 /// The repair's hysteresis: a merge-and-split happens only when the largest leaf spread is
 /// more than this × the smallest spread of a node whose parts are both leaves.
-pub const REPAIR: f64 = 1.25;
+pub(crate) const REPAIR: f64 = 1.25;
 
 /// Keys within this relative difference are a tie, broken by the tree's depth-first order.
 /// Both rules split a region into parts of equal key (spreads equal, or energies equal), so
 /// sibling leaves tie by construction and only rounding (about 1e-13) tells them apart;
 /// rounding differs between a frame and the frame × an exposure, or with a little noise,
 /// and must decide nothing.
-pub const TIE: f64 = 1e-9;
+pub(crate) const TIE: f64 = 1e-9;
 
-/// Whether key `a` is greater than key `b` by more than a [`TIE`].
+/// Whether key `a` is greater than key `b` by more than a `TIE`.
 fn beats(a: f64, b: f64) -> bool {
     a > b + TIE * b.abs().max(a.abs())
 }
@@ -249,9 +249,9 @@ impl Fit<'_> {
     }
 
     /// The median rule's split: the energy halves along the longer side (the previous
-    /// frame's axis kept under [`super::coherent::HYSTERESIS`]), the previous position kept
-    /// while the first part's share stays within [`DEAD_BAND`] of ½ and the band's edge
-    /// past it, if that is within [`MAX_MOVE`] pixels (else the previous position).
+    /// frame's axis kept under `super::coherent::HYSTERESIS`), the previous position kept
+    /// while the first part's share stays within `DEAD_BAND` of ½ and the band's edge
+    /// past it, if that is within `MAX_MOVE` pixels (else the previous position).
     fn halve(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
         let axis = choose_axis(r, self.t.height(), kept.map(|(a, _)| a));
         let to_abs = |v: f64| if axis == Axis::X { v + self.seam } else { v };

@@ -6,7 +6,7 @@
 //! Each iteration lowers Σ e·|d − c|² (the quantity the variance split greedily reduces),
 //! which moves the lights off the cut's rectangular grid to where the energy is.
 //!
-//! The iterations run on the frame averaged over [`COARSE`]×[`COARSE`] blocks (a coarse
+//! The iterations run on the frame averaged over `COARSE`×`COARSE` blocks (a coarse
 //! lat-long with the frame's energy), and one final assignment runs on every pixel, so the
 //! lights' energies and centroids are the frame's own. Each assignment is
 //! [`crate::voronoi`]'s: the nearest light is found per block of pixels among a handful of
@@ -20,20 +20,20 @@ use crate::voronoi::{assign, Blocks, Cell};
 use glam::DVec3;
 
 /// The largest downsampling factor of the frame the iterations run on.
-pub const COARSE: usize = 8;
+pub(crate) const COARSE: usize = 8;
 
 /// The fewest coarse pixels per light: below it the coarse frame cannot place the lights
 /// nor measure whether refinement helped.
-pub const PIXELS_PER_LIGHT: usize = 64;
+pub(crate) const PIXELS_PER_LIGHT: usize = 64;
 
 /// An iteration in which no light moves farther than this (radians; 0.001°) ends the
 /// refinement.
-pub const TOLERANCE: f64 = 1.745e-5;
+pub(crate) const TOLERANCE: f64 = 1.745e-5;
 
 /// The frame averaged over f×f blocks into a (W/f)×(H/f) lat-long whose pixels hold each
 /// block's Σ L·dΩ spread over the coarse pixel's solid angle, so that its energy is the
-/// frame's; f is [`COARSE`], halved until it divides both sides and leaves at least
-/// [`PIXELS_PER_LIGHT`] pixels per light of `lights`.
+/// frame's; f is `COARSE`, halved until it divides both sides and leaves at least
+/// `PIXELS_PER_LIGHT` pixels per light of `lights`.
 fn coarse_probe(probe: &Probe, lights: usize) -> Probe {
     let (w, h) = (probe.width(), probe.height());
     let mut f = COARSE;
@@ -124,7 +124,7 @@ pub fn refine_no_worse(probe: &Probe, lights: Vec<Light>, iterations: usize) -> 
 /// module). Every light keeps a cell: a light whose cell holds no energy is moved, before
 /// the next iteration, to the far pixel of the cell with the largest spread (each such
 /// light to a different cell, largest first). The refinement stops early when no light
-/// moves more than [`TOLERANCE`]. A light's `region` becomes the bounding box of its cell's
+/// moves more than `TOLERANCE`. A light's `region` becomes the bounding box of its cell's
 /// pixels with energy (a cell is not a rectangle; a cell across the seam spans the width).
 /// Lights whose cell is still empty at the end (a frame with fewer pixels with energy than
 /// lights) are dropped. The result sums to ∫ L dΩ.

@@ -18,7 +18,7 @@
 //! lights are scaled per channel so that their Σ rgb is again that frame's ∫ L dΩ.
 //!
 //! With the frames, the directions are smoothed as seeds along tracks of their own: the
-//! lights matched afresh within [`SEED_GATE`] times the tracking gate, so that a light a
+//! lights matched afresh within `SEED_GATE` times the tracking gate, so that a light a
 //! per-frame cut moved farther than the tracking gate glides over the window instead of
 //! jumping; its cell's centroid, not the seed, is where the light then sits.
 
@@ -53,7 +53,7 @@ pub const BLEND_RADIUS: usize = 4;
 /// jumps farther than the tracking gate and its track ends; matched within twice the gate,
 /// the jump is spread over the window instead of taken at once (measured in
 /// docs/stability.md).
-pub const SEED_GATE: f64 = 2.0;
+pub(crate) const SEED_GATE: f64 = 2.0;
 
 impl Default for SmoothSettings {
     fn default() -> Self {
@@ -205,7 +205,7 @@ pub fn smooth(
 }
 
 /// The seeds `smooth --frames` gives each frame: the lights matched afresh, with a gate
-/// [`SEED_GATE`] times the one `matching` gives (the file's tracking), and each light's
+/// `SEED_GATE` times the one `matching` gives (the file's tracking), and each light's
 /// direction smoothed along those tracks ([`smooth_directions`]).
 ///
 /// # Errors

@@ -5,12 +5,12 @@
 use super::*;
 
 /// How much longer the other side must be before a node changes axis.
-pub const HYSTERESIS: f64 = 1.2;
+pub(crate) const HYSTERESIS: f64 = 1.2;
 
 /// How far (as a fraction of the region's energy) a kept split may drift from its target
 /// before it moves: wide enough to calm noise and passing shadows, narrow enough that
 /// splits do not lag moving content (the measurements are in docs/stability.md).
-pub const DEAD_BAND: f64 = 0.005;
+pub(crate) const DEAD_BAND: f64 = 0.005;
 
 /// The grid cell of a W×H table's corners holding fractional (x, y), clamped to the table,
 /// and the position within it: (ix, iy, tx, ty) with (x, y) = (ix + tx, iy + ty).

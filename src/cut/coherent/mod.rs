@@ -90,11 +90,11 @@ pub struct CoherentCut {
 
 /// A light merged away under a minimum share comes back only when it holds this × the
 /// share, so that a light near the share does not come and go from frame to frame.
-pub const SHARE_MARGIN: f64 = 1.25;
+pub(crate) const SHARE_MARGIN: f64 = 1.25;
 
 /// Each light's least share under a minimum share `share`, and the receiver it had: for a
 /// light whose nearest light of the last frame was merged away (see
-/// [`CoherentCut::with_min_share`]), [`SHARE_MARGIN`] × the share and the direction of
+/// [`CoherentCut::with_min_share`]), `SHARE_MARGIN` × the share and the direction of
 /// that light's receiver; the share itself and none otherwise.
 fn shares_after(
     lights: &[Light],
@@ -128,7 +128,7 @@ pub struct CountBudget {
 
 /// A light dies (two leaves merge) only when the frame still meets this fraction of the
 /// bound without it, so that the count does not chatter around the bound.
-pub const DEATH_MARGIN: f64 = 0.8;
+pub(crate) const DEATH_MARGIN: f64 = 0.8;
 
 /// One count tried under an error bound ([`CoherentCut::adaptive`]).
 struct Attempt {
@@ -165,8 +165,8 @@ impl CoherentCut {
     /// [`super::adaptive::merge_small`] does, while the kept tree goes on with every
     /// region, so that a light that rises above the share again comes back where it was.
     /// With hysteresis: a light whose nearest light of the last frame was merged away needs
-    /// [`SHARE_MARGIN`] × the share to stay, and goes to that light's receiver while it is
-    /// near enough ([`super::adaptive::RECEIVER_MARGIN`]). Under an error bound the bound is
+    /// `SHARE_MARGIN` × the share to stay, and goes to that light's receiver while it is
+    /// near enough (`super::adaptive::RECEIVER_MARGIN`). Under an error bound the bound is
     /// met after the merges.
     ///
     /// # Errors
@@ -190,7 +190,7 @@ impl CoherentCut {
     /// frame needs it, by splitting the leaf with the largest spread of the kept tree
     /// (every other region stays as it is), one at a time until the bound is met; one dies,
     /// by merging the two leaves of the smallest spread, only when the frame meets
-    /// [`DEATH_MARGIN`] × the bound without it, at most one per frame. The first frame
+    /// `DEATH_MARGIN` × the bound without it, at most one per frame. The first frame
     /// searches its count as the per-frame adaptive cut does.
     #[must_use]
     pub fn adaptive(budget: CountBudget) -> Self {

@@ -4,9 +4,9 @@
 use super::*;
 
 /// Azimuthal harmonics compared between frames to find a turn of the lighting, in each of
-/// [`BANDS`] bands of rows.
-pub const HARMONICS: usize = 8;
-pub const BANDS: usize = 4;
+/// `BANDS` bands of rows.
+pub(crate) const HARMONICS: usize = 8;
+pub(crate) const BANDS: usize = 4;
 
 /// Per band of rows, the k = 0..=HARMONICS coefficients of the band's column energies E_x:
 /// Σ_x E_x e^(−2πik(x+½)/W), at index k (index 0 is the band's energy).
@@ -98,7 +98,7 @@ fn unexplained(prev: &[(f64, f64)], cur: &[(f64, f64)], s: f64, w: f64) -> f64 {
 
 /// The most of a band's change a turn may leave unexplained for the band to count as
 /// turned (see [`azimuth_shift`]).
-pub const UNEXPLAINED: f64 = 0.5;
+pub(crate) const UNEXPLAINED: f64 = 0.5;
 
 /// |c|² over a band's harmonics k ≥ 1: the size of its azimuthal structure.
 fn ac_size(band: &[(f64, f64)]) -> f64 {
@@ -107,9 +107,9 @@ fn ac_size(band: &[(f64, f64)]) -> f64 {
 
 /// The least azimuthal structure, |c_k≥1| / the band's energy, for a band to tell a turn:
 /// a band as even as rounding leaves a constant sky (about 1e-16) has none.
-pub const STRUCTURE: f64 = 1e-9;
+pub(crate) const STRUCTURE: f64 = 1e-9;
 
-/// Whether a band has azimuthal structure a turn can be read from ([`STRUCTURE`]).
+/// Whether a band has azimuthal structure a turn can be read from (`STRUCTURE`).
 fn structured(band: &[(f64, f64)]) -> bool {
     let energy = band.first().map_or(0.0, |dc| dc.0.abs());
     let ac = ac_size(band);
@@ -129,7 +129,7 @@ fn structured(band: &[(f64, f64)]) -> bool {
 /// sun, a moving sun) does not pull it; s is then refitted to the bands it explains. Only
 /// bands with azimuthal structure (`structured`) count, and at least two must: one band
 /// alone cannot tell a turn from its content moving. s is accepted when it leaves at most
-/// [`UNEXPLAINED`] of the change unexplained in all counting bands but one (in every one
+/// `UNEXPLAINED` of the change unexplained in all counting bands but one (in every one
 /// when fewer than four count). So a sun moving over a still sky, noise, dimming and a
 /// shadow arriving, which do not turn the whole sphere, leave the seam where it is (a
 /// turn would leave the still bands' change, or make it, unexplained), while a turn with a
@@ -209,7 +209,7 @@ pub fn azimuth_shift(prev: &[Vec<(f64, f64)>], cur: &[Vec<(f64, f64)>], width: u
     }
 }
 
-/// One band of rows' azimuthal harmonics: (real, imaginary) for k = 0…[`HARMONICS`] at
+/// One band of rows' azimuthal harmonics: (real, imaginary) for k = 0…`HARMONICS` at
 /// index k.
 pub type Harmonics = Vec<(f64, f64)>;
 

@@ -5,10 +5,10 @@ use super::*;
 use crate::cut::sat::BLOCK;
 use crate::cut::Region;
 
-/// A pixel's source weight rises from 0 at [`SOURCE_OFF`] times a light's share E/N of
-/// the frame's energy to 1 at [`SOURCE_ON`] times it.
-pub const SOURCE_OFF: f64 = 0.5;
-pub const SOURCE_ON: f64 = 1.0;
+/// A pixel's source weight rises from 0 at `SOURCE_OFF` times a light's share E/N of
+/// the frame's energy to 1 at `SOURCE_ON` times it.
+pub(crate) const SOURCE_OFF: f64 = 0.5;
+pub(crate) const SOURCE_ON: f64 = 1.0;
 
 /// The compact sources of a frame cut into `n` lights.
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -52,37 +52,37 @@ impl Sources {
 
 /// How far, in pixels (8-connected steps), a source reaches around each of its bright
 /// pixels.
-pub const HALO: usize = 2;
+pub(crate) const HALO: usize = 2;
 
-/// A pixel of a source's halo is taken at a weight that ramps from 0 at [`HALO_OFF`]
-/// times a light's share E/N to 1 at [`HALO_ON`] times it: a faint sky round a sun stays
+/// A pixel of a source's halo is taken at a weight that ramps from 0 at `HALO_OFF`
+/// times a light's share E/N to 1 at `HALO_ON` times it: a faint sky round a sun stays
 /// with the rest of the frame.
-pub const HALO_OFF: f64 = 1e-3;
-pub const HALO_ON: f64 = 2e-3;
+pub(crate) const HALO_OFF: f64 = 1e-3;
+pub(crate) const HALO_ON: f64 = 2e-3;
 
 /// A source asks for one light per (RMS radius / this)², so each of its lights stands for
 /// a part about this wide.
-pub const PIECE_RADIUS_DEG: f64 = 0.5;
+pub(crate) const PIECE_RADIUS_DEG: f64 = 0.5;
 
 /// A source is the last frame's source whose centroid is nearest, within this many degrees.
-pub const MATCH_DEG: f64 = 2.0;
+pub(crate) const MATCH_DEG: f64 = 2.0;
 
 /// The frame's compact sources, given `previous`, the last frame's (centroid, lights).
 ///
 /// - **Bright pixels.** A pixel holding about a light's share E/N of the frame's energy or
 ///   more is bright, with a weight c that changes continuously with the frame: it ramps
-///   from 0 at [`SOURCE_OFF`]·E/N to 1 at [`SOURCE_ON`]·E/N (`t`, the frame's energy
+///   from 0 at `SOURCE_OFF`·E/N to 1 at `SOURCE_ON`·E/N (`t`, the frame's energy
 ///   table, gives E).
-/// - **A source** is a connected group of the pixels within [`HALO`] pixels of a bright
+/// - **A source** is a connected group of the pixels within `HALO` pixels of a bright
 ///   one, each taken at the largest c of the bright pixels it is near: the source's lights
 ///   hold that part of the pixel, the rest of the frame the remainder. So an antialiased
 ///   sun's faint edge pixels are the sun's, not the edge of a dark region of the rest
 ///   whose light would swing towards the sun as it moves, and a sun whose pixels cross
 ///   the threshold one by one is still one source: the rest's light count, and so its
 ///   tree, does not change with them.
-/// - **Its lights.** A source asks for (ρ / [`PIECE_RADIUS_DEG`])² lights, ρ its energy's
+/// - **Its lights.** A source asks for (ρ / `PIECE_RADIUS_DEG`)² lights, ρ its energy's
 ///   RMS angular radius, rounded, at least one and at most its bright pixels; the last
-///   frame's count for the same source (within [`MATCH_DEG`]) is kept while the ask stays
+///   frame's count for the same source (within `MATCH_DEG`) is kept while the ask stays
 ///   within one of it. A small sun is one light; a sun of nine pixels 4° across is nine,
 ///   cut by [`super::source_lights`] so that they move with it. A source spread thinly over
 ///   a large box (a chain of suns across the frame) is one light.
@@ -125,7 +125,7 @@ pub fn sources(probe: &Probe, t: &Energy, n: usize, previous: &[(glam::DVec3, us
 }
 
 /// The sources grown from bright pixels `cores` (index, weight c): every pixel with
-/// energy within [`HALO`] of a bright pixel q is taken at weight max c(q) over those q;
+/// energy within `HALO` of a bright pixel q is taken at weight max c(q) over those q;
 /// the 8-connected groups of taken pixels (wrapping round the seam) are the sources, each
 /// with its lights (see [`sources`]), at most n − 1 lights in all, the most energetic
 /// source first.
@@ -256,7 +256,7 @@ fn blobs(
 }
 
 /// A source of pixels `m` (index, weight): its energy centroid, and how many lights it
-/// asks for, (ρ / [`PIECE_RADIUS_DEG`])² with ρ its energy's RMS angular distance from the
+/// asks for, (ρ / `PIECE_RADIUS_DEG`)² with ρ its energy's RMS angular distance from the
 /// centroid (unrounded): one for a sun smaller than a light's reach, more as it grows.
 fn extent(probe: &Probe, d_omega: &[f64], m: &[(usize, f64)]) -> (glam::DVec3, f64) {
     let (w, h) = (probe.width, probe.height);
