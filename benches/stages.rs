@@ -59,18 +59,15 @@ fn stages(c: &mut Criterion) {
 
         let options = common::options_64(None);
         let decoded = read_frame(&path, &read).expect("reads");
-        let mut workspace = cut::Workspace::default();
         let mut g = c.benchmark_group("after_decode_64");
-        // Everything the pipeline does to a decoded frame: sanitise, tables, cut, lights,
-        // with the tables' memory reused as the pipeline reuses it per thread. The clone
-        // of the decoded frame is set-up, not timed.
+        // Everything the pipeline does to a decoded frame held in memory: sanitise, tables
+        // (one pass), cut, lights, with the tables' memory reused per thread
+        // (`pipeline::cut_frame`). The clone of the decoded frame is set-up, not timed.
         g.bench_function(&size, |b| {
             b.iter_batched(
                 || decoded.clone(),
                 |mut p| {
-                    let r = workspace
-                        .sanitize_and_cut(&mut p, NonFinite::Error, &options.cut)
-                        .expect("finite");
+                    let r = probecut::pipeline::cut_frame(&mut p, &options).expect("finite");
                     (p, r) // the frame is dropped after the timing, as decode_zip's is not
                 },
                 BatchSize::LargeInput,

@@ -26,7 +26,7 @@ use common::{motions, tracked, PROBES};
 
 use probecut::cut::adaptive::Budget;
 use probecut::cut::coherent::{CoherentCut, CountBudget};
-use probecut::cut::{CutSettings, Placement, Split, Workspace};
+use probecut::cut::{CutSettings, Placement, Split};
 use probecut::io::frame::read_frame;
 use probecut::measure::flicker::{measure, ExactFrame};
 use probecut::probe::NonFinite;
@@ -99,12 +99,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 let exact: Vec<ExactFrame> = frames.iter().map(ExactFrame::of).collect();
                 let settings = CutSettings::new(64, Placement::Centroid, Split::Variance).unwrap();
                 let budget = Budget::new(target, MAX_LIGHTS, share).unwrap();
-                let mut ws = Workspace::default();
+                let options = probecut::pipeline::ExtractOptions {
+                    cut: settings,
+                    budget,
+                    nonfinite: NonFinite::Error,
+                    ..Default::default()
+                };
                 let per_frame: Vec<_> = frames
                     .iter()
                     .map(|p| {
                         let mut p = p.clone();
-                        ws.sanitize_and_cut_budgeted(&mut p, NonFinite::Error, &settings, &budget)
+                        probecut::pipeline::cut_frame(&mut p, &options)
                             .expect("finite")
                             .1
                     })

@@ -13,9 +13,14 @@ fn settings(lights: usize, split: Split) -> CutSettings {
 }
 
 fn budgeted(p: &Probe, split: Split, budget: &Budget) -> probecut::cut::FrameCut {
-    let mut ws = Workspace::default();
-    ws.table_mut().rebuild(p);
-    ws.cut_budgeted(p, &settings(64, split), budget)
+    let options = probecut::pipeline::ExtractOptions {
+        cut: settings(64, split),
+        budget: *budget,
+        ..Default::default()
+    };
+    probecut::pipeline::cut_frame(&mut p.clone(), &options)
+        .expect("finite")
+        .1
 }
 
 /// The coarse reference's error estimate agrees with the error against exact irradiance

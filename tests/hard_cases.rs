@@ -6,7 +6,7 @@
 mod common;
 
 use probecut::cut::adaptive::Budget;
-use probecut::cut::{total_rgb, CutSettings, FrameCut, Placement, Split, Workspace};
+use probecut::cut::{total_rgb, CutSettings, FrameCut, Placement, Split};
 use probecut::probe::{NonFinite, NonFinitePixels, Probe};
 
 /// The methods under test, by name.
@@ -68,10 +68,13 @@ fn run(
     policy: NonFinite,
 ) -> Result<FrameCut, NonFinitePixels> {
     let mut p = p.clone();
-    let mut ws = Workspace::default();
-    ws.table_mut().rebuild_sanitizing(&mut p, policy)?;
-    let settings = CutSettings::new(n, Placement::Centroid, split).expect("valid settings");
-    let cut = ws.cut_budgeted(&p, &settings, budget);
+    let options = probecut::pipeline::ExtractOptions {
+        cut: CutSettings::new(n, Placement::Centroid, split).expect("valid settings"),
+        budget: *budget,
+        nonfinite: policy,
+        ..Default::default()
+    };
+    let (_, cut) = probecut::pipeline::cut_frame(&mut p, &options)?;
     // The energy the lights must carry is that of the sanitised frame.
     assert_energy("cut", total_rgb(&cut.lights), p.total_rgb());
     Ok(cut)

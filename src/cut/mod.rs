@@ -15,7 +15,7 @@ pub mod sat;
 pub(crate) mod variance;
 
 pub use crate::light::{total_rgb, Light, Region};
-use crate::probe::{NonFinite, PixelCounts, Probe};
+use crate::probe::Probe;
 use serde::{Deserialize, Serialize};
 
 /// Where in its region a light is put.
@@ -166,39 +166,6 @@ pub struct Workspace {
 }
 
 impl Workspace {
-    /// Sanitises a probe and cuts it, in one pass over its pixels for the cleaning and
-    /// the tables. Err(count) for non-finite pixels under [`NonFinite::Error`].
-    ///
-    /// # Errors
-    ///
-    /// [`crate::probe::NonFinitePixels`] (their count) under [`NonFinite::Error`].
-    pub fn sanitize_and_cut(
-        &mut self,
-        probe: &mut Probe,
-        policy: NonFinite,
-        settings: &CutSettings,
-    ) -> Result<(PixelCounts, FrameCut), crate::probe::NonFinitePixels> {
-        let counts = self.table_mut().rebuild_sanitizing(probe, policy)?;
-        Ok((counts, self.cut_tabled(probe, settings)))
-    }
-
-    /// Sanitises a probe under `policy`, then cuts it under a budget (see
-    /// [`cut_budgeted`](Self::cut_budgeted)).
-    ///
-    /// # Errors
-    ///
-    /// Non-finite pixels under [`NonFinite::Error`].
-    pub fn sanitize_and_cut_budgeted(
-        &mut self,
-        probe: &mut Probe,
-        policy: NonFinite,
-        settings: &CutSettings,
-        budget: &adaptive::Budget,
-    ) -> Result<(PixelCounts, FrameCut), crate::probe::NonFinitePixels> {
-        let counts = self.table_mut().rebuild_sanitizing(probe, policy)?;
-        Ok((counts, self.cut_budgeted(probe, settings, budget)))
-    }
-
     /// Cuts a sanitised probe into lights, reusing this workspace's tables.
     pub fn cut(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
         self.table_mut().rebuild(probe);
@@ -208,7 +175,7 @@ impl Workspace {
     /// A sink that sanitises a frame's rows as a reader decodes them and fills this
     /// workspace's tables for a cut with `split`; then [`cut_tabled`](Self::cut_tabled) or
     /// [`cut_budgeted`](Self::cut_budgeted).
-    pub fn sink(&mut self, split: Split) -> sat::SanitizingSink<'_> {
+    pub(crate) fn sink(&mut self, split: Split) -> sat::SanitizingSink<'_> {
         let variance = split == Split::Variance;
         self.moments_current = variance;
         let table = self.table.get_or_insert_with(Default::default);
@@ -220,7 +187,7 @@ impl Workspace {
     /// [`sat::SanitizingSink`] (see [`sink`](Self::sink) for both tables); then
     /// [`cut_tabled`](Self::cut_tabled), which builds the moment tables if its split needs
     /// them.
-    pub fn table_mut(&mut self) -> &mut sat::EnergyTable {
+    pub(crate) fn table_mut(&mut self) -> &mut sat::EnergyTable {
         self.moments_current = false;
         self.table.get_or_insert_with(Default::default)
     }
@@ -244,7 +211,7 @@ impl Workspace {
 
     /// The cut of a probe whose energy table this workspace holds (the moment tables a
     /// variance cut needs are built here from the probe).
-    pub fn cut_tabled(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
+    pub(crate) fn cut_tabled(&mut self, probe: &Probe, settings: &CutSettings) -> FrameCut {
         self.prepare(probe, settings.split);
         self.cut_prepared(probe, settings)
     }
@@ -294,7 +261,7 @@ impl Workspace {
     /// The cut of a probe whose energy table this workspace holds, under a budget: the
     /// count found for a target error (see [`adaptive`]) or the fixed count, then small
     /// lights merged away.
-    pub fn cut_budgeted(
+    pub(crate) fn cut_budgeted(
         &mut self,
         probe: &Probe,
         settings: &CutSettings,
