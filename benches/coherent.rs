@@ -31,7 +31,7 @@ fn coherent(c: &mut Criterion) {
                 b.iter(|| ws.cut(black_box(&probe), &settings))
             });
             // An unchanged frame gives the same tree, so every iteration follows one tree.
-            let mut coherent = CoherentCut::new(64, split);
+            let mut coherent = CoherentCut::new(64, split).expect("valid count");
             coherent.cut(&probe);
             g.bench_function(BenchmarkId::new("coherent", &label), |b| {
                 b.iter(|| coherent.cut(black_box(&probe)))
@@ -62,7 +62,7 @@ fn coherent(c: &mut Criterion) {
     g.bench_function(BenchmarkId::new("per-frame", "median"), |b| {
         b.iter(|| ws.cut(black_box(&probe), &settings))
     });
-    let mut coherent = CoherentCut::new(1024, Split::Median);
+    let mut coherent = CoherentCut::new(1024, Split::Median).expect("valid count");
     coherent.cut(&probe);
     g.bench_function(BenchmarkId::new("coherent", "median"), |b| {
         b.iter(|| coherent.cut(black_box(&probe)))

@@ -119,7 +119,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                         max_error,
                         max_lights: MAX_LIGHTS,
                     }),
-                    None => CoherentCut::new(64, Split::Variance),
+                    None => CoherentCut::new(64, Split::Variance).expect("valid count"),
                 };
                 if let Some(s) = share {
                     cc = cc.with_min_share(s).expect("a share");
@@ -131,7 +131,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                     n.sort_unstable();
                     n[n.len() / 2].max(1)
                 };
-                let mut fixed_cut = CoherentCut::new(fixed_count, Split::Variance);
+                let mut fixed_cut = CoherentCut::new(fixed_count, Split::Variance).expect("valid count");
                 let fixed: Vec<Vec<probecut::cut::Light>> =
                     frames.iter().map(|p| fixed_cut.cut(p).lights).collect();
                 let fixed_flicker = measure(&tracked(fixed), Some(&exact))

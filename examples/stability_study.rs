@@ -121,7 +121,7 @@ fn farm(
     let mut merged: Vec<Vec<Light>> = Vec::new();
     for (i, &start) in starts.iter().enumerate() {
         let end = starts.get(i + 1).copied().unwrap_or(n);
-        let mut cut = CoherentCut::new(LIGHTS, split);
+        let mut cut = CoherentCut::new(LIGHTS, split).expect("valid count");
         for f in (start - WARMUP).max(0)..end {
             let lights = cut.cut(&frames[f as usize]).lights;
             if f >= start {
@@ -178,7 +178,7 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
         let mut ws = Workspace::default();
         let per_frame: Vec<Vec<Light>> =
             frames.iter().map(|p| ws.cut(p, &settings).lights).collect();
-        let mut cut = CoherentCut::new(LIGHTS, split);
+        let mut cut = CoherentCut::new(LIGHTS, split).expect("valid count");
         let coherent: Vec<Vec<Light>> = frames.iter().map(|p| cut.cut(p).lights).collect();
         let counts = coherent
             .iter()

@@ -27,7 +27,7 @@
 //! assert!((lights[0] / exact[0] - 1.0).abs() < 1e-9); // Σ rgb = ∫ L dΩ
 //!
 //! // A sequence: the same tree followed from frame to frame, then track ids.
-//! let mut coherent = CoherentCut::new(16, Split::Variance);
+//! let mut coherent = CoherentCut::new(16, Split::Variance)?;
 //! let first = coherent.cut(&frame).lights;
 //! let second = coherent.cut(&frame).lights;
 //! let (ids, _) = track_ids(&[&first, &second], &MatchSettings::default()).expect("tracked");

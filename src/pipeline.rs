@@ -587,7 +587,7 @@ pub fn coherent_cut(options: &ExtractOptions) -> Result<Option<CoherentCut>> {
             max_error,
             max_lights: options.budget.max_lights,
         }),
-        None => CoherentCut::new(options.cut.lights, options.cut.split),
+        None => CoherentCut::new(options.cut.lights, options.cut.split)?,
     };
     match options.budget.min_share {
         Some(share) => cut.with_min_share(share).map(Some),

@@ -295,7 +295,10 @@ fn coherent_min_share_keeps_every_light_above_the_share_without_chatter() {
                 .iter()
                 .map(|p| budgeted(p, split, &budget).lights)
                 .collect();
-            let mut cc = CoherentCut::new(64, split).with_min_share(share).unwrap();
+            let mut cc = CoherentCut::new(64, split)
+                .expect("valid count")
+                .with_min_share(share)
+                .unwrap();
             let coherent: Vec<_> = frames.iter().map(|p| cc.cut(p).lights).collect();
             let mut bad = Vec::new();
             for (f, (lights, p)) in coherent.iter().zip(&frames).enumerate() {
@@ -317,7 +320,7 @@ fn coherent_min_share_keeps_every_light_above_the_share_without_chatter() {
             let changes = |cuts: &[Vec<probecut::cut::Light>]| {
                 cuts.windows(2).filter(|w| w[0].len() != w[1].len()).count()
             };
-            let mut plain = CoherentCut::new(64, split);
+            let mut plain = CoherentCut::new(64, split).expect("valid count");
             let own: Vec<_> = frames.iter().map(|p| plain.cut(p).lights).collect();
             let chatter_free = !(split == Split::Median && kind == "turn");
             if chatter_free && changes(&coherent) > changes(&own) + 1 {

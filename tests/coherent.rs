@@ -18,8 +18,8 @@ fn coherent(
 ) -> (Vec<Light>, probecut::cut::coherent::CutTree) {
     let split = probecut::cut::Split::Median;
     let mut c = match prev {
-        Some(t) => CoherentCut::resume(n, split, t.clone()),
-        None => CoherentCut::new(n, split),
+        Some(t) => CoherentCut::resume(n, split, t.clone()).expect("valid count"),
+        None => CoherentCut::new(n, split).expect("valid count"),
     };
     let cut = c.cut(p);
     (cut.lights, c.tree().cloned().unwrap_or_default())
@@ -159,7 +159,7 @@ fn an_unchanged_frame_gives_the_same_lights_and_tree() {
 fn a_cut_with_sources_leaves_nothing_behind() {
     let p = common::load("probes/sunrise.exr");
     for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
-        let mut c = CoherentCut::new(64, split);
+        let mut c = CoherentCut::new(64, split).expect("valid count");
         let a = c.cut(&p);
         // The variance rule's kept greedy tree takes no sources (see `cut::greedy`).
         let sources = c.tree().map_or(0, |t| t.sources.len());
@@ -318,7 +318,7 @@ fn a_one_pixel_sun_is_one_light_that_moves_with_it() {
     };
     let d_omega = probecut::sphere::row_solid_angles(w, h);
     for split in [probecut::cut::Split::Median, probecut::cut::Split::Variance] {
-        let mut c = CoherentCut::new(16, split);
+        let mut c = CoherentCut::new(16, split).expect("valid count");
         let mut sky_before: Option<Vec<Light>> = None;
         for x in [40usize, 41] {
             let p = frame(x);
@@ -434,7 +434,7 @@ fn a_lamp_switching_on_is_followed_without_lag() {
         (3000.0, probecut::cut::Split::Median),
         (3000.0, probecut::cut::Split::Variance),
     ] {
-        let mut cc = CoherentCut::new(64, split);
+        let mut cc = CoherentCut::new(64, split).expect("valid count");
         let (mut coherent, mut exact) = (vec![], vec![]);
         for f in 0..9i64 {
             let mut p = base.clone();
@@ -484,7 +484,7 @@ fn a_moving_sun_is_one_source_while_its_bright_pixels_come_and_go() {
     let base = common::load("probes/courtyard.exr");
     let (w, h) = (base.width(), base.height());
     let d_omega = probecut::sphere::row_solid_angles(w, h);
-    let mut c = CoherentCut::new(64, probecut::cut::Split::Median);
+    let mut c = CoherentCut::new(64, probecut::cut::Split::Median).expect("valid count");
     let mut bright_counts = std::collections::BTreeSet::new();
     for f in 0..24 {
         let (cx, cy) = (0.3 * w as f64 + 0.1 * f as f64, h as f64 / 3.0);
@@ -538,7 +538,7 @@ fn a_chain_of_suns_across_the_frame_is_one_light() {
         let (x, y) = (10 + 5 * k, 86 + 2 * k);
         *p.at_mut(x, y) = [(each / d_omega[y]) as f32; 3];
     }
-    let mut c = CoherentCut::new(n, probecut::cut::Split::Median);
+    let mut c = CoherentCut::new(n, probecut::cut::Split::Median).expect("valid count");
     let cut = c.cut(&p);
     assert_eq!(cut.lights.len(), n);
     assert!(common::rel3(total_rgb(&cut.lights), p.total_rgb()) < 1e-9);
@@ -603,7 +603,7 @@ fn a_source_is_cut_into_equal_parts_that_move_with_it() {
 #[test]
 fn noise_keeps_the_source_slots() {
     let base = common::load("probes/sunrise.exr");
-    let mut c = CoherentCut::new(64, probecut::cut::Split::Median);
+    let mut c = CoherentCut::new(64, probecut::cut::Split::Median).expect("valid count");
     let mut slots = Vec::new();
     for f in 0..6 {
         c.cut(&noise(&base, f));
@@ -692,7 +692,7 @@ fn study_measures(
     let mut ws = Workspace::default();
     let (mut per_frame, mut coherent, mut exact) = (vec![], vec![], vec![]);
     let (mut rigid, mut rigid_issue) = (vec![], vec![]);
-    let mut cc = CoherentCut::new(64, split);
+    let mut cc = CoherentCut::new(64, split).expect("valid count");
     for f in 0..24i64 {
         let p = frame(&base, f);
         per_frame.push(ws.cut(&p, &settings).lights);
@@ -997,4 +997,17 @@ fn farm_chunks_with_a_warmup_join_without_a_jump() {
             }
         }
     }
+}
+
+/// A coherent cut is made only with a count from 1 to MAX_LIGHTS.
+#[test]
+fn a_coherent_cut_checks_its_count() {
+    use probecut::cut::Split;
+    for n in [0, probecut::cut::MAX_LIGHTS + 1] {
+        match CoherentCut::new(n, Split::Variance) {
+            Err(e) => assert!(e.to_string().contains("light count"), "{e}"),
+            Ok(_) => panic!("a count of {n} was taken"),
+        }
+    }
+    assert!(CoherentCut::new(1, Split::Median).is_ok());
 }

@@ -441,7 +441,7 @@ fn cut_frames_over_an_iterator_equals_the_cuts_frame_by_frame() {
         (CutMode::Coherent, Split::Variance),
     ] {
         let settings = CutSettings::new(32, Placement::Centroid, split).unwrap();
-        let mut coherent = CoherentCut::new(32, split);
+        let mut coherent = CoherentCut::new(32, split).expect("valid count");
         let want: Vec<_> = frames
             .iter()
             .map(|p| match mode {

@@ -91,7 +91,8 @@ fn check_coherent(name: &str, p: &Probe, n: usize, count: Count) {
         p.sanitize(NonFinite::Error)
             .unwrap_or_else(|e| panic!("{what}: refused: {e}"));
         let want = p.total_rgb();
-        let mut coherent = probecut::cut::coherent::CoherentCut::new(n, split);
+        let mut coherent =
+            probecut::cut::coherent::CoherentCut::new(n, split).expect("valid count");
         for frame in 0..3 {
             let cut = coherent.cut(&p);
             assert_energy(

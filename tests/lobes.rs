@@ -70,7 +70,10 @@ fn a_half_degree_sun_gets_a_half_degree_lobe_in_every_mode() {
                     &CutSettings::new(n, Placement::Centroid, split).unwrap(),
                 )
                 .lights;
-                let coherent = CoherentCut::new(n, split).cut(&p).lights;
+                let coherent = CoherentCut::new(n, split)
+                    .expect("valid count")
+                    .cut(&p)
+                    .lights;
                 let refined = refine(&p, &per_frame, 10);
                 for (mode, lights) in [
                     ("per-frame", &per_frame),

@@ -147,8 +147,19 @@ struct Attempt {
 
 impl CoherentCut {
     /// A cut of `lights` lights with the split rule `split`, with no history yet.
-    #[must_use]
-    pub fn new(lights: usize, split: Split) -> Self {
+    ///
+    /// # Errors
+    ///
+    /// A count outside 1 to [`crate::cut::MAX_LIGHTS`].
+    pub fn new(lights: usize, split: Split) -> crate::Result<Self> {
+        Ok(Self::of(
+            crate::cut::check_count("light count", lights)?,
+            split,
+        ))
+    }
+
+    /// [`new`](Self::new) of a count already checked (or, under a budget, capped).
+    fn of(lights: usize, split: Split) -> Self {
         CoherentCut {
             lights,
             split,
@@ -196,7 +207,7 @@ impl CoherentCut {
     pub fn adaptive(budget: CountBudget) -> Self {
         CoherentCut {
             budget: Some((budget, 0)),
-            ..CoherentCut::new(budget.max_lights, Split::Variance)
+            ..CoherentCut::of(budget.max_lights.max(1), Split::Variance)
         }
     }
 
@@ -323,12 +334,15 @@ impl CoherentCut {
     }
 
     /// A cut that goes on from a frame's tree (kept from an earlier run, or another cut's).
-    #[must_use]
-    pub fn resume(lights: usize, split: Split, tree: CutTree) -> Self {
-        CoherentCut {
+    ///
+    /// # Errors
+    ///
+    /// A count outside 1 to [`crate::cut::MAX_LIGHTS`].
+    pub fn resume(lights: usize, split: Split, tree: CutTree) -> crate::Result<Self> {
+        Ok(CoherentCut {
             tree: Some(tree),
-            ..CoherentCut::new(lights, split)
-        }
+            ..CoherentCut::new(lights, split)?
+        })
     }
 
     /// The last frame's tree, which the next frame's cut follows.
