@@ -92,10 +92,18 @@ impl Residual {
 
 impl CutMode {
     /// The mode a run takes unless told: the coherent cut for a sequence (more than one
-    /// frame, a frame list or a warm-up), per-frame cuts for a single frame and wherever
-    /// each frame is cut on its own anyway (Lloyd refinement, key lights with a residual).
+    /// of `frames`, a frame list given, or a warm-up), per-frame cuts for a single frame and
+    /// wherever each frame is cut on its own anyway (Lloyd refinement, key lights with a
+    /// residual).
     #[must_use]
-    pub fn default_for(sequence: bool, refine: usize, residual: bool) -> CutMode {
+    pub fn default_for(
+        frames: usize,
+        listed: bool,
+        warmup: usize,
+        refine: usize,
+        residual: bool,
+    ) -> CutMode {
+        let sequence = frames > 1 || listed || warmup > 0;
         if sequence && refine == 0 && !residual {
             CutMode::Coherent
         } else {
@@ -513,11 +521,24 @@ pub fn cut_frame(
     probe: &mut Probe,
     options: &ExtractOptions,
 ) -> Result<(PixelCounts, FrameCut), NonFinitePixels> {
+    cut_filled(probe, |_, _| {}, options)
+}
+
+/// [`cut_frame`] of a frame whose rows `fill` writes first, one at a time, each then
+/// sanitised and tabled while it is in cache.
+fn cut_filled(
+    probe: &mut Probe,
+    mut fill: impl FnMut(usize, &mut [[f32; 3]]),
+    options: &ExtractOptions,
+) -> Result<(PixelCounts, FrameCut), NonFinitePixels> {
+    let (width, luminance) = (probe.width, probe.luminance);
     let (counts, cut) = WORKSPACE.with_borrow_mut(|ws| {
-        // Sanitised and tabled in one pass over the pixels, as a file's rows are.
         let mut sink = ws.sink(options.cut.split);
-        crate::probe::RowSink::begin(&mut sink, probe.width, probe.height, probe.luminance);
-        crate::probe::feed_rows(probe, 0, &mut sink);
+        crate::probe::RowSink::begin(&mut sink, width, probe.height, luminance);
+        for (y, row) in probe.rgb.chunks_exact_mut(width).enumerate() {
+            fill(y, row);
+            crate::probe::RowSink::row(&mut sink, row);
+        }
         let counts = sink.finish(options.nonfinite)?;
         Ok((
             counts,
@@ -531,9 +552,11 @@ pub fn cut_frame(
 /// stands for it in messages): `fill`
 /// writes row y (top row first) into a row of `width` pixels, and each row is sanitised
 /// and tabled while it is still in cache, so the frame costs one pass over its pixels, as
-/// a file's rows do when they are decoded. `pixels` is memory to reuse for the frame
-/// (what it holds does not matter); the frame, with it, is in the result. The cut is the
-/// one [`cut_frame`] gives the same pixels.
+/// a file's rows do when they are decoded. `pixels` is the frame's memory (resized to
+/// `width` × `height`): each row holds what `fill` leaves in it, so memory reused from an
+/// earlier frame is filled, and pixels already in place take a `fill` that writes nothing;
+/// the frame, with it, is in the result. The cut is the one [`cut_frame`] gives the same
+/// pixels.
 ///
 /// # Errors
 ///
@@ -544,29 +567,20 @@ pub fn cut_rows(
     height: usize,
     luminance: [f64; 3],
     mut pixels: Vec<[f32; 3]>,
-    mut fill: impl FnMut(usize, &mut [[f32; 3]]),
+    fill: impl FnMut(usize, &mut [[f32; 3]]),
     options: &ExtractOptions,
 ) -> Result<(LoadedFrame, FrameCut)> {
     let area = width.checked_mul(height).unwrap_or(0);
     pixels.resize(area, [0.0; 3]);
     let mut probe = Probe::new(width, height, pixels)?.with_luminance(luminance);
-    WORKSPACE.with_borrow_mut(|ws| {
-        let mut sink = ws.sink(options.cut.split);
-        crate::probe::RowSink::begin(&mut sink, width, height, luminance);
-        for (y, row) in probe.rgb_mut().chunks_exact_mut(width).enumerate() {
-            fill(y, row);
-            crate::probe::RowSink::row(&mut sink, row);
-        }
-        let counts = sink
-            .finish(options.nonfinite)
-            .map_err(|NonFinitePixels(count)| Error::NonFinite {
+    let (counts, cut) =
+        cut_filled(&mut probe, fill, options).map_err(|NonFinitePixels(count)| {
+            Error::NonFinite {
                 path: name.to_path_buf(),
                 count,
-            })?;
-        let cut = ws.cut_budgeted(&probe, &options.cut, &options.budget);
-        let cut = refined(&probe, cut, options.refine);
-        Ok((LoadedFrame { probe, counts }, cut))
-    })
+            }
+        })?;
+    Ok((LoadedFrame { probe, counts }, cut))
 }
 
 /// Checks that the options' mode and budget go together, and gives the coherent cut they
@@ -595,12 +609,22 @@ pub fn coherent_cut(options: &ExtractOptions) -> Result<Option<CoherentCut>> {
     }
 }
 
-/// Runs `work` on `threads` threads (None: rayon's global pool, one per core).
+/// The most worker threads a run starts: 4 × the cores this process may use
+/// (`available_parallelism`, which counts a container's CPU quota). More only add memory
+/// and start-up time (4096 threads took 26–37 s for 24 small frames, or failed to start),
+/// and the output is the same for any count.
+#[must_use]
+pub fn most_threads() -> usize {
+    4 * std::thread::available_parallelism().map_or(1, usize::from)
+}
+
+/// Runs `work` on `threads` threads, 1 to [`most_threads`] (None: rayon's global pool,
+/// one per core).
 fn in_pool<T: Send>(threads: Option<usize>, work: impl FnOnce() -> T + Send) -> Result<T> {
     match threads {
         None => Ok(work()),
         Some(n) => Ok(rayon::ThreadPoolBuilder::new()
-            .num_threads(n.max(1))
+            .num_threads(n.clamp(1, most_threads()))
             .build()
             .map_err(|e| Error::Settings(format!("cannot start {n} threads: {e}")))?
             .install(work)),

@@ -100,16 +100,17 @@ fn nonfinite_named(name: &str) -> PyResult<NonFinite> {
     }
 }
 
-/// Luminance weights given as three finite numbers, not all zero.
+/// Luminance weights as `--luminance-weights` takes them: finite, ≥ 0, a positive sum,
+/// scaled as the library scales them ([`probecut::colour::normalised_weights`]).
 fn weights(w: Option<[f64; 3]>) -> PyResult<Option<[f64; 3]>> {
-    match w {
-        Some(w) if !(w.iter().all(|x| x.is_finite()) && w.iter().any(|&x| x != 0.0)) => {
-            Err(settings_error(format!(
-                "luminance {w:?}: give three finite weights, not all zero (Y = w·rgb)"
-            )))
-        }
-        other => Ok(other),
-    }
+    w.map(|w| {
+        probecut::colour::normalised_weights(w).ok_or_else(|| {
+            settings_error(format!(
+                "luminance {w:?}: give three numbers ≥ 0 with a positive sum (Y = w·rgb)"
+            ))
+        })
+    })
+    .transpose()
 }
 
 /// How a frame given from Python is named in messages.
@@ -510,21 +511,21 @@ fn cut(
         lights, split, place, refine, max_error, max_lights, min_share, nonfinite, None,
     )?;
     let luminance = weights(luminance)?.unwrap_or(probecut::probe::LUMINANCE);
-    let (w, h, pixels) = array_pixels(frame)?;
-    let flat = match &pixels {
-        ArrayPixels::Flat { array, channels } => Some((
-            array
-                .as_slice()
-                .map_err(|e| InputError::new_err(format!("{ARRAY}: {e}")))?,
-            *channels,
-        )),
-        ArrayPixels::Converted(_) => None,
+    let (w, h, mut pixels) = array_pixels(frame)?;
+    // A converted frame is already the frame's memory; a float32 array's rows are copied
+    // in, then sanitised and tabled while in cache.
+    let (converted, flat) = match &mut pixels {
+        ArrayPixels::Converted(rgb) => (Some(std::mem::take(rgb)), None),
+        ArrayPixels::Flat { array, channels } => (
+            None,
+            Some((
+                array
+                    .as_slice()
+                    .map_err(|e| InputError::new_err(format!("{ARRAY}: {e}")))?,
+                *channels,
+            )),
+        ),
     };
-    let converted = match &pixels {
-        ArrayPixels::Converted(rgb) => rgb.as_slice(),
-        ArrayPixels::Flat { .. } => &[],
-    };
-    // Rows are copied from the array, then sanitised and tabled while in cache.
     let fill = |y: usize, row: &mut [[f32; 3]]| match flat {
         Some((samples, 3)) => row
             .as_flattened_mut()
@@ -534,12 +535,12 @@ fn cut(
                 *p = [s[0], s[1], s[2]];
             }
         }
-        None => row.copy_from_slice(&converted[w * y..w * (y + 1)]),
+        None => {}
     };
     let name = std::path::Path::new(ARRAY);
     let (loaded, cut) = py
         .detach(|| {
-            let memory = PIXELS.with_borrow_mut(std::mem::take);
+            let memory = converted.unwrap_or_else(|| PIXELS.with_borrow_mut(std::mem::take));
             pipeline::cut_rows(name, w, h, luminance, memory, fill, &options)
         })
         .map_err(raise)?;
@@ -876,11 +877,16 @@ fn extract(
                 ));
             }
         }
-        let sequence = sources.len() > 1 || range.is_some() || warmup > 0;
         options.mode = match coherent {
             Some(true) => CutMode::Coherent,
             Some(false) => CutMode::PerFrame,
-            None => CutMode::default_for(sequence, options.refine, false),
+            None => CutMode::default_for(
+                sources.len(),
+                range.is_some(),
+                warmup,
+                options.refine,
+                false,
+            ),
         };
         if warmup > 0 && options.mode == CutMode::PerFrame {
             notes.push("warmup has no effect on per-frame cuts (they carry no state)".into());
@@ -888,11 +894,7 @@ fn extract(
         let mut file = pipeline::extract(&sources, &options, &pipeline::quietly)?;
         file.missing = resolved.missing;
         if let Some(bound) = max_error {
-            let missed = file
-                .frames
-                .iter()
-                .filter(|f| f.error_estimate.is_some_and(|e| e > bound))
-                .count();
+            let missed = file.over_error(bound).len();
             if missed > 0 {
                 notes.push(format!(
                     "{missed} of {} frames miss max_error={bound} (at most {max_lights} \

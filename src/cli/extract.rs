@@ -96,29 +96,24 @@ pub(crate) struct ExtractArgs {
     pub(crate) radius: usize,
 }
 
-/// At most 4 × the cores this process may use (`available_parallelism`, which counts a
-/// container's CPU quota): more threads only add memory and start-up time (4096 threads
-/// took 26–37 s for 24 small frames, or failed to start), and the output is the same for
-/// any count. Says so on stderr when it caps.
+/// Says on stderr when `--threads` is above what a run starts
+/// ([`pipeline::most_threads`], which caps it).
 fn capped_threads(n: usize) -> usize {
-    let cores = std::thread::available_parallelism().map_or(1, usize::from);
-    let most = 4 * cores;
+    let most = pipeline::most_threads();
     if n > most {
-        eprintln!("probecut: --threads {n}: using {most} (4 × the {cores} cores available)");
+        eprintln!(
+            "probecut: --threads {n}: using {most} (4 × the {} cores available)",
+            most / 4
+        );
     }
-    n.min(most)
+    n
 }
 
 /// Says on stderr which frames' estimated error is above `--max-error` (they hit
 /// `--max-lights`, or have no more pixels with energy): the bound was not reached there.
 /// Each frame's `error_estimate` in the lights file holds the figure.
 fn warn_missed_bound(file: &probecut::LightsFile, bound: f64, max_lights: usize) {
-    let missed: Vec<(i64, f64)> = file
-        .frames
-        .iter()
-        .filter_map(|f| Some((f.frame, f.error_estimate?)))
-        .filter(|&(_, e)| e > bound)
-        .collect();
+    let missed = file.over_error(bound);
     let Some(&(frame, worst)) = missed.iter().max_by(|a, b| a.1.total_cmp(&b.1)) else {
         return;
     };
@@ -162,11 +157,15 @@ pub(crate) fn extract(args: ExtractArgs) -> Result<ExitCode, probecut::Error> {
     if let Some(out) = &args.out.output {
         probecut::io::check_output(out, frames.iter().chain(&warmup).map(|f| f.path.as_path()))?;
     }
-    let sequence = frames.len() > 1 || range.is_some() || args.warmup > 0;
     let coherent = args.coherent
         || (!args.independent
-            && CutMode::default_for(sequence, args.refine, args.residual.is_some())
-                == CutMode::Coherent);
+            && CutMode::default_for(
+                frames.len(),
+                range.is_some(),
+                args.warmup,
+                args.refine,
+                args.residual.is_some(),
+            ) == CutMode::Coherent);
     let residual = match args.residual {
         None => None,
         Some(ResidualArg::Sh9) => Some(pipeline::Residual::Sh9),

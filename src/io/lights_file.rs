@@ -278,6 +278,17 @@ pub struct LightsFile {
 }
 
 impl LightsFile {
+    /// The frames whose estimated error (`--max-error`'s `error_estimate`) is above
+    /// `bound`, with that error, in frame order: where the bound was not reached.
+    #[must_use]
+    pub fn over_error(&self, bound: f64) -> Vec<(i64, f64)> {
+        self.frames
+            .iter()
+            .filter_map(|f| Some((f.frame, f.error_estimate?)))
+            .filter(|&(_, e)| e > bound)
+            .collect()
+    }
+
     /// `base` with what this file records of how its frames were read: the layer, the
     /// mapping, the yaw, and the luminance weights when every frame has the same ones
     /// (otherwise `base`'s), so that source frames read with it are the frames that were
