@@ -4,7 +4,7 @@
 //! numerous, 1000 one-pixel suns on a sky bright enough to be in their halos, cut into
 //! 1024 lights. Each coherent iteration follows the tree of the frame before (the same
 //! frame: the steady state of a still shot) and, as the pipeline does, rebuilds the energy
-//! table first.
+//! table first; `coherent-first` is a first frame, which chooses its seam.
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use probecut::cut::coherent::CoherentCut;
@@ -35,6 +35,15 @@ fn coherent(c: &mut Criterion) {
             coherent.cut(&probe);
             g.bench_function(BenchmarkId::new("coherent", &label), |b| {
                 b.iter(|| coherent.cut(black_box(&probe)))
+            });
+            // A first frame (a shot's, or a farm chunk's): its cuts from every candidate
+            // seam, each judged by its diffuse error.
+            g.bench_function(BenchmarkId::new("coherent-first", &label), |b| {
+                b.iter(|| {
+                    CoherentCut::new(64, split)
+                        .expect("valid count")
+                        .cut(black_box(&probe))
+                })
             });
         }
         g.finish();

@@ -10,11 +10,12 @@
 //!
 //! (PROBE is a name such as `courtyard` or `more/park`.) After the main table it prints,
 //! for every shot, how the tracks follow the motion (whole-shot track turns against the
-//! probe's, the largest share step, hand-overs, the worst pair's excess flicker over the
-//! median pair's), and last every target the shot misses.
+//! probe's, the largest share step, hand-overs, the worst pair's error flicker over the
+//! median pair's), the rows whose excess flicker misses only by the exposure's part, and
+//! last every target the shot misses.
 //!
 //! For each split it prints the coherent cut against the per-frame cut **of the same
-//! split** (the targets of docs/stability.md): error ratio, excess-flicker ratio, diffuse
+//! split** (the targets of docs/stability.md): error ratio, excess- and error-flicker ratios, diffuse
 //! TV ratio, glossy TV against the split's rigid ideal (frame 0's per-frame lights turned
 //! with the probe) on the turn, error at the lamp's switch-on frame, and the light counts.
 mod common;
@@ -40,8 +41,9 @@ struct Following {
     /// The largest change of one track's share between two frames.
     share_step: f64,
     handovers: usize,
-    /// The worst pair's diffuse excess flicker over the median pair's (NaN when the median
-    /// pair has none: a still shot with one event).
+    /// The worst pair's diffuse flicker ([`pair_flicker`]) over the median pair's (NaN
+    /// when the median pair has none: a still shot with one event, or a drift, whose
+    /// pairs' error flicker is rounding).
     spike: f64,
 }
 
@@ -50,21 +52,57 @@ fn at_most(v: f64, limit: f64) -> bool {
     v <= limit
 }
 
-/// The pairs' diffuse excess flicker, sorted.
-fn pair_excess(m: &Measures) -> Vec<f64> {
+/// Error flicker at most this is rounding: the cut's error did not change.
+const ROUNDING: f64 = 1e-9;
+
+/// Whether a shot's exposure drifts: it is held to the error flicker, which leaves the
+/// gain out (under a gain g(t) that the cut follows, ΔL − ΔT = Δg·(L₀ − T₀): the excess
+/// flicker of any cut that exposure does not decide is the gain step times its error).
+/// Other shots are held to the excess flicker.
+fn drifts(kind: &str) -> bool {
+    kind.contains("drift")
+}
+
+/// The pairs' diffuse flicker a shot is held to ([`drifts`]), sorted.
+fn pair_flicker(m: &Measures, drift: bool) -> Vec<f64> {
     let mut pairs: Vec<f64> = m
         .pairs
         .iter()
-        .filter_map(|p| p.diffuse_excess_flicker)
+        .filter_map(|p| {
+            if drift {
+                p.diffuse_error_flicker
+            } else {
+                p.diffuse_excess_flicker
+            }
+        })
         .collect();
     pairs.sort_by(f64::total_cmp);
     pairs
 }
 
-fn following(tracked: &[probecut::measure::flicker::TrackedFrame], m: &Measures) -> Following {
-    let pairs = pair_excess(m);
+/// Error flicker per-frame → coherent (÷), "rounding" where both are.
+fn error_flicker(a: f64, b: f64) -> String {
+    if a <= ROUNDING && b <= ROUNDING {
+        "rounding".into()
+    } else {
+        format!("{a:.2e} → {b:.2e} ({:.1})", a / b)
+    }
+}
+
+/// Whether the coherent cut's error flicker `b` is at least 3× lower than the per-frame
+/// cut's `a` (or rounding).
+fn flickers_less(a: f64, b: f64) -> bool {
+    b <= ROUNDING || at_most(3.0, a / b)
+}
+
+fn following(
+    tracked: &[probecut::measure::flicker::TrackedFrame],
+    m: &Measures,
+    drift: bool,
+) -> Following {
+    let pairs = pair_flicker(m, drift);
     let spike = match (pairs.last(), pairs.get(pairs.len() / 2)) {
-        (Some(max), Some(med)) if *med > 0.0 => max / med,
+        (Some(max), Some(med)) if *med > ROUNDING => max / med,
         _ => f64::NAN,
     };
     Following {
@@ -98,7 +136,8 @@ const WARMUP: i64 = 8;
 /// Farm chunks of a shot, each cut coherently on its own after a warm-up, merged, against
 /// the whole run.
 struct Farm {
-    /// Each boundary pair's diffuse excess flicker over the whole run's median pair's.
+    /// Each boundary pair's diffuse flicker ([`pair_flicker`]) over the whole run's
+    /// median pair's.
     steps: Vec<f64>,
     /// The largest over the chunks' written frames (after the first chunk) of the
     /// energy-weighted mean angle from each chunk light to the nearest whole-run light, in
@@ -112,6 +151,7 @@ fn farm(
     split: Split,
     whole: &[Vec<Light>],
     whole_measures: &Measures,
+    kind: &str,
 ) -> Farm {
     let n = frames.len() as i64;
     let starts: Vec<i64> = (0..n)
@@ -130,15 +170,19 @@ fn farm(
         }
     }
     let m = measure(&tracked(merged.clone()), Some(exact));
-    let pairs = pair_excess(whole_measures);
+    let drift = drifts(kind);
+    let pairs = pair_flicker(whole_measures, drift);
     let median = pairs.get(pairs.len() / 2).copied().unwrap_or(f64::NAN);
     let steps = starts[1..]
         .iter()
         .map(|&b| {
-            m.pairs[b as usize - 1]
-                .diffuse_excess_flicker
-                .unwrap_or(f64::NAN)
-                / median
+            let p = &m.pairs[b as usize - 1];
+            let step = if drift {
+                p.diffuse_error_flicker
+            } else {
+                p.diffuse_excess_flicker
+            };
+            step.unwrap_or(f64::NAN) / median
         })
         .collect();
     let offset_deg = (starts[1]..n)
@@ -223,13 +267,13 @@ fn study(probe: &str, kind: &str) -> Result<Vec<Row>, String> {
                 e.pair + 1
             )
         })?;
-        let farm = shot.then(|| farm(&frames, &exact, split, &whole, &coherent_measures));
+        let farm = shot.then(|| farm(&frames, &exact, split, &whole, &coherent_measures, kind));
         rows.push(Row {
             farm,
             split,
             smoothed: measure(&smoothed, Some(&exact)),
-            per_frame_following: following(&per_frame, &per_frame_measures),
-            coherent_following: following(&coherent, &coherent_measures),
+            per_frame_following: following(&per_frame, &per_frame_measures, drifts(kind)),
+            coherent_following: following(&coherent, &coherent_measures, drifts(kind)),
             per_frame: per_frame_measures,
             coherent: coherent_measures,
             rigid,
@@ -264,15 +308,16 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         .map(|((p, k), r)| r.map(|r| (p, k, r)))
         .collect::<Result<_, _>>()?;
     println!(
-        "| probe | kind | split | error per-frame → coherent (×) | excess flicker per-frame → coherent (÷) | diffuse TV | glossy TV (rigid) | lamp-on error (×) | lights |"
+        "| probe | kind | split | error per-frame → coherent (×) | excess flicker per-frame → coherent (÷) | error flicker per-frame → coherent (÷) | diffuse TV | glossy TV (rigid) | lamp-on error (×) | lights |"
     );
-    println!("|---|---|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
     for (probe, kind, rows) in &results {
         for r in rows {
             let (a, b) = (&r.per_frame.summary, &r.coherent.summary);
             let v = |x: Option<f64>| x.unwrap_or(f64::NAN);
             let (ea, eb) = (v(a.diffuse_error), v(b.diffuse_error));
             let (fa, fb) = (v(a.diffuse_excess_flicker), v(b.diffuse_excess_flicker));
+            let (ra, rb) = (v(a.diffuse_error_flicker), v(b.diffuse_error_flicker));
             let glossy = match &r.rigid {
                 Some(rigid) => format!(
                     "{:.3} ({:.3})",
@@ -294,7 +339,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 String::new()
             };
             println!(
-                "| {probe} | {kind} | {:?} | {:.3}% → {:.3}% ({:.2}) | {:.2e} → {:.2e} ({:.1}) | {:.3} | {glossy} | {lamp} | {}–{} |",
+                "| {probe} | {kind} | {:?} | {:.3}% → {:.3}% ({:.2}) | {:.2e} → {:.2e} ({:.1}) | {} | {:.3} | {glossy} | {lamp} | {}–{} |",
                 r.split,
                 ea * 100.0,
                 eb * 100.0,
@@ -302,6 +347,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 fa,
                 fb,
                 fa / fb,
+                error_flicker(ra, rb),
                 v(b.diffuse_tv_ratio),
                 r.counts.0,
                 r.counts.1,
@@ -309,11 +355,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!();
-    println!("How the tracks follow the motion (per-frame → coherent): whole-shot tracks' turn (energy-weighted median, brightest) against the probe's, the largest share step, hand-overs, and the worst pair's excess flicker over the median pair's:");
+    println!("How the tracks follow the motion (per-frame → coherent): whole-shot tracks' turn (energy-weighted median, brightest) against the probe's, the largest share step, hand-overs, and the worst pair's flicker over the median pair's (excess flicker; error flicker under a drift):");
     println!();
     println!("| probe | kind | split | probe turn | median track | brightest track | share step | hand-overs | worst/median pair |");
     println!("|---|---|---|---|---|---|---|---|---|");
     let mut misses = Vec::new();
+    let mut floor = Vec::new();
     for (probe, kind, rows) in &results {
         let length = if motions::SHOTS.contains(&kind.as_str()) {
             motions::SHOT_FRAMES
@@ -348,12 +395,26 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             let (sa, sb) = (&r.per_frame.summary, &r.coherent.summary);
             let error = v(sb.diffuse_error) / v(sa.diffuse_error);
             let flicker = v(sa.diffuse_excess_flicker) / v(sb.diffuse_excess_flicker);
+            let (ra, rb) = (v(sa.diffuse_error_flicker), v(sb.diffuse_error_flicker));
             let mut miss = Vec::new();
             if !at_most(error, 1.10) {
                 miss.push(format!("error ×{error:.2}"));
             }
-            if !at_most(3.0, flicker) {
-                miss.push(format!("flicker ÷{flicker:.1}"));
+            if !drifts(kind) {
+                if !at_most(3.0, flicker) {
+                    miss.push(format!("flicker ÷{flicker:.1}"));
+                }
+            } else if !flickers_less(ra, rb) {
+                miss.push(format!(
+                    "flicker ÷{flicker:.1} (error flicker ÷{:.1})",
+                    ra / rb
+                ));
+            } else if !at_most(3.0, flicker) {
+                floor.push(format!(
+                    "| {probe} | {kind} | {:?} | ÷{flicker:.1} | {} |",
+                    r.split,
+                    error_flicker(ra, rb)
+                ));
             }
             if r.counts != (LIGHTS, LIGHTS) {
                 miss.push(format!("lights {}–{}", r.counts.0, r.counts.1));
@@ -382,7 +443,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!();
-    println!("Farm chunks of the combined shots (coherent cut; chunks of {CHUNK} frames, the last 12, each after {WARMUP} warm-up frames, merged): each boundary step's diffuse excess flicker over the whole run's median step, and the largest energy-weighted mean angle of a chunk's lights from the whole run's:");
+    println!("Farm chunks of the combined shots (coherent cut; chunks of {CHUNK} frames, the last 12, each after {WARMUP} warm-up frames, merged): each boundary step's diffuse flicker over the whole run's median step (excess; error flicker under a drift), and the largest energy-weighted mean angle of a chunk's lights from the whole run's:");
     println!();
     println!("| probe | kind | split | boundary steps (× median) | lights from the whole run's |");
     println!("|---|---|---|---|---|");
@@ -408,7 +469,17 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
     println!();
-    println!("Targets missed (error ≤ 1.10×, excess flicker ≥ 3× lower, exactly {LIGHTS} lights, tracks within 10% of the turn, share step ≤ 0.02 under a turn with a drift, worst pair ≤ 5× the median; farm boundary steps ≤ 2× the median step and chunk lights within 0.5° of the whole run's): {} lines for {} rows", misses.len(), 2 * results.len());
+    println!("Shots with an exposure drift whose excess flicker is less than 3× lower only by the exposure's part (their error flicker, which leaves it out, is ≥ 3× lower; under a gain g(t) that the cut follows, ΔL − ΔT = Δg·(L₀ − T₀), so the excess flicker of two such cuts is in the ratio of their errors): {} rows", floor.len());
+    println!();
+    println!(
+        "| probe | kind | split | excess flicker (÷) | error flicker per-frame → coherent (÷) |"
+    );
+    println!("|---|---|---|---|---|");
+    for f in &floor {
+        println!("{f}");
+    }
+    println!();
+    println!("Targets missed (error ≤ 1.10×, excess flicker ≥ 3× lower (the error flicker under a drift), exactly {LIGHTS} lights, tracks within 10% of the turn, share step ≤ 0.02 under a turn with a drift, worst pair ≤ 5× the median pair; farm boundary steps ≤ 2× the median step and chunk lights within 0.5° of the whole run's): {} lines for {} rows", misses.len(), 2 * results.len());
     println!();
     println!("| probe | kind | split | missed |");
     println!("|---|---|---|---|");

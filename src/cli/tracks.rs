@@ -97,7 +97,7 @@ pub(crate) fn report(args: ReportArgs) -> Result<ExitCode, probecut::Error> {
         measures,
         probecut::report::timelines(&tracked),
     );
-    report.verdict = args.limits.findings(&args.tracks, &report.summary)?;
+    report.verdict = args.limits.findings(&args.tracks, &report)?;
     if to_stdout {
         let mut out = std::io::stdout().lock();
         report
@@ -233,6 +233,11 @@ pub(crate) struct LimitArgs {
     /// Largest allowed glossy excess flicker (needs a report made with --frames)
     #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
     pub(crate) max_glossy_excess: Option<f64>,
+    /// Largest allowed diffuse error flicker: how much the error changes between frames,
+    /// each relative to its own brightness, so an exposure drift adds nothing (needs a
+    /// report made with --frames)
+    #[arg(long, allow_negative_numbers = true, value_parser = non_negative)]
+    pub(crate) max_error_flicker: Option<f64>,
     /// Most energy hand-overs allowed (a track losing over half its share to a neighbour
     /// in one frame pair), e.g. 0
     #[arg(long)]
@@ -249,7 +254,7 @@ impl LimitArgs {
     fn findings(
         &self,
         path: &std::path::Path,
-        now: &probecut::measure::flicker::Summary,
+        now: &Report,
     ) -> Result<Option<Vec<check::Finding>>, probecut::Error> {
         let tolerance = parse_fraction("--tolerance", &self.tolerance)?;
         let limits: Vec<(&'static str, f64)> = [
@@ -260,6 +265,7 @@ impl LimitArgs {
             ("glossy_tv_ratio", self.max_glossy_tv),
             ("diffuse_excess_flicker", self.max_diffuse_excess),
             ("glossy_excess_flicker", self.max_glossy_excess),
+            ("diffuse_error_flicker", self.max_error_flicker),
             ("handovers", self.max_handovers.map(f64::from)),
             ("share_step", self.max_share_step),
         ]
@@ -272,27 +278,39 @@ impl LimitArgs {
         let mut found = Vec::new();
         if let Some(b) = &self.baseline {
             let baseline = Report::load(b)?;
-            found.extend(check::against_baseline(&baseline.summary, now, tolerance));
+            check::same_measures(&baseline.settings, &now.settings).map_err(|message| {
+                probecut::Error::Input {
+                    path: b.clone(),
+                    message,
+                }
+            })?;
+            found.extend(check::against_baseline(
+                &baseline.summary,
+                &now.summary,
+                tolerance,
+            ));
         }
-        found.extend(check::against_limits(now, &limits).map_err(|name| {
-            probecut::Error::Input {
-                path: path.to_path_buf(),
-                message: if matches!(name, "handovers" | "share_step") {
-                    format!("has no {name} (it was made by an older probecut: make it again)")
-                } else {
-                    format!(
+        found.extend(
+            check::against_limits(&now.summary, &limits).map_err(|name| {
+                probecut::Error::Input {
+                    path: path.to_path_buf(),
+                    message: if matches!(name, "handovers" | "share_step") {
+                        format!("has no {name} (it was made by an older probecut: make it again)")
+                    } else {
+                        format!(
                         "has no {name} (make the report with --frames for the exact comparisons)"
                     )
-                },
-            }
-        })?);
+                    },
+                }
+            })?,
+        );
         Ok(Some(found))
     }
 }
 
 pub(crate) fn check_reports(args: CheckArgs) -> Result<ExitCode, probecut::Error> {
     let now = Report::load(&args.report)?;
-    let Some(found) = args.limits.findings(&args.report, &now.summary)? else {
+    let Some(found) = args.limits.findings(&args.report, &now)? else {
         return Err(probecut::Error::Settings(
             "check needs --baseline or at least one --max-… limit".into(),
         ));

@@ -457,6 +457,7 @@ pub fn greedy_regions(
     rule: Rule,
     n: usize,
     previous: Option<&GreedyTree>,
+    first_turn: f64,
     taken: &[Taken],
 ) -> (Vec<FracRegion>, GreedyTree) {
     let (width, height) = (t.width(), t.height());
@@ -466,6 +467,7 @@ pub fn greedy_regions(
         t,
         previous.map(|p| (p.seam, p.harmonics.as_slice())),
         &harmonics,
+        first_turn,
     );
     debug_assert!(
         taken
@@ -787,11 +789,11 @@ mod tests {
         let m = m.over(t);
         for rule in [Rule::Median, Rule::Variance(&m)] {
             for n in [1, 5, 16, 33] {
-                let (regions, tree) = greedy_regions(&t, rule, n, None, &[]);
+                let (regions, tree) = greedy_regions(&t, rule, n, None, 0.0, &[]);
                 assert_eq!(regions.len(), n);
                 let area: f64 = regions.iter().map(|r| (r.x1 - r.x0) * (r.y1 - r.y0)).sum();
                 assert!((area / (96.0 * 48.0) - 1.0).abs() < 1e-12, "{area}");
-                let (again, tree2) = greedy_regions(&t, rule, n, Some(&tree), &[]);
+                let (again, tree2) = greedy_regions(&t, rule, n, Some(&tree), 0.0, &[]);
                 assert_eq!(again, regions);
                 assert_eq!(tree2, tree);
             }
@@ -818,9 +820,9 @@ mod tests {
         }
         let n = 16;
         let t0 = EnergyTable::new(&dark);
-        let (before, tree) = greedy_regions(&t0.over(&dark), Rule::Median, n, None, &[]);
+        let (before, tree) = greedy_regions(&t0.over(&dark), Rule::Median, n, None, 0.0, &[]);
         let t1 = EnergyTable::new(&lit);
-        let (after, _) = greedy_regions(&t1.over(&lit), Rule::Median, n, Some(&tree), &[]);
+        let (after, _) = greedy_regions(&t1.over(&lit), Rule::Median, n, Some(&tree), 0.0, &[]);
         assert_eq!(after.len(), n);
         // Past the seam, columns run on beyond W.
         let on_lamp = |r: &FracRegion| {

@@ -8,10 +8,16 @@
 //!   percentile of θ; max: the largest θ.
 //! - energy flicker: Σ w·|ln(E_b/E_a)| / Σ w over moves.
 //! - churn: tracks ended + tracks begun between two frames.
-//! - diffuse flicker: mean over the 64 Fibonacci normals n of |E_b(n) − E_a(n)|, divided by
-//!   the mean over n of (E_a(n) + E_b(n))/2, with E(n) the diffuse irradiance of the lights
-//!   (luminance). glossy flicker: the same for a normalised Phong lobe of exponent 32 with
-//!   axis n.
+//! - diffuse flicker: mean over the 1024 Fibonacci normals n of |E_b(n) − E_a(n)|, divided
+//!   by the mean over n of (E_a(n) + E_b(n))/2, with E(n) the diffuse irradiance of the
+//!   lights (luminance). glossy flicker: the same for a normalised Phong lobe of exponent 32
+//!   on 64 Fibonacci axes.
+//!
+//! The diffuse measures take 1024 normals because their own noise must be far below what
+//! they judge: on 64 normals the error of one light set turned with its probe (the same
+//! lights, the normals meeting them elsewhere) ranged ±10% over eight turns, on 1024
+//! ±0.5% (docs/stability.md). An exact diffuse value costs O(1) per row and normal; an
+//! exact glossy one a pass over the row's pixels, so the glossy lobe keeps 64 axes.
 //!
 //! With the source frames, T(n) is the exact value (every pixel integrated), ΔL and ΔT the
 //! frame-to-frame changes of the lights' and the exact values:
@@ -19,6 +25,12 @@
 //!   vary more than the lighting, below 1 they hide real change); null when Σ|ΔT| = 0.
 //! - excess flicker: √(mean (ΔL − ΔT)²) over pairs and normals, divided by the mean of T
 //!   over frames and normals: the flicker the sampling added.
+//! - error flicker: √(mean (Δe)²) over pairs and normals of the error field
+//!   e(n) = (L(n) − T(n)) / mean_n T, each frame's error relative to its own mean: how much
+//!   the sampling's error changes. Under a constant exposure it is the excess flicker;
+//!   under a gain g(t) that the cut follows (lights × g), ΔL − ΔT = Δg·(L₀ − T₀) is the
+//!   gain step times the error, which the excess flicker counts and the error flicker does
+//!   not (e is the same in every frame).
 //! - error: per frame √(mean_n (L − T)²) / mean_n T; the summary is the mean over frames.
 
 use crate::measure::irradiance::{lights_lobe, luminance3, Lobe, GLOSSY_EXPONENT};
@@ -28,13 +40,22 @@ use glam::DVec3;
 use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
-/// Number of fixed Fibonacci normals the flicker measures use.
-pub const MEASURE_NORMALS: usize = 64;
+/// Number of fixed Fibonacci normals the diffuse measures use.
+pub const MEASURE_NORMALS: usize = 1024;
 
-/// The normals (and glossy lobe axes) of every measure.
+/// Number of fixed Fibonacci axes of the glossy lobe's measures.
+pub const GLOSSY_AXES: usize = 64;
+
+/// The normals of the diffuse measures.
 #[must_use]
 pub fn measure_normals() -> Vec<DVec3> {
     fibonacci_sphere(MEASURE_NORMALS)
+}
+
+/// The axes of the glossy measures.
+#[must_use]
+pub fn glossy_axes() -> Vec<DVec3> {
+    fibonacci_sphere(GLOSSY_AXES)
 }
 
 /// The exact diffuse and glossy values of a frame on [`measure_normals`].
@@ -48,10 +69,10 @@ impl ExactFrame {
     /// Integrates every pixel of a (sanitised) frame.
     #[must_use]
     pub fn of(probe: &crate::probe::Probe) -> Self {
-        let n = measure_normals();
+        use crate::measure::irradiance::exact_lobe;
         ExactFrame {
-            diffuse: crate::measure::irradiance::exact_lobe(probe, &n, Lobe::Diffuse),
-            glossy: crate::measure::irradiance::exact_lobe(probe, &n, Lobe::Phong(GLOSSY_EXPONENT)),
+            diffuse: exact_lobe(probe, &measure_normals(), Lobe::Diffuse),
+            glossy: exact_lobe(probe, &glossy_axes(), Lobe::Phong(GLOSSY_EXPONENT)),
         }
     }
 }
@@ -74,6 +95,9 @@ pub struct PairMeasures {
     /// the run's mean T (so pairs compare with each other and with the summary).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub diffuse_excess_flicker: Option<f64>,
+    /// With exact values: this pair's diffuse error flicker, √(mean_n (Δe)²).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_error_flicker: Option<f64>,
 }
 
 /// Measures of one frame.
@@ -102,6 +126,10 @@ pub struct Summary {
     pub glossy_tv_ratio: Option<f64>,
     pub diffuse_excess_flicker: Option<f64>,
     pub glossy_excess_flicker: Option<f64>,
+    /// The diffuse error flicker (see the module's definitions); absent in reports made
+    /// before it was measured.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub diffuse_error_flicker: Option<f64>,
     pub diffuse_error: Option<f64>,
     pub glossy_error: Option<f64>,
     /// Energy hand-overs between tracks ([`crate::measure::tracks::handovers`], within the
@@ -167,25 +195,40 @@ fn relative_change(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
     }
 }
 
-/// Accumulates Σ|ΔL|, Σ|ΔT|, Σ(ΔL − ΔT)² and the count, for one lobe.
+/// Accumulates Σ|ΔL|, Σ|ΔT|, Σ(ΔL − ΔT)², Σ(Δe)² and the count, for one lobe.
 #[derive(Default)]
 struct Against {
     tv_lights: f64,
     tv_true: f64,
     excess_sq: f64,
+    error_sq: f64,
     count: usize,
+}
+
+/// The mean over normals of a lobe quantity's luminance.
+fn mean_luminance(v: &[[f64; 3]]) -> f64 {
+    v.iter().map(luminance3).sum::<f64>() / v.len().max(1) as f64
 }
 
 impl Against {
     fn add(&mut self, la: &[[f64; 3]], lb: &[[f64; 3]], ta: &[[f64; 3]], tb: &[[f64; 3]]) {
+        let (ma, mb) = (mean_luminance(ta), mean_luminance(tb));
         for i in 0..la.len() {
-            let dl = luminance3(&lb[i]) - luminance3(&la[i]);
-            let dt = luminance3(&tb[i]) - luminance3(&ta[i]);
+            let (l0, l1) = (luminance3(&la[i]), luminance3(&lb[i]));
+            let (t0, t1) = (luminance3(&ta[i]), luminance3(&tb[i]));
+            let (dl, dt) = (l1 - l0, t1 - t0);
             self.tv_lights += dl.abs();
             self.tv_true += dt.abs();
             self.excess_sq += (dl - dt) * (dl - dt);
+            if ma > 0.0 && mb > 0.0 {
+                let de = (l1 - t1) / mb - (l0 - t0) / ma;
+                self.error_sq += de * de;
+            }
             self.count += 1;
         }
+    }
+    fn error_flicker(&self) -> Option<f64> {
+        (self.count > 0).then(|| (self.error_sq / self.count as f64).sqrt())
     }
     fn tv_ratio(&self) -> Option<f64> {
         (self.tv_true > 0.0).then(|| self.tv_lights / self.tv_true)
@@ -198,7 +241,7 @@ impl Against {
 
 /// RMS of (L − T) over normals relative to the mean of T.
 fn frame_error(l: &[[f64; 3]], t: &[[f64; 3]]) -> f64 {
-    let mean = t.iter().map(luminance3).sum::<f64>() / t.len().max(1) as f64;
+    let mean = mean_luminance(t);
     if mean <= 0.0 {
         return 0.0;
     }
@@ -218,9 +261,10 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
         .iter()
         .map(|f| lights_lobe(&f.lights, &normals, Lobe::Diffuse))
         .collect();
+    let axes = glossy_axes();
     let glossy: Vec<Vec<[f64; 3]>> = frames
         .iter()
-        .map(|f| lights_lobe(&f.lights, &normals, Lobe::Phong(GLOSSY_EXPONENT)))
+        .map(|f| lights_lobe(&f.lights, &axes, Lobe::Phong(GLOSSY_EXPONENT)))
         .collect();
     let exact = exact.filter(|e| e.len() == frames.len());
 
@@ -260,6 +304,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             diffuse_flicker: relative_change(&diffuse[f - 1], &diffuse[f]),
             glossy_flicker: relative_change(&glossy[f - 1], &glossy[f]),
             diffuse_excess_flicker: None,
+            diffuse_error_flicker: None,
         });
         moves.extend(pair_moves);
     }
@@ -287,19 +332,11 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
             );
             g_against.add(&glossy[f - 1], &glossy[f], &e[f - 1].glossy, &e[f].glossy);
         }
-        let count = (frames.len() * MEASURE_NORMALS).max(1) as f64;
-        d_mean = Some(
-            e.iter()
-                .flat_map(|x| x.diffuse.iter().map(luminance3))
-                .sum::<f64>()
-                / count,
-        );
-        g_mean = Some(
-            e.iter()
-                .flat_map(|x| x.glossy.iter().map(luminance3))
-                .sum::<f64>()
-                / count,
-        );
+        let over_frames = |lobe: fn(&ExactFrame) -> &[[f64; 3]]| {
+            e.iter().map(|x| mean_luminance(lobe(x))).sum::<f64>() / frames.len().max(1) as f64
+        };
+        d_mean = Some(over_frames(|x| &x.diffuse));
+        g_mean = Some(over_frames(|x| &x.glossy));
         for (f, pair) in (1..frames.len()).zip(pairs.iter_mut()) {
             let mut one = Against::default();
             one.add(
@@ -309,6 +346,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
                 &e[f].diffuse,
             );
             pair.diffuse_excess_flicker = d_mean.and_then(|m| one.excess(m));
+            pair.diffuse_error_flicker = one.error_flicker();
         }
     }
     let mean_of = |v: Vec<f64>| {
@@ -337,6 +375,7 @@ pub fn measure(frames: &[TrackedFrame], exact: Option<&[ExactFrame]>) -> Measure
         glossy_tv_ratio: exact.and(g_against.tv_ratio()),
         diffuse_excess_flicker: d_mean.and_then(|m| d_against.excess(m)),
         glossy_excess_flicker: g_mean.and_then(|m| g_against.excess(m)),
+        diffuse_error_flicker: exact.and(d_against.error_flicker()),
         diffuse_error: errors(|f| f.diffuse_error),
         glossy_error: errors(|f| f.glossy_error),
         handovers: Some(handovers.len()),
@@ -367,12 +406,13 @@ pub fn definitions() -> Vec<(&'static str, &'static str)> {
         ("jitter_max_deg", "largest theta over moves"),
         ("energy_flicker", "sum(w * |ln(E_b / E_a)|) / sum(w) over moves"),
         ("churn", "tracks ended + tracks begun per frame pair, mean over pairs"),
-        ("diffuse_flicker", "per pair: mean over 64 Fibonacci normals of |E_b(n) - E_a(n)| / mean over n of (E_a(n) + E_b(n))/2, E = diffuse irradiance of the lights (luminance); mean over pairs"),
-        ("glossy_flicker", "as diffuse_flicker for a normalised Phong lobe (exponent 32) with axis n"),
+        ("diffuse_flicker", "per pair: mean over 1024 Fibonacci normals of |E_b(n) - E_a(n)| / mean over n of (E_a(n) + E_b(n))/2, E = diffuse irradiance of the lights (luminance); mean over pairs"),
+        ("glossy_flicker", "as diffuse_flicker for a normalised Phong lobe (exponent 32) on 64 Fibonacci axes"),
         ("diffuse_tv_ratio", "sum |dL| / sum |dT| over frame pairs and normals; L from the lights, T exact (every pixel); 1 is ideal; null if sum |dT| = 0 or without source frames"),
         ("glossy_tv_ratio", "as diffuse_tv_ratio for the glossy lobe"),
         ("diffuse_excess_flicker", "sqrt(mean (dL - dT)^2) over frame pairs and normals / mean T over frames and normals: the flicker the sampling added"),
         ("glossy_excess_flicker", "as diffuse_excess_flicker for the glossy lobe"),
+        ("diffuse_error_flicker", "sqrt(mean (de)^2) over frame pairs and normals, e = (L - T) / mean_n T of each frame: how much the sampling's error changes; a global exposure change the lights follow adds nothing to it, where it adds the gain step times the error to diffuse_excess_flicker"),
         ("diffuse_error", "per frame sqrt(mean_n (L - T)^2) / mean_n T; mean over frames"),
         ("glossy_error", "as diffuse_error for the glossy lobe"),
     ];

@@ -33,11 +33,39 @@ pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
         ("glossy_tv_ratio", s.glossy_tv_ratio, true),
         ("diffuse_excess_flicker", s.diffuse_excess_flicker, false),
         ("glossy_excess_flicker", s.glossy_excess_flicker, false),
+        ("diffuse_error_flicker", s.diffuse_error_flicker, false),
         ("diffuse_error", s.diffuse_error, false),
         ("glossy_error", s.glossy_error, false),
         ("handovers", s.handovers.map(|h| h as f64), false),
         ("share_step", s.share_step, false),
     ]
+}
+
+/// Whether a baseline's measures are this report's: the same normals and glossy axes (a
+/// measure on other normals is another estimate, whose differences would be read as a
+/// regression). Err says how they differ.
+///
+/// # Errors
+///
+/// The message naming both reports' normals and axes.
+pub fn same_measures(
+    baseline: &super::ReportSettings,
+    now: &super::ReportSettings,
+) -> Result<(), String> {
+    let shape = |s: &super::ReportSettings| (s.normals, s.glossy_axes, s.glossy_exponent);
+    if shape(baseline) == shape(now) {
+        return Ok(());
+    }
+    Err(format!(
+        "was measured on {} normals and {} glossy axes (exponent {}), this report on {} and {} \
+         (exponent {}): make the baseline again with this probecut",
+        baseline.normals,
+        baseline.glossy_axes,
+        baseline.glossy_exponent,
+        now.normals,
+        now.glossy_axes,
+        now.glossy_exponent
+    ))
 }
 
 /// The distance from 1 a total-variation ratio may always reach against a baseline: a
@@ -125,6 +153,7 @@ mod tests {
             glossy_tv_ratio: None,
             diffuse_excess_flicker: None,
             glossy_excess_flicker: None,
+            diffuse_error_flicker: None,
             diffuse_error: None,
             glossy_error: None,
             handovers: None,

@@ -442,7 +442,7 @@ td.n{{text-align:right;font-variant-numeric:tabular-nums}}figure{{margin:12px 0}
 .verdict.pass{{border-color:#2a7d2a;background:#eef8ee}}.verdict.fail{{border-color:#b22;background:#fbeeee}}
 tr.fail td{{color:#b22;font-weight:bold}}</style></head>
 <body><h1>probecut stability report</h1>
-<p>Tracks: <code>{}</code> · {} lights requested · {} frames · {} frame pairs · {} normals · glossy Phong exponent {}{}</p>
+<p>Tracks: <code>{}</code> · {} lights requested · {} frames · {} frame pairs · {} diffuse normals · {} glossy axes, Phong exponent {}{}</p>
 {}<h2>Summary</h2><table><tr><th>measure</th><th>value</th><th>definition</th></tr>
 "#,
         esc(&r.settings.tracks),
@@ -459,6 +459,7 @@ tr.fail td{{color:#b22;font-weight:bold}}</style></head>
         s.frames,
         s.pairs,
         r.settings.normals,
+        r.settings.glossy_axes,
         r.settings.glossy_exponent,
         if r.settings.exact {
             " · compared with exact integration of every frame"

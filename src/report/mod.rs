@@ -7,7 +7,7 @@ pub(crate) mod html;
 
 use crate::error::{Error, Result};
 use crate::measure::flicker::{
-    definitions, FrameMeasures, Measures, PairMeasures, Summary, MEASURE_NORMALS,
+    definitions, FrameMeasures, Measures, PairMeasures, Summary, GLOSSY_AXES, MEASURE_NORMALS,
 };
 use crate::measure::irradiance::GLOSSY_EXPONENT;
 use serde::{Deserialize, Serialize};
@@ -24,7 +24,11 @@ pub struct ReportSettings {
     pub tracks: String,
     /// Lights requested per frame when they were cut.
     pub lights: usize,
+    /// Normals of the diffuse measures.
     pub normals: usize,
+    /// Axes of the glossy measures (reports before 1024 diffuse normals used 64 for both).
+    #[serde(default = "old_glossy_axes")]
+    pub glossy_axes: usize,
     pub glossy_exponent: i32,
     /// Whether the source frames were integrated (exact comparisons present).
     pub exact: bool,
@@ -36,6 +40,12 @@ pub struct ReportSettings {
     /// Frames cut before the first and not written (`--warmup`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub warmup: Option<usize>,
+}
+
+/// The glossy axes of a report that does not say: it used its `normals` for both lobes,
+/// 64.
+fn old_glossy_axes() -> usize {
+    64
 }
 
 /// A whole report.json.
@@ -123,6 +133,7 @@ impl Report {
                 tracks: tracks.into(),
                 lights: cut.lights,
                 normals: MEASURE_NORMALS,
+                glossy_axes: GLOSSY_AXES,
                 glossy_exponent: GLOSSY_EXPONENT,
                 exact,
                 cut: if cut.coherent {

@@ -238,13 +238,17 @@ impl CoherentCut {
         if let Some((budget, count)) = self.budget {
             return self.cut_adaptive(probe, budget, count);
         }
-        let (cut, tree) = cut_tabled(
-            &mut self.workspace,
-            probe,
-            self.lights,
-            self.split,
-            self.tree.as_ref(),
-        );
+        let (cut, tree) = match self.tree.as_ref() {
+            Some(previous) => cut_tabled(
+                &mut self.workspace,
+                probe,
+                self.lights,
+                self.split,
+                Some(previous),
+                0.0,
+            ),
+            None => first_cut(&mut self.workspace, probe, self.lights, self.split),
+        };
         if cut.lights.is_empty() {
             return cut;
         }
@@ -274,7 +278,7 @@ impl CoherentCut {
         let max = budget.max_lights.max(1);
         let last_merge = &self.last_merge;
         let attempt = |n: usize, from: Option<&CutTree>| {
-            let (lights, tree) = coherent_lights(probe, table, moments, n, from, &[]);
+            let (lights, tree) = coherent_lights(probe, table, moments, n, from, 0.0, &[]);
             let cut = lights.len();
             let (lights, merges) = merged(lights, min_share, last_merge, probe);
             Attempt {
@@ -291,7 +295,7 @@ impl CoherentCut {
                 let (lights, _) = super::adaptive::smallest_count(
                     target,
                     max,
-                    |n| coherent_lights(probe, table, moments, n, None, &[]).0,
+                    |n| coherent_lights(probe, table, moments, n, None, 0.0, &[]).0,
                     |l| reference.error(&merged(l.to_vec(), min_share, last_merge, probe).0),
                 );
                 attempt(lights.len().max(1), None)
@@ -367,6 +371,7 @@ fn cut_tabled(
     lights: usize,
     split: Split,
     previous: Option<&CutTree>,
+    first_turn: f64,
 ) -> (FrameCut, CutTree) {
     let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.over(probe).count_all());
     let frame_cut = |lights| FrameCut {
@@ -391,14 +396,72 @@ fn cut_tabled(
         return (frame_cut(Vec::new()), CutTree::default());
     };
     let moments = ws.moments_for(split);
-    let (mut out, mut tree) = cut_around(probe, table, moments, lights, previous, &sources);
+    let (mut out, mut tree) = cut_around(
+        probe, table, moments, lights, previous, first_turn, &sources,
+    );
     // Sources that hold most of a tiny frame can leave the rest fewer pixels than lights:
     // such a frame is cut without them, so that it still has min(N, pixels with energy).
     let want = (energetic_pixels as usize).min(lights);
     if out.len() < want && sources.slots() > 0 {
-        (out, tree) = cut_around(probe, table, moments, lights, previous, &Sources::default());
+        (out, tree) = cut_around(
+            probe,
+            table,
+            moments,
+            lights,
+            previous,
+            first_turn,
+            &Sources::default(),
+        );
     }
     (frame_cut(out), tree)
+}
+
+/// Seams a first frame is cut from, a 1/`SEAM_CANDIDATES` turn apart from its content's
+/// ([`content_seam`]): where a cut's root begins decides its whole tree, and over these the
+/// error of one probe's 64 lights ranged ±10-15% about the per-frame cut's, whose seam
+/// is the frame's edge (docs/stability.md). The first frame keeps the one whose lights
+/// have the least diffuse error; the tree then follows the lighting from there.
+pub(crate) const SEAM_CANDIDATES: usize = 16;
+
+/// Normals a first frame's seams are judged on.
+const SEAM_NORMALS: usize = 1024;
+
+/// A first frame's cut: of the cuts from the [`SEAM_CANDIDATES`] seams, the one whose
+/// lights have the least diffuse error against the frame's exact irradiance (every pixel
+/// integrated) on `SEAM_NORMALS` Fibonacci normals turned with the content's seam, so that
+/// a turned frame chooses the turned seam, and a frame × a gain the same one; the first
+/// seam on ties (relative differences within [`super::greedy::TIE`]).
+fn first_cut(
+    ws: &mut Workspace,
+    probe: &Probe,
+    lights: usize,
+    split: Split,
+) -> (FrameCut, CutTree) {
+    use crate::measure::irradiance::{exact_lobe, lights_lobe, relative_errors, Lobe};
+    let first = cut_tabled(ws, probe, lights, split, None, 0.0);
+    if first.0.lights.is_empty() || probe.width == 0 {
+        return first;
+    }
+    // Longitude falls as the column grows: a frame turned by s columns has its content at
+    // λ − 2πs/W, and the normals turn with it.
+    let turn = -2.0 * PI * first.1.seam / probe.width as f64;
+    let (sin, cos) = turn.sin_cos();
+    let normals: Vec<DVec3> = sphere::fibonacci_sphere(SEAM_NORMALS)
+        .into_iter()
+        .map(|n| DVec3::new(n.x * cos + n.z * sin, n.y, n.z * cos - n.x * sin))
+        .collect();
+    let exact = exact_lobe(probe, &normals, Lobe::Diffuse);
+    let error = |l: &[Light]| relative_errors(&lights_lobe(l, &normals, Lobe::Diffuse), &exact).0;
+    let mut best = (error(&first.0.lights), first);
+    for k in 1..SEAM_CANDIDATES {
+        let turn = k as f64 / SEAM_CANDIDATES as f64;
+        let cut = cut_tabled(ws, probe, lights, split, None, turn);
+        let e = error(&cut.0.lights);
+        if e < best.0 * (1.0 - super::greedy::TIE) {
+            best = (e, cut);
+        }
+    }
+    best.1
 }
 
 /// The lights of a frame with `sources` cut out: each source's own lights
@@ -411,6 +474,7 @@ fn cut_around(
     moments: Option<&variance::MomentTable>,
     lights: usize,
     previous: Option<&CutTree>,
+    first_turn: f64,
     sources: &Sources,
 ) -> (Vec<Light>, CutTree) {
     let (w, h) = (probe.width, probe.height);
@@ -433,6 +497,7 @@ fn cut_around(
         moments,
         lights - sources.slots(),
         previous,
+        first_turn,
         &taken,
     );
     tree.sources = sources.list.iter().map(|s| (s.centre, s.lights)).collect();
@@ -474,6 +539,7 @@ fn coherent_lights(
     moments: Option<&variance::MomentTable>,
     lights: usize,
     previous: Option<&CutTree>,
+    first_turn: f64,
     taken: &[super::greedy::Taken],
 ) -> (Vec<Light>, CutTree) {
     let table = table.over(probe);
@@ -488,6 +554,7 @@ fn coherent_lights(
         rule,
         lights,
         previous.and_then(|p| p.greedy.as_ref()),
+        first_turn,
         taken,
     );
     let tree = CutTree {

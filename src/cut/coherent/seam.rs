@@ -233,16 +233,20 @@ pub(super) fn content_seam(harmonics: &[Harmonics], width: usize) -> f64 {
 /// The cut's seam and root region for a frame with these `harmonics`: the seam turns with
 /// the lighting (see [`azimuth_shift`]) from the previous frame's (seam, harmonics), so
 /// that a turning probe is cut the same way each frame instead of having its content cross
-/// a fixed seam. A first frame's comes from its content ([`content_seam`]).
+/// a fixed seam. A first frame's is `first_turn` of a turn past its content's
+/// ([`content_seam`]; see [`super::SEAM_CANDIDATES`]).
 pub(crate) fn turned_root(
     t: &Energy,
     previous: Option<(f64, &[Harmonics])>,
     harmonics: &[Harmonics],
+    first_turn: f64,
 ) -> (f64, FracRegion) {
     let width = t.width();
     let seam = match previous.filter(|_| width > 0) {
         Some((seam, h)) => (seam + azimuth_shift(h, harmonics, width)).rem_euclid(width as f64),
-        None if width > 0 => content_seam(harmonics, width),
+        None if width > 0 => {
+            (content_seam(harmonics, width) + first_turn * width as f64).rem_euclid(width as f64)
+        }
         None => 0.0,
     };
     let seam = if seam < width as f64 { seam } else { 0.0 };
