@@ -245,7 +245,6 @@ impl CoherentCut {
                 self.lights,
                 self.split,
                 Some(previous),
-                0.0,
             ),
             None => first_cut(&mut self.workspace, probe, self.lights, self.split),
         };
@@ -371,37 +370,62 @@ fn cut_tabled(
     lights: usize,
     split: Split,
     previous: Option<&CutTree>,
-    first_turn: f64,
 ) -> (FrameCut, CutTree) {
+    let found = frame_sources(ws, probe, lights, split, previous);
+    cut_with(ws, probe, lights, split, previous, 0.0, &found)
+}
+
+/// What a frame's cut starts from: its pixels with energy, and the compact sources the
+/// median rule cuts out (none for the variance rule, or for a frame without energy); the
+/// workspace's tables for `split` are built.
+fn frame_sources(
+    ws: &mut Workspace,
+    probe: &Probe,
+    lights: usize,
+    split: Split,
+    previous: Option<&CutTree>,
+) -> (u64, Sources) {
     let energetic_pixels = ws.table.as_ref().map_or(0, |t| t.over(probe).count_all());
-    let frame_cut = |lights| FrameCut {
-        lights,
-        energetic_pixels,
-        error_estimate: None,
-    };
     let sources = match ws.table.as_ref().filter(|_| energetic_pixels > 0) {
-        None => return (frame_cut(Vec::new()), CutTree::default()),
         // The kept greedy variance tree isolates a compact sun by itself (a point has no
         // spread); cutting sources out of it measured worse on every study sequence.
-        Some(_) if split == Split::Variance => Sources::default(),
-        Some(table) => sources(
+        Some(table) if split == Split::Median => sources(
             probe,
             &table.over(probe),
             lights,
             previous.map_or(&[][..], |p| &p.sources[..]),
         ),
+        _ => Sources::default(),
     };
     ws.prepare(probe, split);
-    let Some(table) = ws.table.as_ref() else {
+    (energetic_pixels, sources)
+}
+
+/// [`cut_tabled`] once [`frame_sources`] has found (energetic pixels, sources), for a
+/// first frame's seam `first_turn` of a turn past its content's.
+fn cut_with(
+    ws: &Workspace,
+    probe: &Probe,
+    lights: usize,
+    split: Split,
+    previous: Option<&CutTree>,
+    first_turn: f64,
+    (energetic_pixels, sources): &(u64, Sources),
+) -> (FrameCut, CutTree) {
+    let frame_cut = |lights| FrameCut {
+        lights,
+        energetic_pixels: *energetic_pixels,
+        error_estimate: None,
+    };
+    let Some(table) = ws.table.as_ref().filter(|_| *energetic_pixels > 0) else {
         return (frame_cut(Vec::new()), CutTree::default());
     };
     let moments = ws.moments_for(split);
-    let (mut out, mut tree) = cut_around(
-        probe, table, moments, lights, previous, first_turn, &sources,
-    );
+    let (mut out, mut tree) =
+        cut_around(probe, table, moments, lights, previous, first_turn, sources);
     // Sources that hold most of a tiny frame can leave the rest fewer pixels than lights:
     // such a frame is cut without them, so that it still has min(N, pixels with energy).
-    let want = (energetic_pixels as usize).min(lights);
+    let want = (*energetic_pixels as usize).min(lights);
     if out.len() < want && sources.slots() > 0 {
         (out, tree) = cut_around(
             probe,
@@ -438,7 +462,9 @@ fn first_cut(
     split: Split,
 ) -> (FrameCut, CutTree) {
     use crate::measure::irradiance::{exact_lobe, lights_lobe, relative_errors, Lobe};
-    let first = cut_tabled(ws, probe, lights, split, None, 0.0);
+    let found = frame_sources(ws, probe, lights, split, None);
+    let ws = &*ws;
+    let first = cut_with(ws, probe, lights, split, None, 0.0, &found);
     if first.0.lights.is_empty() || probe.width == 0 {
         return first;
     }
@@ -455,7 +481,7 @@ fn first_cut(
     let mut best = (error(&first.0.lights), first);
     for k in 1..SEAM_CANDIDATES {
         let turn = k as f64 / SEAM_CANDIDATES as f64;
-        let cut = cut_tabled(ws, probe, lights, split, None, turn);
+        let cut = cut_with(ws, probe, lights, split, None, turn, &found);
         let e = error(&cut.0.lights);
         if e < best.0 * (1.0 - super::greedy::TIE) {
             best = (e, cut);
