@@ -1,6 +1,6 @@
 //! `probecut eval`: speed against error for every method and count.
 
-use super::*;
+use super::args::*;
 use probecut::eval::{EvalSettings, Method};
 use probecut::io::sequence;
 use probecut::pipeline::{self};

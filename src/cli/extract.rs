@@ -1,6 +1,6 @@
 //! `probecut extract`: cut every frame of a sequence.
 
-use super::*;
+use super::args::*;
 use probecut::cut::adaptive::Budget;
 use probecut::io::frame::ReadOptions;
 use probecut::io::output::OutputFormat;

@@ -1,6 +1,6 @@
 //! `probecut preview` and `probecut render`: pictures of frames and their lights.
 
-use super::*;
+use super::args::*;
 use probecut::cut::refine::refine_no_worse;
 use probecut::io::lights_in::{load_any, AnyLights};
 use probecut::io::sequence;

@@ -1,6 +1,6 @@
 //! The commands on lights files: `track`, `report`, `smooth`, `check`, `merge`.
 
-use super::*;
+use super::args::*;
 use probecut::io::lights_file::{self, LightsFile};
 use probecut::io::sequence::{self};
 use probecut::measure::flicker::{self};
@@ -278,12 +278,13 @@ impl LimitArgs {
         let mut found = Vec::new();
         if let Some(b) = &self.baseline {
             let baseline = Report::load(b)?;
-            check::same_measures(&baseline.settings, &now.settings).map_err(|message| {
-                probecut::Error::Input {
+            baseline
+                .settings
+                .same_measures(&now.settings)
+                .map_err(|message| probecut::Error::Input {
                     path: b.clone(),
                     message,
-                }
-            })?;
+                })?;
             found.extend(check::against_baseline(
                 &baseline.summary,
                 &now.summary,

@@ -14,7 +14,8 @@
 //!   energy-weighted mean, and the receiver keeps its region. Total energy is unchanged.
 
 use super::place::place_lights;
-use super::{Light, Placement, Region};
+use super::settings::Placement;
+use crate::light::{Light, Region};
 use crate::measure::irradiance::{lights_irradiance, relative_errors};
 use crate::probe::Probe;
 use crate::sphere;
@@ -65,7 +66,7 @@ impl Budget {
         }
         Ok(Budget {
             max_error,
-            max_lights: crate::cut::check_count("most lights", max_lights)?,
+            max_lights: crate::cut::settings::check_count("most lights", max_lights)?,
             min_share,
         })
     }

@@ -12,8 +12,9 @@
 //! - The split position is the pixel boundary whose left (upper) part is nearest the target
 //!   energy, found by binary search over the summed-area table.
 
+pub use super::axis::Axis;
 use super::sat::Energy;
-use super::Region;
+use crate::light::Region;
 use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
@@ -111,15 +112,6 @@ fn give_to_brightest(table: &Energy, leaves: &mut Vec<Region>, mut unplaced: usi
         }
         unplaced -= 1;
     }
-}
-
-/// The axis a region is cut across.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Axis {
-    /// Cut at a column: left and right parts.
-    X,
-    /// Cut at a row: upper and lower parts.
-    Y,
 }
 
 /// The longer side of a region: its width is measured × sin θ at the region's centre row

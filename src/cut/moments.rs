@@ -25,9 +25,9 @@
 //! line and, for the moment the line does not cross, from the frame's pixels between the
 //! line and the nearest stored line (at most L/2 rows or columns).
 
-use super::median::Axis;
+use super::axis::Axis;
 use super::sat::{Energy, Tabled};
-use super::Region;
+use crate::light::Region;
 use crate::probe::{luminance_with, Probe};
 use crate::sphere;
 
@@ -453,7 +453,8 @@ impl Moments<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::cut::sat::{EnergyTable, SanitizingSink};
+    use crate::cut::sat::EnergyTable;
+    use crate::cut::sink::SanitizingSink;
     use crate::probe::{feed_rows, NonFinite, RowSink};
     use crate::testing::Lcg;
 

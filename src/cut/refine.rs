@@ -12,7 +12,7 @@
 //! [`crate::voronoi`]'s: the nearest light is found per block of pixels among a handful of
 //! candidates, and the result does not depend on the thread count.
 
-use super::Light;
+use crate::light::Light;
 use crate::light::Region;
 use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};

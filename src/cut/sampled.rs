@@ -6,7 +6,7 @@
 //! The random stream is SplitMix64 (Steele, Lea & Flood 2014), seeded per draw set, so a
 //! seed gives the same lights on every machine and run.
 
-use super::{Light, Region};
+use crate::light::{Light, Region};
 use crate::probe::Probe;
 use crate::sphere::{self, PixelAngles};
 

@@ -25,19 +25,14 @@
 //! Whether a region holds any energy at all is decided exactly, by counting pixels, never
 //! by comparing a float sum with zero.
 
-use super::median::Axis;
-use super::place::PlacementBlocks;
-use super::variance::MomentTable;
-use super::Region;
-use crate::probe::{
-    feed_rows, luminance_with, sanitize_pixels, NonFinite, NonFinitePixels, PixelCounts, Probe,
-    RowSink,
-};
+use super::axis::Axis;
+use super::blocks::PlacementBlocks;
+use crate::light::Region;
+use crate::probe::{luminance_with, Probe};
 use crate::sphere;
 use std::cell::RefCell;
 
-/// The block side B of the coarse tables, in pixels.
-pub const BLOCK: usize = 16;
+pub use super::blocks::BLOCK;
 
 /// Blocks whose partial sums the cache holds at once (a power of two).
 const SLOTS: usize = 512;
@@ -140,7 +135,7 @@ pub struct CoarseTable<T> {
     band: Vec<T>,
     /// While building: the row's prefix Σ_{x < XB} at each column line.
     at_lines: Vec<T>,
-    rows_in: usize,
+    pub(crate) rows_in: usize,
     cache: RefCell<BlockCache<T>>,
 }
 
@@ -400,9 +395,9 @@ pub struct EnergyTable {
     /// The light placement's block sums.
     placement: PlacementBlocks,
     /// The energies of the row being pushed, and its positive-energy flags.
-    scratch: Vec<f64>,
+    pub(crate) scratch: Vec<f64>,
     flags: Vec<u32>,
-    rows_in: usize,
+    pub(crate) rows_in: usize,
 }
 
 impl EnergyTable {
@@ -489,23 +484,6 @@ impl EnergyTable {
             *f = u32::from(e > 0.0);
         }
         self.count.push_row(&self.flags);
-    }
-
-    /// Sanitises a probe (see [`Probe::sanitize`]) and builds its tables in one pass, each
-    /// row cleaned while it is in cache. Err as `sanitize` does.
-    ///
-    /// # Errors
-    ///
-    /// [`NonFinitePixels`] (their count) under [`NonFinite::Error`].
-    pub fn rebuild_sanitizing(
-        &mut self,
-        probe: &mut Probe,
-        policy: NonFinite,
-    ) -> Result<PixelCounts, NonFinitePixels> {
-        let mut sink = SanitizingSink::new(self);
-        sink.begin(probe.width, probe.height, probe.luminance);
-        feed_rows(probe, 0, &mut sink);
-        sink.finish(policy)
     }
 
     /// The tables with the frame they were built from, to be queried.
@@ -613,83 +591,12 @@ impl<'a> Energy<'a> {
     }
 }
 
-/// Sanitises rows as they arrive and feeds them to an [`EnergyTable`] (and, for the
-/// variance split, to its moment tables): the one place where a decoded frame is cleaned
-/// and tabled in a single touch of each row.
-pub struct SanitizingSink<'t> {
-    table: &'t mut EnergyTable,
-    moments: Option<&'t mut MomentTable>,
-    counts: PixelCounts,
-}
-
-impl RowSink for SanitizingSink<'_> {
-    fn begin(&mut self, width: usize, height: usize, luminance: [f64; 3]) {
-        self.counts = PixelCounts::default();
-        self.table.begin(width, height, luminance);
-        if let Some(m) = self.moments.as_mut() {
-            m.begin(width, height);
-        }
-    }
-
-    /// Cleans the next row in place and adds it to the tables.
-    ///
-    /// Compiled for AVX2 where the CPU has it (`crate::simd::wide`, the same bits).
-    fn row(&mut self, row: &mut [[f32; 3]]) {
-        crate::simd::wide(
-            #[inline(always)]
-            || self.row_body(row),
-        );
-    }
-}
-
-impl SanitizingSink<'_> {
-    #[inline(always)]
-    fn row_body(&mut self, row: &mut [[f32; 3]]) {
-        let c = sanitize_pixels(row);
-        self.counts.negative += c.negative;
-        self.counts.nonfinite += c.nonfinite;
-        let before = self.table.rows_in;
-        self.table.push_row_body(row);
-        if let Some(m) = self.moments.as_mut() {
-            if self.table.rows_in > before {
-                m.push_energies(&self.table.scratch);
-            }
-        }
-    }
-}
-
-impl<'t> SanitizingSink<'t> {
-    pub fn new(table: &'t mut EnergyTable) -> Self {
-        SanitizingSink::with_moments(table, None)
-    }
-
-    /// A sink that also fills `moments` from each row's energies.
-    pub fn with_moments(table: &'t mut EnergyTable, moments: Option<&'t mut MomentTable>) -> Self {
-        SanitizingSink {
-            table,
-            moments,
-            counts: PixelCounts::default(),
-        }
-    }
-
-    /// The sanitised pixels' counts once every row is in; Err for non-finite pixels under
-    /// [`NonFinite::Error`].
-    ///
-    /// # Errors
-    ///
-    /// [`NonFinitePixels`] (their count) under [`NonFinite::Error`].
-    pub fn finish(self, policy: NonFinite) -> Result<PixelCounts, NonFinitePixels> {
-        if self.counts.nonfinite > 0 && policy == NonFinite::Error {
-            return Err(NonFinitePixels(self.counts.nonfinite));
-        }
-        Ok(self.counts)
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::probe::luminance;
+    use crate::cut::moments::MomentTable;
+    use crate::cut::sink::SanitizingSink;
+    use crate::probe::{luminance, NonFinite, RowSink};
 
     /// The row sink gives the same bits whichever build of it the CPU runs (AVX2 or the
     /// portable one): sanitised pixels, counts, and every table, on a frame with noise, a

@@ -23,10 +23,11 @@
 //! frame with a bright sun it can lose its digits; it is then clamped at zero, which can
 //! make that region's split position poor but never makes a value NaN or a count wrong.
 
-use super::median::{feasible_boundaries, halves, Axis, Candidate};
+use super::axis::Axis;
+use super::median::{feasible_boundaries, halves, Candidate};
 pub use super::moments::{MomentTable, Moments};
 use super::sat::{Energy, Tabled};
-use super::Region;
+use crate::light::Region;
 use std::collections::BinaryHeap;
 use std::f64::consts::PI;
 

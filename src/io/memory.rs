@@ -6,13 +6,13 @@
 //! frames already in flight leave room, so the budget holds for any thread count and the
 //! output does not depend on it.
 
+use crate::cut::blocks::BLOCK;
 use crate::cut::moments::LINE;
-use crate::cut::sat::BLOCK;
 use std::sync::Mutex;
 
 /// Bytes per pixel of the cut's tables: the coarse summed-area tables ([`crate::cut::sat`])
 /// of f64 energy and u32 count, each two entries per [`BLOCK`] pixels, the light
-/// placement's seven f64 sums per block ([`crate::cut::place::PlacementBlocks`]), and the
+/// placement's seven f64 sums per block ([`crate::cut::blocks::PlacementBlocks`]), and the
 /// variance split's moment lines, two kinds of line of two f64 every `LINE` pixels
 /// (`crate::cut::moments`): 2.22, rounded up.
 pub const TABLE_BYTES_PER_PIXEL: u64 = (2 * (8 + 4) * BLOCK as u64 * LINE as u64

@@ -41,33 +41,6 @@ pub fn measures(s: &Summary) -> Vec<(&'static str, Option<f64>, bool)> {
     ]
 }
 
-/// Whether a baseline's measures are this report's: the same normals and glossy axes (a
-/// measure on other normals is another estimate, whose differences would be read as a
-/// regression). Err says how they differ.
-///
-/// # Errors
-///
-/// The message naming both reports' normals and axes.
-pub fn same_measures(
-    baseline: &super::ReportSettings,
-    now: &super::ReportSettings,
-) -> Result<(), String> {
-    let shape = |s: &super::ReportSettings| (s.normals, s.glossy_axes, s.glossy_exponent);
-    if shape(baseline) == shape(now) {
-        return Ok(());
-    }
-    Err(format!(
-        "was measured on {} normals and {} glossy axes (exponent {}), this report on {} and {} \
-         (exponent {}): make the baseline again with this probecut",
-        baseline.normals,
-        baseline.glossy_axes,
-        baseline.glossy_exponent,
-        now.normals,
-        now.glossy_axes,
-        now.glossy_exponent
-    ))
-}
-
 /// The distance from 1 a total-variation ratio may always reach against a baseline: a
 /// relative tolerance on a distance near zero (1.00006 → 0.99974) would trip on noise.
 pub const TV_FLOOR: f64 = 0.01;

@@ -1,7 +1,7 @@
 //! report.html: one self-contained page (no scripts, no network) with a summary table and
 //! inline SVG plots of the measures per frame.
 
-use super::Report;
+use super::document::{Report, TrackPoint};
 use std::fmt::Write;
 
 /// Text escaped for HTML and SVG.
@@ -12,7 +12,7 @@ pub(crate) fn esc(s: &str) -> String {
         .replace('"', "&quot;")
 }
 
-use super::significant as sig;
+use super::document::significant as sig;
 
 fn fmt(v: Option<f64>) -> String {
     v.map_or_else(|| "—".into(), sig)
@@ -316,41 +316,40 @@ fn timeline(r: &Report) -> String {
          the frames a track has a light in).</p>\n",
         r.tracks.len()
     );
-    let series =
-        |pick: fn(&super::TrackPoint) -> f64, unwrap: bool| -> Vec<(String, Vec<f64>, &str)> {
-            r.tracks
-                .iter()
-                .zip(COLOURS.iter().cycle())
-                .map(|(t, &c)| {
-                    // Longitudes unwrapped along the track, so crossing ±180° is no jump.
-                    let mut last: Option<f64> = None;
-                    let at: std::collections::HashMap<i64, f64> = t
-                        .points
-                        .iter()
-                        .map(|p| {
-                            let mut v = pick(p);
-                            if let (true, Some(l)) = (unwrap, last) {
-                                v = l + (v - l + 180.0).rem_euclid(360.0) - 180.0;
-                            }
-                            last = Some(v);
-                            (p.frame, v)
-                        })
-                        .collect();
-                    let ys = r
-                        .frames
-                        .iter()
-                        .map(|f| at.get(&f.frame).copied().unwrap_or(f64::NAN))
-                        .collect();
-                    (format!("#{}", t.track), ys, c)
-                })
-                .collect()
-        };
+    let series = |pick: fn(&TrackPoint) -> f64, unwrap: bool| -> Vec<(String, Vec<f64>, &str)> {
+        r.tracks
+            .iter()
+            .zip(COLOURS.iter().cycle())
+            .map(|(t, &c)| {
+                // Longitudes unwrapped along the track, so crossing ±180° is no jump.
+                let mut last: Option<f64> = None;
+                let at: std::collections::HashMap<i64, f64> = t
+                    .points
+                    .iter()
+                    .map(|p| {
+                        let mut v = pick(p);
+                        if let (true, Some(l)) = (unwrap, last) {
+                            v = l + (v - l + 180.0).rem_euclid(360.0) - 180.0;
+                        }
+                        last = Some(v);
+                        (p.frame, v)
+                    })
+                    .collect();
+                let ys = r
+                    .frames
+                    .iter()
+                    .map(|f| at.get(&f.frame).copied().unwrap_or(f64::NAN))
+                    .collect();
+                (format!("#{}", t.track), ys, c)
+            })
+            .collect()
+    };
     // (title, unit, value, its axis, whether to unwrap it)
     for (title, unit, pick, axis, unwrap) in [
         (
             "Energy of the brightest tracks",
             "Y of rgb",
-            (|p: &super::TrackPoint| p.energy) as fn(&super::TrackPoint) -> f64,
+            (|p: &TrackPoint| p.energy) as fn(&TrackPoint) -> f64,
             FROM_ZERO,
             false,
         ),

@@ -2,8 +2,11 @@
 //! into k parts of equal energy at sub-pixel positions, so that the parts move
 //! continuously with the source.
 
-use super::*;
-
+use super::frac::FracRegion;
+use crate::light::Light;
+use crate::probe::Probe;
+use crate::sphere;
+use glam::DVec3;
 /// The k lights of a source whose pixels are `pixels` (index y·W + x, weight): a balanced
 /// median cut of the source's pixels, along X and Y in turn from X, each split at the
 /// sub-pixel position that gives its first part ⌊k/2⌋/k of the part's energy (exact: the
@@ -119,7 +122,7 @@ fn single(
         direction: dir / len,
         rgb,
         spread: crate::light::lobe(len, energy, dir / len, width, height),
-        region: crate::cut::Region::new(x0 as u32, y0 as u32, (x0 + w) as u32, (y0 + h) as u32),
+        region: crate::light::Region::new(x0 as u32, y0 as u32, (x0 + w) as u32, (y0 + h) as u32),
     })
 }
 
@@ -212,7 +215,7 @@ impl Window {
     /// The light of part `r` of the window, in frame coordinates; None without energy.
     fn light(&self, probe: &Probe, d_omega: &[f64], r: FracRegion) -> Option<Light> {
         let (width, height) = (probe.width, probe.height);
-        let cover = super::place::coverage;
+        let cover = super::frac::coverage;
         let (mut rgb, mut dir, mut energy) = ([0.0f64; 3], DVec3::ZERO, 0.0);
         for ly in r.y0.floor() as usize..(r.y1.ceil() as usize).min(self.h) {
             let cy = cover(ly, r.y0, r.y1);
@@ -246,7 +249,7 @@ impl Window {
             direction: dir / len,
             rgb,
             spread: crate::light::lobe(len, energy, dir / len, width, height),
-            region: crate::cut::Region::new(
+            region: crate::light::Region::new(
                 (x0 - shift) as u32,
                 (self.y0 as f64 + r.y0.floor()) as u32,
                 (self.x0 as f64 + r.x1.ceil() - shift) as u32,

@@ -2,7 +2,18 @@
 //! exact for a piecewise-constant image, and the split position that gives a part a
 //! target energy.
 
-use super::*;
+use crate::cut::axis::Axis;
+use crate::cut::sat::Energy;
+use crate::cut::variance::Moments;
+use std::f64::consts::PI;
+/// A region with fractional pixel bounds [x0, x1) × [y0, y1).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FracRegion {
+    pub x0: f64,
+    pub y0: f64,
+    pub x1: f64,
+    pub y1: f64,
+}
 
 /// How much longer the other side must be before a node changes axis.
 pub(crate) const HYSTERESIS: f64 = 1.2;
@@ -203,10 +214,14 @@ pub fn frac_energy(t: &Energy, r: FracRegion) -> f64 {
         - (sat_at(t, r.x1, r.y0) - sat_at(t, r.x0, r.y0))
 }
 
+/// Coverage of pixel i by [lo, hi): the length of [i, i + 1) ∩ [lo, hi).
+pub(super) fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
+    ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
+}
+
 /// How much of pixel (x, y) of a W-wide frame the fractional region `r` covers (its
 /// columns past W wrap round to 0), in [0, 1].
 pub(crate) fn pixel_overlap(r: FracRegion, x: usize, y: usize, width: usize) -> f64 {
-    use super::place::coverage;
     (coverage(x, r.x0, r.x1) + coverage(x + width, r.x0, r.x1)) * coverage(y, r.y0, r.y1)
 }
 
@@ -293,6 +308,7 @@ mod tests {
     use super::*;
     use crate::cut::sat::EnergyTable;
     use crate::cut::variance::MomentTable;
+    use crate::probe::Probe;
     use crate::testing::Lcg;
 
     #[test]

@@ -29,31 +29,25 @@ mod frac;
 mod place;
 mod seam;
 mod sources;
+mod taken;
+pub(crate) mod tree;
 
-pub use blob::*;
-pub use frac::*;
-pub use place::*;
-pub use seam::*;
-pub use sources::*;
+pub use blob::source_lights;
+pub use frac::{frac_energy, FracRegion};
+pub use place::place_frac;
+pub use sources::{sources, Source, Sources};
 
-use super::median::Axis;
-use super::sat::{Energy, EnergyTable};
-use super::variance::Moments;
-use super::Light;
-use super::{variance, FrameCut, FrameTables, Split, Workspace};
+use place::place_frac_without;
+
+use super::sat::EnergyTable;
+use super::settings::{FrameCut, Split};
+use super::variance;
+use super::workspace::{FrameTables, Workspace};
+use crate::light::Light;
 use crate::probe::Probe;
-use crate::sphere::{self, PixelAngles};
+use crate::sphere;
 use glam::DVec3;
 use std::f64::consts::PI;
-
-/// A region with fractional pixel bounds [x0, x1) × [y0, y1).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct FracRegion {
-    pub x0: f64,
-    pub y0: f64,
-    pub x1: f64,
-    pub y1: f64,
-}
 
 /// What the next frame's cut starts from: the kept greedy tree (`super::greedy`), with
 /// its seam, and the compact sources the frame gave lights of their own.
@@ -66,7 +60,7 @@ pub struct CutTree {
     /// many lights it was cut into. The tree holds the other lights.
     pub sources: Vec<(DVec3, usize)>,
     /// The kept greedy tree.
-    pub greedy: Option<super::greedy::GreedyTree>,
+    pub greedy: Option<tree::GreedyTree>,
 }
 
 /// The temporally coherent cut of a sequence: one per sequence (or per shot), fed its
@@ -153,7 +147,7 @@ impl CoherentCut {
     /// A count outside 1 to [`crate::cut::MAX_LIGHTS`].
     pub fn new(lights: usize, split: Split) -> crate::Result<Self> {
         Ok(Self::of(
-            crate::cut::check_count("light count", lights)?,
+            crate::cut::settings::check_count("light count", lights)?,
             split,
         ))
     }
@@ -454,7 +448,7 @@ const SEAM_NORMALS: usize = 1024;
 /// lights have the least diffuse error against the frame's exact irradiance (every pixel
 /// integrated) on `SEAM_NORMALS` Fibonacci normals turned with the content's seam, so that
 /// a turned frame chooses the turned seam, and a frame × a gain the same one; the first
-/// seam on ties (relative differences within [`super::greedy::TIE`]).
+/// seam on ties (relative differences within [`tree::TIE`]).
 fn first_cut(
     ws: &mut Workspace,
     probe: &Probe,
@@ -483,7 +477,7 @@ fn first_cut(
         let turn = k as f64 / SEAM_CANDIDATES as f64;
         let cut = cut_with(ws, probe, lights, split, None, turn, &found);
         let e = error(&cut.0.lights);
-        if e < best.0 * (1.0 - super::greedy::TIE) {
+        if e < best.0 * (1.0 - tree::TIE) {
             best = (e, cut);
         }
     }
@@ -505,10 +499,10 @@ fn cut_around(
 ) -> (Vec<Light>, CutTree) {
     let (w, h) = (probe.width, probe.height);
     let d_omega = crate::sphere::row_solid_angles(w, h);
-    let mut taken: Vec<super::greedy::Taken> = sources
+    let mut taken: Vec<taken::Taken> = sources
         .pixels
         .iter()
-        .map(|&(i, weight)| super::greedy::Taken {
+        .map(|&(i, weight)| taken::Taken {
             x: i % w,
             y: i / w,
             weight,
@@ -566,16 +560,16 @@ fn coherent_lights(
     lights: usize,
     previous: Option<&CutTree>,
     first_turn: f64,
-    taken: &[super::greedy::Taken],
+    taken: &[taken::Taken],
 ) -> (Vec<Light>, CutTree) {
     let table = table.over(probe);
     let moments = moments.map(|m| m.over(table));
     let rule = match moments.as_ref() {
-        Some(m) => super::greedy::Rule::Variance(m),
-        None => super::greedy::Rule::Median,
+        Some(m) => tree::Rule::Variance(m),
+        None => tree::Rule::Median,
     };
     let table = &table;
-    let (regions, greedy) = super::greedy::greedy_regions(
+    let (regions, greedy) = tree::greedy_regions(
         table,
         rule,
         lights,

@@ -1,12 +1,12 @@
 //! Placement: one light per fractional region, its pixels weighted by coverage.
 
-use super::*;
-use crate::cut::place::{rect_sums, RegionSums};
-
-/// Coverage of pixel i by [lo, hi): the length of [i, i + 1) ∩ [lo, hi).
-pub(super) fn coverage(i: usize, lo: f64, hi: f64) -> f64 {
-    ((i as f64 + 1.0).min(hi) - (i as f64).max(lo)).max(0.0)
-}
+use super::frac::{coverage, FracRegion};
+use super::taken::{in_rows, Taken};
+use crate::cut::blocks::RegionSums;
+use crate::cut::place::rect_sums;
+use crate::light::Light;
+use crate::probe::Probe;
+use crate::sphere::{self, PixelAngles};
 
 /// Σ over the pixels of `row` (frame columns `x0..`) of weight × (R, G, B, Y, Y sin λ,
 /// Y cos λ), added to `acc` (the per-frame placement's row kernel).
@@ -39,7 +39,7 @@ pub(super) fn accumulate(
 pub fn place_frac(
     probe: &Probe,
     regions: &[FracRegion],
-    blocks: Option<&crate::cut::place::PlacementBlocks>,
+    blocks: Option<&crate::cut::blocks::PlacementBlocks>,
 ) -> Vec<Light> {
     place_frac_without(probe, regions, blocks, &[])
 }
@@ -50,8 +50,8 @@ pub fn place_frac(
 pub(crate) fn place_frac_without(
     probe: &Probe,
     regions: &[FracRegion],
-    blocks: Option<&crate::cut::place::PlacementBlocks>,
-    taken: &[crate::cut::greedy::Taken],
+    blocks: Option<&crate::cut::blocks::PlacementBlocks>,
+    taken: &[Taken],
 ) -> Vec<Light> {
     debug_assert!(
         taken
@@ -121,9 +121,7 @@ pub(crate) fn place_frac_without(
         }
         // Less what was taken; what is left of a pixel taken whole is rounding, no light.
         let mut taken_energy = 0.0;
-        for &crate::cut::greedy::Taken { x, y, weight, .. } in
-            crate::cut::greedy::in_rows(taken, r.y0, r.y1)
-        {
+        for &Taken { x, y, weight, .. } in in_rows(taken, r.y0, r.y1) {
             let i = y * w + x;
             let ox = coverage(x, r.x0, r.x1) + coverage(x + w, r.x0, r.x1);
             let wy = coverage(y, r.y0, r.y1) * d_omega[y];
@@ -165,7 +163,7 @@ pub(crate) fn place_frac_without(
             direction,
             rgb,
             spread: crate::light::lobe(len, energy, direction, probe.width, probe.height),
-            region: crate::cut::Region::new(
+            region: crate::light::Region::new(
                 (r.x0 - shift).floor() as u32,
                 r.y0.floor() as u32,
                 (r.x1 - shift).ceil() as u32,

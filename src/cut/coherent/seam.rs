@@ -1,8 +1,9 @@
 //! The seam: azimuthal harmonics of a frame, how far the lighting has turned since the
 //! previous frame, and where the cut's root begins.
 
-use super::*;
-
+use super::frac::FracRegion;
+use crate::cut::sat::Energy;
+use std::f64::consts::PI;
 /// Azimuthal harmonics compared between frames to find a turn of the lighting, in each of
 /// `BANDS` bands of rows.
 pub(crate) const HARMONICS: usize = 8;

@@ -1,9 +1,13 @@
 //! Compact sources: a small sun, found from the pixels that hold about a light's share of
 //! the energy or more, cut out with its surroundings and given lights of its own.
 
-use super::*;
-use crate::cut::sat::BLOCK;
-use crate::cut::Region;
+use super::blob::source_lights;
+use crate::cut::blocks::BLOCK;
+use crate::cut::sat::Energy;
+use crate::light::Light;
+use crate::light::Region;
+use crate::probe::Probe;
+use crate::sphere;
 
 /// A pixel's source weight rises from 0 at `SOURCE_OFF` times a light's share E/N of
 /// the frame's energy to 1 at `SOURCE_ON` times it.

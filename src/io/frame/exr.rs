@@ -1,7 +1,8 @@
 //! OpenEXR: the header's checks and what it declares, and the decode (rows streamed to a
 //! sink as they complete), of the first part with R, G and B or of a named layer.
 
-use super::{check_size, frame_of, Declared, Input, ReadOptions};
+use super::decode::{check_size, frame_of, Declared, ReadOptions};
+use super::open::Input;
 use crate::colour::Primaries;
 use crate::error::{Error, Result};
 use crate::io::memory;

@@ -1,6 +1,7 @@
 //! Radiance .hdr: the header, and the decode through the `image` crate.
 
-use super::{check_size, frame_of, Input, ReadOptions, Reader};
+use super::decode::{check_size, frame_of, ReadOptions};
+use super::open::{Input, Reader};
 use crate::error::{Error, Result};
 use crate::io::memory;
 use crate::probe::Probe;

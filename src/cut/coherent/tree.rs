@@ -2,7 +2,7 @@
 //! greedy cut builds, kept from frame to frame as the greedy made it, unbalanced.
 //!
 //! - **Variance rule** (`--split variance`): Viriyothai and Debevec's greedy variance split
-//!   (the per-frame [`super::variance`] cut). The region with the largest spread I (the
+//!   (the per-frame [`crate::cut::variance`] cut). The region with the largest spread I (the
 //!   energy-weighted squared distance from its centroid) is split next, where the larger of
 //!   its parts' spreads is smallest; so no leaf's spread exceeds that of a region it split.
 //! - **Median rule** (`--split median`): the greedy form of the paper's median cut. The
@@ -34,15 +34,17 @@
 //! The first frame is the greedy cut itself, with sub-pixel splits, its seam from its
 //! content. A lamp switching on is a leaf whose key jumps: the repair splits it, in that
 //! frame, until the greedy's order holds again within `REPAIR`. The seam turns with the
-//! lighting as in [`super::coherent`].
+//! lighting as in [`super`].
 
-use super::coherent::{
-    choose_axis, frac_energy, frac_spread, halves, harmonics, pixel_overlap, split_position,
-    split_position_by, spread_from, turned_root, CornerSums, FracRegion, GridMemo, DEAD_BAND,
+use super::frac::{
+    choose_axis, frac_energy, frac_spread, halves, pixel_overlap, split_position,
+    split_position_by, spread_from, CornerSums, FracRegion, GridMemo, DEAD_BAND,
 };
-use super::median::Axis;
-use super::sat::Energy;
-use super::variance::Moments;
+use super::seam::{harmonics, turned_root};
+use super::taken::{for_each_in, Taken};
+use crate::cut::axis::Axis;
+use crate::cut::sat::Energy;
+use crate::cut::variance::Moments;
 
 /// The farthest, in pixels, a kept split is re-fitted in one frame. A split whose re-fit
 /// would move it farther keeps its position, so that a change in place does not move the
@@ -107,69 +109,6 @@ impl GreedyTree {
     #[must_use]
     pub fn leaves(&self) -> usize {
         self.nodes.iter().filter(|n| **n == Node::Leaf).count()
-    }
-}
-
-/// A part of one pixel taken out of the frame before its cut (a source's, see
-/// [`super::coherent::sources`]): the cut sees the frame without it.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Taken {
-    pub x: usize,
-    pub y: usize,
-    /// The part of the pixel taken, in (0, 1].
-    pub weight: f64,
-    /// The energy taken, in the energy table's units.
-    pub energy: f64,
-}
-
-impl Taken {
-    /// Whether nothing of the pixel is left.
-    pub fn emptied(&self) -> bool {
-        self.weight >= 1.0
-    }
-}
-
-/// The parts of `taken` (sorted by row) in the rows that [y0, y1) overlaps.
-pub(crate) fn in_rows(taken: &[Taken], y0: f64, y1: f64) -> &[Taken] {
-    let lo = taken.partition_point(|p| p.y as f64 + 1.0 <= y0);
-    let hi = taken.partition_point(|p| (p.y as f64) < y1).max(lo);
-    &taken[lo..hi]
-}
-
-/// Visits, in their order, the parts of `taken` (sorted by row, then column) whose pixels
-/// region `r` of a frame `width` wide may cover (its columns unrolled past the frame's
-/// right edge): the only ones that can count for it.
-pub(crate) fn for_each_in(taken: &[Taken], r: FracRegion, width: usize, mut f: impl FnMut(&Taken)) {
-    let band = in_rows(taken, r.y0, r.y1);
-    let (y0, y1) = (
-        r.y0.floor().max(0.0) as usize,
-        r.y1.ceil().max(0.0) as usize,
-    );
-    // A band is read whole unless bisecting each row's columns (two runs, two bisections
-    // each) costs less.
-    let log = (usize::BITS - band.len().leading_zeros()) as usize;
-    if band.len() <= 4 * log * (y1 - y0).max(1) {
-        band.iter().for_each(f);
-        return;
-    }
-    let (x0, x1) = (
-        r.x0.floor().max(0.0) as usize,
-        r.x1.ceil().max(0.0) as usize,
-    );
-    // Frame columns: the run past the edge (wrapped to the row's start), then the run
-    // before it; a column both partly cover (a region almost W wide) is visited once.
-    let high = (x0.min(width), x1.min(width));
-    let low = (
-        x0.saturating_sub(width).min(width),
-        x1.saturating_sub(width).min(high.0),
-    );
-    let runs = [low, high];
-    for y in y0..y1 {
-        for (a, b) in runs.into_iter().filter(|(a, b)| a < b) {
-            let s = band.partition_point(|p| (p.y, p.x) < (y, a));
-            let e = band.partition_point(|p| (p.y, p.x) < (y, b));
-            band[s..e.max(s)].iter().for_each(&mut f);
-        }
     }
 }
 
@@ -249,7 +188,7 @@ impl Fit<'_> {
     }
 
     /// The median rule's split: the energy halves along the longer side (the previous
-    /// frame's axis kept under `super::coherent::HYSTERESIS`), the previous position kept
+    /// frame's axis kept under `super::frac::HYSTERESIS`), the previous position kept
     /// while the first part's share stays within `DEAD_BAND` of ½ and the band's edge
     /// past it, if that is within `MAX_MOVE` pixels (else the previous position).
     fn halve(&self, r: FracRegion, kept: Option<(Axis, f64)>) -> (Axis, f64) {
@@ -432,7 +371,9 @@ fn centres_with_energy(t: &Energy, r: FracRegion) -> u64 {
         if a >= b {
             0
         } else {
-            t.count(super::Region::new(a as u32, y0 as u32, b as u32, y1 as u32))
+            t.count(crate::light::Region::new(
+                a as u32, y0 as u32, b as u32, y1 as u32,
+            ))
         }
     };
     rows(x0.min(w), x1.min(w)) + rows(x0.max(w) - w, x1.max(w) - w)
