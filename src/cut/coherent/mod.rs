@@ -435,53 +435,122 @@ fn cut_with(
 }
 
 /// Seams a first frame is cut from, a 1/`SEAM_CANDIDATES` turn apart from its content's
-/// ([`content_seam`]): where a cut's root begins decides its whole tree, and over these the
-/// error of one probe's 64 lights ranged ±10-15% about the per-frame cut's, whose seam
-/// is the frame's edge (docs/stability.md). The first frame keeps the one whose lights
-/// have the least diffuse error; the tree then follows the lighting from there.
+/// ([`seam::content_seam`]): where a cut's root begins decides its whole tree, and over
+/// these the error of one probe's 64 lights ranged ±10-15% about the per-frame cut's,
+/// whose seam is the frame's edge (docs/stability.md). The first frame keeps the one whose
+/// lights have the least diffuse error; the tree then follows the lighting from there.
 pub(crate) const SEAM_CANDIDATES: usize = 16;
 
 /// Normals a first frame's seams are judged on.
 const SEAM_NORMALS: usize = 1024;
 
-/// A first frame's cut: of the cuts from the [`SEAM_CANDIDATES`] seams, the one whose
-/// lights have the least diffuse error against the frame's exact irradiance (every pixel
-/// integrated) on `SEAM_NORMALS` Fibonacci normals turned with the content's seam, so that
-/// a turned frame chooses the turned seam, and a frame × a gain the same one; the first
-/// seam on ties (relative differences within [`tree::TIE`]).
+/// A first frame's cut: from the seam, of the [`SEAM_CANDIDATES`], whose lights have the
+/// least diffuse error against the frame's exact irradiance (every pixel integrated) on
+/// `SEAM_NORMALS` Fibonacci normals turned with the content's seam, so that a turned frame
+/// chooses the turned seam, and a frame × a gain the same one ([`best_seam`]). A frame
+/// wider than [`super::adaptive::COARSE_WIDTH`] ranks its seams by the cuts of a copy
+/// averaged over blocks to that width (its solid angles kept), against that copy's exact
+/// irradiance (diffuse irradiance is smooth), and is cut once, from the seam chosen.
 fn first_cut(
     ws: &mut Workspace,
     probe: &Probe,
     lights: usize,
     split: Split,
 ) -> (FrameCut, CutTree) {
-    use crate::measure::irradiance::{exact_lobe, lights_lobe, relative_errors, Lobe};
     let found = frame_sources(ws, probe, lights, split, None);
-    let ws = &*ws;
-    let first = cut_with(ws, probe, lights, split, None, 0.0, &found);
-    if first.0.lights.is_empty() || probe.width == 0 {
-        return first;
+    let factor = super::adaptive::coarse_factor(probe.width);
+    if factor > 1 {
+        let coarse = block_mean(probe, factor);
+        let mut small = Workspace::default();
+        small.table_mut().rebuild(&coarse);
+        let small_found = frame_sources(&mut small, &coarse, lights, split, None);
+        let k = best_seam(&coarse, &small, lights, split, &small_found).0;
+        return cut_with(ws, probe, lights, split, None, turn_of(k), &found);
+    }
+    best_seam(probe, ws, lights, split, &found).1
+}
+
+/// Seam k's fraction of a turn past the content's.
+fn turn_of(k: usize) -> f64 {
+    k as f64 / SEAM_CANDIDATES as f64
+}
+
+/// Of the cuts of `frame` (its tables in `ws`, its sources `found`) from its
+/// [`SEAM_CANDIDATES`] seams, the index and cut of the one whose lights have the least
+/// diffuse error (the first within [`tree::TIE`]), judged against the frame's exact
+/// irradiance on `SEAM_NORMALS` normals turned with the first cut's seam (the content's).
+/// The seams are cut in parallel, each on its own copy of the tables, and chosen in their
+/// order: the same for any thread count.
+fn best_seam(
+    frame: &Probe,
+    ws: &Workspace,
+    lights: usize,
+    split: Split,
+    found: &(u64, Sources),
+) -> (usize, (FrameCut, CutTree)) {
+    use crate::measure::irradiance::{exact_lobe, lights_lobe, relative_errors, Lobe};
+    use rayon::iter::{IntoParallelIterator, ParallelIterator};
+    let first = cut_with(ws, frame, lights, split, None, 0.0, found);
+    if first.0.lights.is_empty() || frame.width == 0 {
+        return (0, first);
     }
     // Longitude falls as the column grows: a frame turned by s columns has its content at
     // λ − 2πs/W, and the normals turn with it.
-    let turn = -2.0 * PI * first.1.seam / probe.width as f64;
+    let turn = -2.0 * PI * first.1.seam / frame.width as f64;
     let (sin, cos) = turn.sin_cos();
     let normals: Vec<DVec3> = sphere::fibonacci_sphere(SEAM_NORMALS)
         .into_iter()
         .map(|n| DVec3::new(n.x * cos + n.z * sin, n.y, n.z * cos - n.x * sin))
         .collect();
-    let exact = exact_lobe(probe, &normals, Lobe::Diffuse);
+    let exact = exact_lobe(frame, &normals, Lobe::Diffuse);
     let error = |l: &[Light]| relative_errors(&lights_lobe(l, &normals, Lobe::Diffuse), &exact).0;
-    let mut best = (error(&first.0.lights), first);
-    for k in 1..SEAM_CANDIDATES {
-        let turn = k as f64 / SEAM_CANDIDATES as f64;
-        let cut = cut_with(ws, probe, lights, split, None, turn, &found);
-        let e = error(&cut.0.lights);
+    // A table's block cache is a cell: each seam gets its own copy (small: the frame is at
+    // most `COARSE_WIDTH` across here).
+    let copies: Vec<(usize, Workspace)> = (1..SEAM_CANDIDATES).map(|k| (k, ws.clone())).collect();
+    let others: Vec<(f64, (FrameCut, CutTree))> = copies
+        .into_par_iter()
+        .map(|(k, own)| {
+            let c = cut_with(&own, frame, lights, split, None, turn_of(k), found);
+            (error(&c.0.lights), c)
+        })
+        .collect();
+    let mut best = (error(&first.0.lights), 0, first);
+    for (k, (e, c)) in (1..).zip(others) {
         if e < best.0 * (1.0 - tree::TIE) {
-            best = (e, cut);
+            best = (e, k, c);
         }
     }
-    best.1
+    (best.1, best.2)
+}
+
+/// The frame averaged over `f`×`f` blocks (the last ones in a row or column may be
+/// narrower): each block's radiance is its pixels' mean weighted by their solid angles, so
+/// it holds (to the solid angles' midpoint rule) the energy they held.
+fn block_mean(probe: &Probe, f: usize) -> Probe {
+    let (w, h) = (probe.width.div_ceil(f), probe.height.div_ceil(f));
+    let fine = sphere::row_solid_angles(probe.width, probe.height);
+    let mut rgb = vec![[0.0f32; 3]; w * h];
+    for (by, row) in rgb.chunks_mut(w).enumerate() {
+        for (bx, out) in row.iter_mut().enumerate() {
+            let (mut sum, mut omega) = ([0.0f64; 3], 0.0f64);
+            for y in by * f..((by + 1) * f).min(probe.height) {
+                for x in bx * f..((bx + 1) * f).min(probe.width) {
+                    let p = probe.rgb[y * probe.width + x];
+                    for ch in 0..3 {
+                        sum[ch] += p[ch] as f64 * fine[y];
+                    }
+                    omega += fine[y];
+                }
+            }
+            *out = sum.map(|s| (s / omega) as f32);
+        }
+    }
+    Probe {
+        width: w,
+        height: h,
+        rgb,
+        luminance: probe.luminance,
+    }
 }
 
 /// The lights of a frame with `sources` cut out: each source's own lights
