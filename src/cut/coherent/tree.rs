@@ -31,8 +31,9 @@
 //!    merge of the node of least key (the greedy's last split) at a time, so that a change
 //!    of count (a sun appearing, with lights of its own) is what a fresh cut would do.
 //!
-//! The first frame is the greedy cut itself, with sub-pixel splits, its seam from its
-//! content. A lamp switching on is a leaf whose key jumps: the repair splits it, in that
+//! The first frame is the greedy cut itself, with sub-pixel splits, from the seam `first_turn`
+//! of a turn past its content's (the coherent cut tries several and keeps the most
+//! accurate). A lamp switching on is a leaf whose key jumps: the repair splits it, in that
 //! frame, until the greedy's order holds again within `REPAIR`. The seam turns with the
 //! lighting as in [`super`].
 
