@@ -89,6 +89,35 @@ fn thread_count_does_not_change_a_byte() {
         assert_eq!(one, run("2", &format!("c{k}_2.json"), extra));
         assert_eq!(one, run("7", &format!("c{k}_7.json"), extra));
     }
+    // Frames wider than 256 rank a first frame's seams in parallel, each on its own copy
+    // of a coarse frame's tables: the shipped 1024×512 probes as a sequence of three.
+    for split in ["median", "variance"] {
+        let wide = |threads: &str| {
+            let out = dir.path().join(format!("wide_{split}_{threads}.json"));
+            let o = probecut(
+                &[
+                    "extract",
+                    "sequences/probes/courtyard.exr",
+                    "sequences/probes/sunrise.exr",
+                    "sequences/probes/courtyard.exr",
+                    "--coherent",
+                    "--split",
+                    split,
+                    "--threads",
+                    threads,
+                    "-q",
+                    "-o",
+                    out.to_str().unwrap(),
+                ],
+                repo(),
+            );
+            assert!(o.status.success(), "{}", stderr(&o));
+            std::fs::read(out).unwrap()
+        };
+        let one = wide("1");
+        assert_eq!(one, wide("2"), "{split}");
+        assert_eq!(one, wide("5"), "{split}");
+    }
 }
 
 #[test]
