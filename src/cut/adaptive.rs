@@ -135,6 +135,13 @@ impl ErrorReference {
         ErrorReference { normals, exact }
     }
 
+    /// The reference of a frame integrated exactly (every pixel) at `normals`.
+    #[must_use]
+    pub fn on(probe: &Probe, normals: Vec<DVec3>) -> Self {
+        let exact = crate::measure::irradiance::exact_irradiance(probe, &normals);
+        ErrorReference { normals, exact }
+    }
+
     /// Diffuse RMS error of the lights, relative to the mean (0 for a frame with no energy).
     #[must_use]
     pub fn error(&self, lights: &[Light]) -> f64 {

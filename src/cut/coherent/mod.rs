@@ -488,7 +488,6 @@ fn best_seam(
     split: Split,
     found: &(u64, Sources),
 ) -> (usize, (FrameCut, CutTree)) {
-    use crate::measure::irradiance::{exact_lobe, lights_lobe, relative_errors, Lobe};
     use rayon::iter::{IntoParallelIterator, ParallelIterator};
     let first = cut_with(ws, frame, lights, split, None, 0.0, found);
     if first.0.lights.is_empty() || frame.width == 0 {
@@ -496,14 +495,13 @@ fn best_seam(
     }
     // Longitude falls as the column grows: a frame turned by s columns has its content at
     // λ − 2πs/W, and the normals turn with it.
-    let turn = -2.0 * PI * first.1.seam / frame.width as f64;
-    let (sin, cos) = turn.sin_cos();
-    let normals: Vec<DVec3> = sphere::fibonacci_sphere(SEAM_NORMALS)
+    let turn = glam::DMat3::from_rotation_y(-2.0 * PI * first.1.seam / frame.width as f64);
+    let normals = sphere::fibonacci_sphere(SEAM_NORMALS)
         .into_iter()
-        .map(|n| DVec3::new(n.x * cos + n.z * sin, n.y, n.z * cos - n.x * sin))
+        .map(|n| turn * n)
         .collect();
-    let exact = exact_lobe(frame, &normals, Lobe::Diffuse);
-    let error = |l: &[Light]| relative_errors(&lights_lobe(l, &normals, Lobe::Diffuse), &exact).0;
+    let reference = super::adaptive::ErrorReference::on(frame, normals);
+    let error = |l: &[Light]| reference.error(l);
     // A table's block cache is a cell: each seam gets its own copy (small: the frame is at
     // most `COARSE_WIDTH` across here).
     let copies: Vec<(usize, Workspace)> = (1..SEAM_CANDIDATES).map(|k| (k, ws.clone())).collect();
